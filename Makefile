@@ -1,0 +1,35 @@
+# The two commands of the README: `make book` and `make test`.
+SHELL := /bin/bash
+.SHELLFLAGS := -euo pipefail -c
+PY ?= python3.11
+VENV := .venv
+STAMP := $(VENV)/.installed
+
+.PHONY: book test env bench clean
+
+$(STAMP): environment.txt pyproject.toml
+	test -x $(VENV)/bin/python || $(PY) -m venv $(VENV)
+	$(VENV)/bin/pip install -q pip==26.3 setuptools==84.2.1
+	$(VENV)/bin/pip install -q -r environment.txt
+	$(VENV)/bin/pip install -q --no-deps --no-build-isolation -e .
+	touch $(STAMP)
+
+env: $(STAMP)
+
+# Whole book, every chapter executed at full size, strictly.
+book: $(STAMP)
+	rm -rf _build/.jupyter_cache
+	HCS_QUICK=0 $(VENV)/bin/jupyter-book build . -W -n --keep-going --all
+
+# All tests: library unit/property tests, nbval over every chapter (quick mode),
+# and a strict quick-mode book build.
+test: $(STAMP)
+	HCS_QUICK=1 $(VENV)/bin/python -m pytest -q --nbval-lax --nbval-current-env --nbval-cell-timeout=1200 tests chapters
+	rm -rf _build/quick
+	HCS_QUICK=1 $(VENV)/bin/jupyter-book build . -W -n --keep-going --all --path-output _build/quick
+
+bench: $(STAMP)
+	$(VENV)/bin/python benchmarks/bench_sim.py
+
+clean:
+	rm -rf _build .hcs_cache

@@ -1,0 +1,13 @@
+format: jb-book
+root: book/intro
+parts:
+  - caption: Front matter
+    chapters:
+      - file: book/deviations
+      - file: book/references
+  - caption: The thesis, chapter by chapter
+    chapters:
+      - file: chapters/ch02_experimental_design
+  - caption: Appendices
+    chapters:
+      - file: chapters/appA_human_control_data

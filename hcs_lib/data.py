@@ -1,0 +1,155 @@
+"""Runs X^(i,j): the "human" driving data of Appendix A, its file format and statistics.
+
+A :class:`Run` holds one drive sampled at 50 Hz with the columns of
+:data:`COLUMNS` (SI units, radians) and metadata (units, sample rate,
+provenance).  :func:`load_run` generates the virtual subjects' runs
+deterministically and caches them; :meth:`Run.save` / :meth:`Run.load` read and
+write the documented ``.npz`` format so that a reader's own recorded runs load
+the same way.
+
+File format (``.npz``, no pickles): one float64 array per column of
+:data:`COLUMNS`, all of one length, and ``meta``: a JSON string with
+``format`` (``"hcs-run"``), ``version`` (1), ``sample_rate_hz`` (50),
+``units`` (exactly :data:`UNITS`) and ``provenance`` (free-form dict).
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .cache import cached
+from .roads import OFFROAD_DXI, ROAD_LENGTH, make_road
+from .sim import DT
+from .subjects import SUBJECT_NAMES, SUBJECTS, SUBJECTS_VERSION, drive_subject, run_seed
+
+__all__ = ["Run", "COLUMNS", "UNITS", "load_run", "run_statistics", "STAT_NAMES", "MPS_TO_MPH"]
+
+COLUMNS = ("t", "v_xi", "v_eta", "omega", "delta", "phi", "d_xi", "x", "y", "theta")
+UNITS = {"t": "s", "v_xi": "m/s", "v_eta": "m/s", "omega": "rad/s", "delta": "rad", "phi": "N",
+         "d_xi": "m", "x": "m", "y": "m", "theta": "rad"}
+FORMAT, VERSION, RATE = "hcs-run", 1, 50.0
+MPS_TO_MPH = 3600.0 / 1609.344
+
+
+@dataclass
+class Run:
+    """One drive X^(i,j), 50 Hz.  Columns are attributes: ``run.v_eta``, ``run.phi``, ..."""
+
+    columns: dict
+    meta: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        missing = [c for c in COLUMNS if c not in self.columns]
+        if missing:
+            raise ValueError(f"run is missing column(s) {missing}; a run needs {list(COLUMNS)}")
+        cols = {c: np.asarray(self.columns[c], dtype=np.float64) for c in COLUMNS}
+        n = cols["t"].size
+        for c, a in cols.items():
+            if a.ndim != 1 or a.size != n:
+                raise ValueError(f"column {c!r} has shape {a.shape}; every column must be 1-D of length {n}")
+            if not np.all(np.isfinite(a)):
+                raise ValueError(f"column {c!r} contains NaN or infinite values")
+        if n < 2:
+            raise ValueError("a run needs at least two samples")
+        steps = np.diff(cols["t"])
+        if not np.allclose(steps, DT, rtol=0, atol=1e-6):
+            bad = float(steps[np.argmax(np.abs(steps - DT))])
+            raise ValueError(f"time base is not 50 Hz: found a step of {bad:.6g} s where 0.02 s is required")
+        self.columns = cols
+        self.meta = {"format": FORMAT, "version": VERSION, "sample_rate_hz": RATE, "units": dict(UNITS),
+                     "provenance": dict(self.meta.get("provenance", {}))}
+
+    def __getattr__(self, name):
+        cols = self.__dict__.get("columns", {})
+        if name in cols:
+            return cols[name]
+        raise AttributeError(name)
+
+    def __len__(self):
+        return self.columns["t"].size
+
+    @property
+    def speed(self) -> np.ndarray:
+        """Speed |v| (m/s)."""
+        return np.hypot(self.v_xi, self.v_eta)
+
+    @property
+    def offroad(self) -> np.ndarray:
+        """Boolean mask of samples with |d_xi| > 5 m."""
+        return np.abs(self.d_xi) > OFFROAD_DXI
+
+    def save(self, path) -> Path:
+        """Write the run to ``path`` (``.npz``) in the documented format."""
+        path = Path(path)
+        if path.suffix != ".npz":
+            raise ValueError(f"runs are saved as .npz files, got {path.name!r}")
+        np.savez(path, meta=np.array(json.dumps(self.meta)), **self.columns)
+        return path
+
+    @classmethod
+    def load(cls, path) -> "Run":
+        """Read a run written by :meth:`save` (or by a reader's own recorder) and check it."""
+        path = Path(path)
+        with np.load(path, allow_pickle=False) as z:
+            files = set(z.files)
+            if "meta" not in files:
+                raise ValueError(f"{path.name}: no 'meta' entry; see hcs_lib.data for the file format")
+            meta = json.loads(str(z["meta"]))
+            missing = [c for c in COLUMNS if c not in files]
+            if missing:
+                raise ValueError(f"{path.name}: missing column(s) {missing}")
+            cols = {c: z[c] for c in COLUMNS}
+        if meta.get("format") != FORMAT:
+            raise ValueError(f"{path.name}: format is {meta.get('format')!r}, expected {FORMAT!r}")
+        units = meta.get("units", {})
+        wrong = {c: units.get(c) for c in COLUMNS if units.get(c) != UNITS[c]}
+        if wrong:
+            raise ValueError(f"{path.name}: wrong units metadata {wrong}; expected {{c: UNITS[c]}} = "
+                             f"{ {c: UNITS[c] for c in wrong} }")
+        if float(meta.get("sample_rate_hz", -1)) != RATE:
+            raise ValueError(f"{path.name}: sample_rate_hz is {meta.get('sample_rate_hz')!r}; runs must be 50 Hz")
+        return cls(cols, meta)
+
+
+def load_run(subject: str, road: int, trial: int = 0) -> Run:
+    """Run X^(i,j) of virtual subject ``subject`` over road #``road`` (1..5).
+
+    Deterministic: the run's noise seed is :func:`hcs_lib.subjects.run_seed`
+    ``(subject, road, trial)``.  Generated once and cached on disk.
+    """
+    if subject not in SUBJECTS:
+        raise ValueError(f"unknown subject {subject!r}; choose one of {SUBJECT_NAMES}")
+    if road not in (1, 2, 3, 4, 5):
+        raise ValueError(f"road must be 1..5, got {road!r}")
+    if int(trial) != trial or trial < 0:
+        raise ValueError(f"trial must be a non-negative integer, got {trial!r}")
+    seed = run_seed(subject, road, trial)
+    params = {"subject": subject, "road": road, "trial": int(trial), "seed": seed,
+              "length": ROAD_LENGTH, "version": SUBJECTS_VERSION}
+
+    def compute():
+        out = drive_subject(subject, make_road(road), seed)
+        return {c: out[c] for c in COLUMNS} | {"finished": np.array(out["finished"])}
+
+    arrays = cached("run", params, compute)
+    cols = {c: arrays[c] for c in COLUMNS}
+    prov = {"source": "virtual subject (hcs_lib.subjects)", "subject": subject, "road": road,
+            "trial": int(trial), "seed": seed, "subjects_version": SUBJECTS_VERSION,
+            "finished": bool(arrays["finished"])}
+    return Run(cols, {"provenance": prov})
+
+
+STAT_NAMES = ("v mean (mi/h)", "v std (mi/h)", "omega std (rad/s)", "delta std (rad)",
+              "phi mean (kN)", "phi std (kN)", "off road (%)")
+
+
+def run_statistics(run) -> np.ndarray:
+    """The Table A-1 statistics of a run (a :class:`Run` or a dict of its columns), in STAT_NAMES order."""
+    get = (lambda c: run[c]) if isinstance(run, dict) else (lambda c: getattr(run, c))
+    v = np.hypot(get("v_xi"), get("v_eta")) * MPS_TO_MPH
+    phi = get("phi") / 1e3
+    return np.array([v.mean(), v.std(), get("omega").std(), get("delta").std(), phi.mean(), phi.std(),
+                     100.0 * np.mean(np.abs(get("d_xi")) > OFFROAD_DXI)])

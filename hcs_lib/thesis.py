@@ -1,0 +1,31 @@
+"""Numbers printed in the thesis, kept in one place for side-by-side comparison.
+
+Nothing in this module is used to compute a result: these values are what the
+book's computed numbers are set beside.
+"""
+from __future__ import annotations
+
+#: Table A-1 per run (rows: roads #1, #2, #3): mean v (mi/h), std v (mi/h), std omega (rad/s),
+#: std delta (rad), mean phi (kN), std phi (kN), off-road (%).
+TABLE_A1_COLUMNS = ("v mean (mi/h)", "v std (mi/h)", "omega std (rad/s)", "delta std (rad)",
+                    "phi mean (kN)", "phi std (kN)", "off road (%)")
+TABLE_A1 = {
+    "Larry": [(71.8, 8.1, 0.183, 0.064, 1.70, 2.41, 1.31),
+              (71.1, 7.2, 0.194, 0.072, 1.81, 2.35, 0.80),
+              (73.7, 8.0, 0.200, 0.081, 2.04, 2.35, 2.05)],
+    "Curly": [(63.1, 12.2, 0.174, 0.057, 1.38, 2.43, 2.94),
+              (62.7, 9.5, 0.174, 0.056, 1.31, 1.85, 2.33),
+              (64.0, 8.6, 0.178, 0.056, 1.29, 1.37, 2.43)],
+    "Moe": [(70.8, 8.3, 0.201, 0.073, 1.90, 3.26, 1.75),
+            (69.1, 7.7, 0.194, 0.073, 1.85, 3.34, 1.19),
+            (71.5, 7.7, 0.200, 0.077, 1.97, 3.14, 0.59)],
+    "Groucho": [(73.1, 9.5, 0.244, 0.092, 2.19, 2.77, 2.04),
+                (71.9, 9.0, 0.249, 0.095, 2.24, 2.62, 1.02),
+                (74.5, 9.4, 0.285, 0.114, 2.57, 2.65, 2.41)],
+    "Harpo": [(66.8, 12.4, 0.181, 0.084, 1.85, 3.83, 4.02),
+              (65.1, 13.2, 0.208, 0.095, 1.94, 3.98, 5.27),
+              (69.8, 12.3, 0.226, 0.111, 2.29, 3.76, 4.69)],
+    "Zeppo": [(52.3, 12.2, 0.171, 0.053, 0.89, 1.48, 7.16),
+              (51.7, 4.2, 0.158, 0.043, 0.70, 0.25, 1.36),
+              (56.1, 5.7, 0.204, 0.058, 1.01, 0.34, 4.50)],
+}

@@ -1,0 +1,220 @@
+"""Virtual subjects (determinism, calibration), runs (file format), features, cache."""
+import json
+import warnings
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from hcs_lib import cache, config, data, features, roads, subjects, thesis
+from hcs_lib.sim import DT, VehicleParams, label_actions
+
+
+@pytest.fixture(autouse=True)
+def tmp_cache(tmp_path, monkeypatch):
+    monkeypatch.setattr(config, "CACHE_DIR", tmp_path / "cache")
+
+
+SHORT = roads.make_road(3, 2000.0)
+
+
+def test_subject_determinism_by_seed():
+    a = subjects.drive_subject("Harpo", SHORT, seed=7)
+    b = subjects.drive_subject("Harpo", SHORT, seed=7)
+    c = subjects.drive_subject("Harpo", SHORT, seed=8)
+    for k in ("v_eta", "delta", "phi", "d_xi"):
+        np.testing.assert_array_equal(a[k], b[k])
+    assert not np.array_equal(a["phi"], c["phi"])
+    assert a["finished"]
+
+
+@pytest.mark.parametrize("name", subjects.SUBJECT_NAMES)
+def test_subject_pedal_obeys_constraint(name):
+    sp = subjects.SUBJECTS[name]
+    run = subjects.drive_subject(name, SHORT, seed=1)
+    labels = label_actions(run["phi"], sp.dphi_g, sp.dphi_b)   # raises if any step is inadmissible
+    assert set(np.unique(labels)) <= set(range(1, 9))
+    assert np.all(np.abs(run["delta"]) <= 0.2)
+
+
+def test_subject_run_consistent_with_simulator():
+    from hcs_lib.sim import integrate
+    run = subjects.drive_subject("Larry", SHORT, seed=3)
+    u = np.column_stack([run["delta"][:-1], run["phi"][:-1]])
+    s0 = [run[c][0] for c in ("v_xi", "v_eta", "omega", "x", "y", "theta")]
+    states = integrate(u, s0)
+    np.testing.assert_allclose(states[:, 3], run["x"], atol=1e-9)
+    np.testing.assert_allclose(states[:, 1], run["v_eta"], atol=1e-9)
+
+
+@pytest.fixture(scope="module")
+def full_stats():
+    out = {}
+    for n in subjects.SUBJECT_NAMES:
+        rows = []
+        for j in (1, 2, 3):
+            run = subjects.drive_subject(n, roads.make_road(j, 20000.0), subjects.run_seed(n, j))
+            rows.append(data.run_statistics(run))
+        out[n] = np.mean(rows, axis=0)
+    return out
+
+
+@pytest.mark.parametrize("name", subjects.SUBJECT_NAMES)
+def test_table_a1_within_calibration_tolerance(full_stats, name):
+    target = np.median(thesis.TABLE_A1[name], axis=0)
+    err = np.abs(full_stats[name] - target)
+    tol = np.asarray(subjects.CALIBRATION_TOLERANCE)
+    bad = [f"{s}: {a:.3f} vs {b:.3f}" for s, a, b, e, t in
+           zip(data.STAT_NAMES, full_stats[name], target, err, tol) if e > t]
+    assert not bad, f"{name} outside calibration tolerance: {bad}"
+
+
+def test_subjects_are_ordered_like_the_thesis(full_stats):
+    speed = {n: s[0] for n, s in full_stats.items()}
+    assert min(speed, key=speed.get) == "Zeppo"
+    assert max(full_stats, key=lambda n: full_stats[n][6]) == "Harpo"   # most off road
+
+
+def test_drive_subject_bad_inputs():
+    with pytest.raises(ValueError, match="unknown subject"):
+        subjects.drive_subject("Chico", SHORT, 0)
+    with pytest.raises(TypeError):
+        subjects.drive_subject("Larry", "road #1", 0)
+    with pytest.raises(ValueError):
+        subjects.drive_subject("Larry", SHORT, 0, v0=-1.0)
+    with pytest.raises(ValueError, match="positive"):
+        replace(subjects.SUBJECTS["Larry"], k_v=0.0)
+
+
+# ------------------------------------------------------------------ runs and files
+def test_load_run_is_deterministic_and_cached(tmp_path):
+    a = data.load_run("Moe", 2)
+    files = list((tmp_path / "cache").glob("run-*.npz"))
+    assert len(files) == 1
+    mtime = files[0].stat().st_mtime_ns
+    b = data.load_run("Moe", 2)
+    assert files[0].stat().st_mtime_ns == mtime          # served from the cache
+    np.testing.assert_array_equal(a.phi, b.phi)
+    assert a.meta["provenance"]["subject"] == "Moe"
+    np.testing.assert_allclose(np.diff(a.t), DT)
+    assert len(a) == a.t.size and set(data.COLUMNS) <= set(a.columns)
+
+
+def test_save_load_roundtrip(tmp_path):
+    run = data.load_run("Zeppo", 1)
+    p = run.save(tmp_path / "z.npz")
+    back = data.Run.load(p)
+    for c in data.COLUMNS:
+        np.testing.assert_array_equal(getattr(back, c), getattr(run, c))
+    assert back.meta["units"] == data.UNITS
+    assert back.meta["provenance"]["seed"] == run.meta["provenance"]["seed"]
+
+
+def _write(path, cols, meta):
+    np.savez(path, meta=np.array(json.dumps(meta)), **cols)
+
+
+def test_load_rejects_bad_files(tmp_path):
+    run = data.load_run("Curly", 1)
+    cols = dict(run.columns)
+    meta = dict(run.meta)
+    # missing column
+    c2 = dict(cols); del c2["phi"]
+    _write(tmp_path / "a.npz", c2, meta)
+    with pytest.raises(ValueError, match="missing column"):
+        data.Run.load(tmp_path / "a.npz")
+    # wrong units
+    m2 = json.loads(json.dumps(meta)); m2["units"]["v_eta"] = "mi/h"
+    _write(tmp_path / "b.npz", cols, m2)
+    with pytest.raises(ValueError, match="wrong units"):
+        data.Run.load(tmp_path / "b.npz")
+    # wrong rate metadata
+    m3 = dict(meta); m3["sample_rate_hz"] = 60
+    _write(tmp_path / "c.npz", cols, m3)
+    with pytest.raises(ValueError, match="50 Hz"):
+        data.Run.load(tmp_path / "c.npz")
+    # time base not 50 Hz
+    c4 = dict(cols); c4["t"] = cols["t"] * 1.2
+    _write(tmp_path / "d.npz", c4, meta)
+    with pytest.raises(ValueError, match="not 50 Hz"):
+        data.Run.load(tmp_path / "d.npz")
+    with pytest.raises(ValueError, match="unknown subject"):
+        data.load_run("Chico", 1)
+    with pytest.raises(ValueError, match="road"):
+        data.load_run("Larry", 7)
+
+
+# ------------------------------------------------------------------ cache
+def test_cache_rebuilds_corrupt_and_partial_files(tmp_path):
+    calls = []
+
+    def compute():
+        calls.append(1)
+        return {"a": np.arange(5.0)}
+
+    out = cache.cached("thing", {"n": 5}, compute)
+    path = cache.cache_path("thing", {"n": 5})
+    assert path.exists() and len(calls) == 1
+    cache.cached("thing", {"n": 5}, compute)
+    assert len(calls) == 1
+    # truncated file
+    path.write_bytes(path.read_bytes()[:40])
+    with pytest.warns(UserWarning, match="rebuilding"):
+        again = cache.cached("thing", {"n": 5}, compute)
+    assert len(calls) == 2
+    np.testing.assert_array_equal(again["a"], out["a"])
+    # a valid npz whose content was altered fails its checksum
+    with np.load(path) as z:
+        payload = {k: z[k] for k in z.files}
+    payload["a"] = payload["a"] + 1
+    np.savez(path, **payload)
+    with pytest.warns(UserWarning, match="checksum"):
+        cache.cached("thing", {"n": 5}, compute)
+    assert len(calls) == 3
+    # other parameters, other file
+    assert cache.cache_path("thing", {"n": 6}) != path
+
+
+def test_cache_key_includes_library_hash(monkeypatch):
+    p1 = cache.cache_path("thing", {"n": 1})
+    monkeypatch.setattr(cache, "library_hash", lambda: "different-source")
+    assert cache.cache_path("thing", {"n": 1}) != p1
+
+
+# ------------------------------------------------------------------ features
+def test_input_vectors_layout():
+    run = data.load_run("Larry", 1)
+    road = roads.make_road(1)
+    space = features.InputSpace.short(3, 2, 5)
+    assert space.n_in == 3 * 3 + 2 * 2 + 2 * 5
+    X, Y, k = features.input_vectors(run, road, space)
+    assert X.shape == (len(run) - 3, space.n_in)
+    i = 500
+    kk = k[i]
+    np.testing.assert_allclose(X[i, :3], run.v_xi[kk - 2:kk + 1])
+    np.testing.assert_allclose(X[i, 9:11], run.delta[kk - 1:kk + 1])
+    np.testing.assert_allclose(Y[i], [run.delta[kk + 1], run.phi[kk + 1]])
+    st = [run.v_xi[kk], run.v_eta[kk], run.omega[kk], run.x[kk], run.y[kk], run.theta[kk]]
+    s, _ = road.track(run.x, run.y)
+    z = road.view(st, 5, s_hint=s[kk])
+    np.testing.assert_allclose(X[i, 13:], z, atol=1e-9)
+    assert len(space.labels()) == space.n_in
+
+
+def test_normalizer_and_excision():
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(200, 3)) * [1, 10, 100]
+    nz = features.Normalizer().fit(X)
+    Z = nz.transform(X)
+    np.testing.assert_allclose(Z.min(axis=0), -1)
+    np.testing.assert_allclose(Z.max(axis=0), 1)
+    np.testing.assert_allclose(nz.inverse_transform(Z), X)
+    d = np.zeros(500)
+    d[300:320] = 6.0
+    keep = features.offroad_keep_mask(d)
+    assert not keep[250:320].any()        # the second before and the interval itself
+    assert keep[:250].all() and keep[320:].all()
+    with pytest.raises(ValueError):
+        features.InputSpace()
+    with pytest.raises(RuntimeError):
+        features.Normalizer().transform(X)
