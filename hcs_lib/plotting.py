@@ -7,7 +7,7 @@ import matplotlib as mpl
 import matplotlib.pyplot as plt
 import numpy as np
 
-__all__ = ["style", "Table", "subject_colors", "plot_run"]
+__all__ = ["style", "Table", "subject_colors", "plot_run", "glue"]
 
 SUBJECT_COLORS = {"Larry": "#1f77b4", "Curly": "#ff7f0e", "Moe": "#2ca02c",
                   "Groucho": "#d62728", "Harpo": "#9467bd", "Zeppo": "#8c564b"}
@@ -88,3 +88,13 @@ def plot_run(run, title: str = "", color: str = "C0"):
         axes[0].set_title(title)
     fig.tight_layout()
     return fig
+
+
+def glue(name: str, value, display: bool = False):
+    """``myst_nb.glue`` for numbers: NumPy scalars become Python numbers so that
+    ``{glue:text}`name:.2f``` formats them."""
+    from myst_nb import glue as _glue
+
+    if isinstance(value, np.generic):
+        value = value.item()
+    return _glue(name, value, display=display)

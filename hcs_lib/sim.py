@@ -359,13 +359,14 @@ def label_actions(phi, dphi_g, dphi_b, params: VehicleParams | None = None, atol
     if not np.all(np.isfinite(f)):
         raise ValueError("phi contains NaN or infinite values")
     labels = np.zeros(f.size - 1, dtype=np.int64)
+    err = np.empty(4)
     for k in range(f.size - 1):
         base = 1 if f[k] >= 0 else 5
-        for a in range(base, base + 4):
-            if abs(_pedal_next(f[k], a, dphi_g, dphi_b, p.phi_min, p.phi_max) - f[k + 1]) <= atol:
-                labels[k] = a
-                break
-        else:
+        for j in range(4):
+            err[j] = abs(_pedal_next(f[k], base + j, dphi_g, dphi_b, p.phi_min, p.phi_max) - f[k + 1])
+        j = int(np.argmin(err))        # the closest action; among exact ties the first (hold, press, ease)
+        labels[k] = base + j
+        if err[j] > atol:
             raise ValueError(
                 f"phi[{k}]={f[k]:.3f} -> phi[{k + 1}]={f[k + 1]:.3f} N is not reachable by any action of "
                 f"eqs 2-20/2-21 with dphi_g={dphi_g}, dphi_b={dphi_b}"

@@ -116,8 +116,8 @@ SUBJECTS: dict[str, SubjectParams] = {
                      corner_cut=2.962, k_far=0.3148, traction=0.8949),
     # fast; in turns switches rapidly between brake and gas (low switching threshold, eager pedal)
     "Moe": replace(_BASE, tau=0.20, switch_thr=60.0, switch_scale=40.0, switch_rate=25.0, hold_bonus=0.3,
-                   a0=11.48, a_slope=0.1425, v_des=40.46, b_plan=5.188, k_v=3.277, dphi_g=144.1,
-                   dphi_b=685.4, sig_steer=0.002, sig_v=0.08742, corner_cut=3.377, k_far=0.3859,
+                   a0=11.48, a_slope=0.1425, v_des=40.46, b_plan=6.5, k_v=3.277, dphi_g=144.1,
+                   dphi_b=685.4, sig_steer=0.002, sig_v=0.03, corner_cut=3.377, k_far=0.3859,
                    traction=0.833),
     # fastest, aggressive: late hard braking, little caution about the unseen road, cuts corners
     "Groucho": replace(_BASE, kappa_unseen=1 / 300, tau=0.20, a0=12.46, a_slope=0.1538, v_des=48.42,
@@ -127,9 +127,10 @@ SUBJECTS: dict[str, SubjectParams] = {
     "Harpo": replace(_BASE, tau=0.24, pedal_temp=400.0, hold_bonus=0.8, a0=9.783, a_slope=0.1202,
                      v_des=53.09, b_plan=7.429, k_v=3.934, dphi_g=541.8, dphi_b=967.8, sig_steer=0.002,
                      sig_v=0.1334, corner_cut=2.247, k_far=0.3, traction=0.9404),
-    # slow and very smooth
-    "Zeppo": replace(_BASE, a_slope=0.10, tau=0.20, a0=9.0, v_des=24, b_plan=3, sig_v=0.02,
-                     sig_steer=0.005, k_v=0.3, dphi_g=50, dphi_b=150),
+    # slow and gentle on the pedals, but a lazy far-point steerer (low k_far) who runs wide in curves
+    "Zeppo": replace(_BASE, tau=0.20, k_far=0.12, k_near=0.2, a0=8.619, a_slope=0.1556, v_des=28.12,
+                     b_plan=3.506, k_v=0.2, dphi_g=154.8, dphi_b=242.4, sig_steer=0.007449,
+                     sig_v=0.07988, corner_cut=0.0, traction=0.92),
 }
 
 #: How far each subject's Table A-1 statistics (mean of his runs on roads #1-#3) may lie from
