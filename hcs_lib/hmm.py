@@ -1,0 +1,487 @@
+"""Discrete hidden Markov models: scaled forward-backward and Baum-Welch (thesis App. B).
+
+``DiscreteHMM`` follows hmmlearn's naming (Rabiner's symbols):
+
+- ``startprob_``    pi, shape (n_states,)
+- ``transmat_``     A, shape (n_states, n_states), rows sum to one
+- ``emissionprob_`` B transposed: shape (n_states, n_symbols), row j is b_j(.)
+
+The mathematics lives in a few compiled kernels: the scaled forward pass
+(eqs B-5..B-10), the scaled backward pass (B-11..B-14) and one fused E-step that
+accumulates the re-estimation sums of the *corrected* multi-sequence equations
+B-16/B-17 (each sequence's expected counts normalised by its own likelihood).
+The printed form that Appendix B shows to be wrong (Rabiner's eqs 110/111, thesis
+eq B-23) is available as ``reestimation="printed"`` so that the book can show its
+failure; it is never the default.
+"""
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+__all__ = ["DiscreteHMM", "check_sequences", "ZeroProbabilityError"]
+
+
+class ZeroProbabilityError(ValueError):
+    """A sequence has probability zero under a model (a symbol it cannot emit)."""
+
+
+# ------------------------------------------------------------------ input checks
+def check_sequences(sequences, n_symbols: int | None = None, name: str = "sequences"):
+    """Validate a list of symbol sequences; return (concatenated int64 array, lengths).
+
+    A single 1-D sequence is accepted and treated as a list of one.
+    """
+    if isinstance(sequences, np.ndarray) and sequences.ndim == 1:
+        sequences = [sequences]
+    if isinstance(sequences, (str, bytes)) or not hasattr(sequences, "__len__"):
+        raise ValueError(f"{name} must be a list of 1-D integer symbol sequences")
+    if len(sequences) == 0:
+        raise ValueError(f"{name} is empty: give at least one observation sequence")
+    arrs = []
+    for k, s in enumerate(sequences):
+        a = np.asarray(s)
+        if a.ndim != 1:
+            raise ValueError(f"{name}[{k}] must be 1-D, got shape {a.shape}")
+        if a.size == 0:
+            raise ValueError(f"{name}[{k}] is empty: every observation sequence needs at least one symbol")
+        if a.dtype.kind == "f":
+            if not np.all(np.isfinite(a)):
+                raise ValueError(f"{name}[{k}] contains NaN or infinite values; symbols are integers")
+            if not np.all(a == np.round(a)):
+                raise ValueError(f"{name}[{k}] contains non-integer values; symbols are integers 0..L-1")
+        elif a.dtype.kind not in "iu":
+            raise ValueError(f"{name}[{k}] has dtype {a.dtype}; symbols must be integers 0..L-1")
+        a = a.astype(np.int64)
+        if a.min() < 0 or (n_symbols is not None and a.max() >= n_symbols):
+            hi = "" if n_symbols is None else f" < {n_symbols}"
+            raise ValueError(f"{name}[{k}] has symbols outside [0{hi}): found {a.min()}..{a.max()}")
+        arrs.append(a)
+    lengths = np.array([a.size for a in arrs], dtype=np.int64)
+    return np.concatenate(arrs), lengths
+
+
+# ------------------------------------------------------------------ kernels
+@nb.njit(cache=True)
+def _forward(pi, A, B, obs, alpha, c):
+    """Scaled forward pass (B-5..B-9); returns log P(O|lambda), or -inf if P = 0."""
+    T = obs.shape[0]
+    n = pi.shape[0]
+    s = 0.0
+    o = obs[0]
+    for i in range(n):
+        alpha[0, i] = pi[i] * B[i, o]
+        s += alpha[0, i]
+    if s <= 0.0:
+        return -np.inf
+    c[0] = 1.0 / s
+    for i in range(n):
+        alpha[0, i] *= c[0]
+    for t in range(1, T):
+        o = obs[t]
+        s = 0.0
+        for j in range(n):
+            acc = 0.0
+            for i in range(n):
+                acc += alpha[t - 1, i] * A[i, j]
+            acc *= B[j, o]
+            alpha[t, j] = acc
+            s += acc
+        if s <= 0.0:
+            return -np.inf
+        c[t] = 1.0 / s
+        for j in range(n):
+            alpha[t, j] *= c[t]
+    ll = 0.0
+    for t in range(T):
+        ll -= np.log(c[t])       # B-10: P = 1 / prod c_t
+    return ll
+
+
+@nb.njit(cache=True)
+def _backward(A, B, obs, c, beta):
+    """Scaled backward pass (B-11..B-14) with the forward pass's c_t."""
+    T = obs.shape[0]
+    n = A.shape[0]
+    for i in range(n):
+        beta[T - 1, i] = c[T - 1]
+    tmp = np.empty(n)
+    for t in range(T - 2, -1, -1):
+        o = obs[t + 1]
+        for j in range(n):
+            tmp[j] = B[j, o] * beta[t + 1, j]
+        for i in range(n):
+            acc = 0.0
+            for j in range(n):
+                acc += A[i, j] * tmp[j]
+            beta[t, i] = acc * c[t]
+
+
+@nb.njit(cache=True)
+def _loglik_all(pi, A, B, obs, lengths):
+    n = pi.shape[0]
+    out = np.empty(lengths.shape[0])
+    tmax = lengths.max()
+    alpha = np.empty((tmax, n))
+    c = np.empty(tmax)
+    start = 0
+    for k in range(lengths.shape[0]):
+        T = lengths[k]
+        out[k] = _forward(pi, A, B, obs[start:start + T], alpha, c)
+        start += T
+    return out
+
+
+@nb.njit(cache=True)
+def _estep(pi, A, B, obs, lengths, printed):
+    """E-step over all sequences; returns per-sequence log-likelihoods and the re-estimation sums.
+
+    corrected (B-16/B-17): xi_t(i,j) = ah_t(i) a_ij b_j(o_t+1) bh_t+1(j), gamma_t(i) = ah_t(i) bh_t(i) / c_t,
+    A denominators over t < T_k, B sums over all t <= T_k, each sequence with weight 1.
+    printed (Rabiner eqs 110/111 as quoted in B-18/B-20): the same scaled numerators weighted by 1/P_k,
+    denominators ah_t(i) bh_t(i) without the 1/c_t, and the B sums stopping at T_k - 1.
+    """
+    n = pi.shape[0]
+    L = B.shape[1]
+    K = lengths.shape[0]
+    tmax = lengths.max()
+    alpha = np.empty((tmax, n))
+    beta = np.empty((tmax, n))
+    c = np.empty(tmax)
+    lls = np.empty(K)
+    acc_pi = np.zeros(n)
+    num_A = np.zeros((n, n))
+    den_A = np.zeros(n)
+    num_B = np.zeros((n, L))
+    den_B = np.zeros(n)
+    weights = np.ones(K)
+    if printed:
+        # per-sequence log-likelihoods first, for the printed form's 1/P_k weights
+        # (up to a common factor, which cancels between numerator and denominator)
+        start = 0
+        for k in range(K):
+            T = lengths[k]
+            lls[k] = _forward(pi, A, B, obs[start:start + T], alpha, c)
+            start += T
+        if not np.all(np.isfinite(lls)):
+            return lls, acc_pi, num_A, den_A, num_B, den_B
+        lmin = lls.min()
+        for k in range(K):
+            weights[k] = np.exp(lmin - lls[k])
+    tmp = np.empty(n)
+    start = 0
+    for k in range(K):
+        T = lengths[k]
+        o = obs[start:start + T]
+        w = weights[k]
+        lls[k] = _forward(pi, A, B, o, alpha, c)
+        if not np.isfinite(lls[k]):
+            return lls, acc_pi, num_A, den_A, num_B, den_B
+        _backward(A, B, o, c, beta)
+        for i in range(n):
+            acc_pi[i] += w * alpha[0, i] * beta[0, i] / c[0]
+        for t in range(T - 1):
+            o1 = o[t + 1]
+            for j in range(n):
+                tmp[j] = B[j, o1] * beta[t + 1, j]
+            for i in range(n):
+                ai = alpha[t, i]
+                for j in range(n):
+                    num_A[i, j] += w * ai * A[i, j] * tmp[j]
+        t_end = T - 1 if printed else T
+        for t in range(T):
+            ot = o[t]
+            for i in range(n):
+                g = alpha[t, i] * beta[t, i]
+                if not printed:
+                    g /= c[t]
+                if t < T - 1:
+                    den_A[i] += w * g
+                if t < t_end:
+                    num_B[i, ot] += w * g
+                    den_B[i] += w * g
+        start += T
+    return lls, acc_pi, num_A, den_A, num_B, den_B
+
+
+@nb.njit(cache=True)
+def _semicontinuous_loglik(pi, A, B, V, Q, sigma2):
+    """Scaled forward pass with b~_j(v) = sum_l exp(-|q_l - v|^2 / sigma2) b_j(l) (eqs 6-80..6-83)."""
+    T = V.shape[0]
+    n = pi.shape[0]
+    L = Q.shape[0]
+    bt = np.empty(n)
+    p = np.empty(L)
+    alpha = np.empty(n)
+    new = np.empty(n)
+    ll = 0.0
+    for t in range(T):
+        for l in range(L):
+            d = 0.0
+            for m in range(V.shape[1]):
+                e = Q[l, m] - V[t, m]
+                d += e * e
+            p[l] = np.exp(-d / sigma2)
+        for j in range(n):
+            acc = 0.0
+            for l in range(L):
+                acc += p[l] * B[j, l]
+            bt[j] = acc
+        s = 0.0
+        for j in range(n):
+            if t == 0:
+                new[j] = pi[j] * bt[j]
+            else:
+                acc = 0.0
+                for i in range(n):
+                    acc += alpha[i] * A[i, j]
+                new[j] = acc * bt[j]
+            s += new[j]
+        if s <= 0.0:
+            return -np.inf
+        for j in range(n):
+            alpha[j] = new[j] / s
+        ll += np.log(s)
+    return ll
+
+
+# ------------------------------------------------------------------ the estimator
+class DiscreteHMM:
+    """A discrete-output hidden Markov model trained by Baum-Welch.
+
+    Parameters
+    ----------
+    n_states : int
+        Number of hidden states n_s.
+    n_symbols : int
+        Number of output symbols L (symbols are 0..L-1).
+    random_state : int or numpy Generator, optional
+        Seed of the random non-zero initialisation (section 6.2.8) and of ``sample``.
+    max_iter : int
+        Upper bound on Baum-Welch iterations.
+    tol : float
+        delta_HMM of the stopping rule (eq 6-89), 1e-6 in the thesis; ``-inf``
+        runs exactly ``max_iter`` iterations.
+    n_stall : int
+        Consecutive iterations the rule must hold (five in eq 6-89).
+    criterion : {"loglik", "probability"}
+        ``"loglik"`` (default): the relative change of the log-likelihood,
+        (L_k - L_k-1) / |L_k| < tol.  ``"probability"``: eq 6-89 literally on
+        probabilities, 1 - P_k-1 / P_k < tol, which for long sequences is an
+        absolute log-likelihood change of about ``tol`` (see book/deviations.md).
+    reestimation : {"corrected", "printed"}
+        Eqs B-16/B-17 (default), or the printed equations App. B shows to be wrong.
+
+    Attributes
+    ----------
+    startprob_, transmat_, emissionprob_ : ndarray
+    history_ : list of float
+        Total log-likelihood of the training sequences before each re-estimation.
+    n_iter_ : int
+        Iterations performed.
+    converged_ : bool
+        Whether the stopping rule was met before ``max_iter``.
+    """
+
+    def __init__(self, n_states: int, n_symbols: int, random_state=None, max_iter: int = 1000,
+                 tol: float = 1e-6, n_stall: int = 5, criterion: str = "loglik",
+                 reestimation: str = "corrected"):
+        for name, v in (("n_states", n_states), ("n_symbols", n_symbols), ("max_iter", max_iter),
+                        ("n_stall", n_stall)):
+            if int(v) != v or v < 1:
+                raise ValueError(f"{name} must be a positive integer, got {v!r}")
+        if np.isnan(tol):
+            raise ValueError("tol must be a number (use -inf to run exactly max_iter iterations)")
+        if criterion not in ("loglik", "probability"):
+            raise ValueError(f"criterion must be 'loglik' or 'probability', got {criterion!r}")
+        if reestimation not in ("corrected", "printed"):
+            raise ValueError(f"reestimation must be 'corrected' or 'printed', got {reestimation!r}")
+        self.n_states = int(n_states)
+        self.n_symbols = int(n_symbols)
+        self.random_state = random_state
+        self.max_iter = int(max_iter)
+        self.tol = float(tol)
+        self.n_stall = int(n_stall)
+        self.criterion = criterion
+        self.reestimation = reestimation
+
+    # ------------------------------------------------------------- parameters
+    def _rng(self):
+        if isinstance(self.random_state, np.random.Generator):
+            return self.random_state
+        return np.random.default_rng(self.random_state)
+
+    def init_random(self, rng=None):
+        """Random non-zero parameters obeying eqs 6-87/6-88 (section 6.2.8)."""
+        rng = self._rng() if rng is None else rng
+        n, L = self.n_states, self.n_symbols
+
+        def rows(shape):
+            x = rng.uniform(0.01, 1.0, size=shape)
+            return x / x.sum(axis=-1, keepdims=True)
+
+        self.startprob_ = rows(n)
+        self.transmat_ = rows((n, n))
+        self.emissionprob_ = rows((n, L))
+        return self
+
+    def set_params(self, startprob, transmat, emissionprob):
+        """Set the model by hand (checked: shapes, non-negative, rows summing to one)."""
+        pi = np.array(startprob, dtype=np.float64)
+        A = np.array(transmat, dtype=np.float64)
+        B = np.array(emissionprob, dtype=np.float64)
+        n, L = self.n_states, self.n_symbols
+        for name, x, shape in (("startprob", pi, (n,)), ("transmat", A, (n, n)), ("emissionprob", B, (n, L))):
+            if x.shape != shape:
+                raise ValueError(f"{name} must have shape {shape}, got {x.shape}")
+            if not np.all(np.isfinite(x)) or np.any(x < 0):
+                raise ValueError(f"{name} must be finite and non-negative")
+            if not np.allclose(x.sum(axis=-1), 1.0, atol=1e-8):
+                raise ValueError(f"{name} rows must sum to one")
+        self.startprob_, self.transmat_, self.emissionprob_ = pi, A, B
+        return self
+
+    def _check_fitted(self):
+        if not hasattr(self, "emissionprob_"):
+            raise RuntimeError("this DiscreteHMM has no parameters yet: call fit, init_random or set_params")
+
+    def floor(self, rho: float = 1e-4):
+        """Flooring (section 6.2.7): raise probabilities below ``rho`` to ``rho``, renormalise rows.
+
+        With m zero entries in a row this moves rho m / (1 + rho m) of its mass onto them.
+        Returns ``self``.
+        """
+        self._check_fitted()
+        if not (np.isfinite(rho) and 0 < rho < 1):
+            raise ValueError(f"rho must be in (0, 1), got {rho!r}")
+        for name in ("startprob_", "transmat_", "emissionprob_"):
+            x = np.maximum(getattr(self, name), rho)
+            setattr(self, name, x / x.sum(axis=-1, keepdims=True))
+        return self
+
+    # ------------------------------------------------------------- training
+    def fit(self, sequences, init: bool = True):
+        """Baum-Welch over one or several sequences of unequal length.
+
+        With ``init=True`` (default) the model starts from random non-zero
+        parameters; with ``init=False`` from its current parameters.
+        """
+        obs, lengths = check_sequences(sequences, self.n_symbols)
+        if init or not hasattr(self, "emissionprob_"):
+            self.init_random()
+        printed = self.reestimation == "printed"
+        self.history_ = []
+        self.converged_ = False
+        stall = 0
+        prev = None
+        for it in range(self.max_iter):
+            lls, acc_pi, num_A, den_A, num_B, den_B = _estep(
+                self.startprob_, self.transmat_, self.emissionprob_, obs, lengths, printed)
+            if not np.all(np.isfinite(lls)):
+                k = int(np.flatnonzero(~np.isfinite(lls))[0])
+                raise ZeroProbabilityError(
+                    f"sequence {k} has probability zero under the current model during training; "
+                    "start from non-zero parameters (init=True) or floor() the model first")
+            total = float(lls.sum())
+            self.history_.append(total)
+            if prev is not None:
+                if self.criterion == "loglik":
+                    change = (total - prev) / abs(total) if total != 0 else 0.0
+                else:
+                    change = -np.expm1(prev - total)    # (P_k - P_k-1) / P_k
+                stall = stall + 1 if change < self.tol else 0
+                if stall >= self.n_stall:
+                    self.converged_ = True
+                    break
+            prev = total
+            self._m_step(acc_pi, num_A, den_A, num_B, den_B, printed)
+        self.n_iter_ = len(self.history_)
+        return self
+
+    def _m_step(self, acc_pi, num_A, den_A, num_B, den_B, printed):
+        def safe_div(num, den, old):
+            den = den[:, None] if num.ndim == 2 else den
+            with np.errstate(invalid="ignore", divide="ignore"):
+                out = num / den
+            return np.where(den > 0, out, old)
+
+        self.startprob_ = acc_pi / acc_pi.sum()
+        if printed:
+            # the printed denominators, as they stand (rows need not sum to one)
+            self.transmat_ = safe_div(num_A, den_A, self.transmat_)
+        else:
+            # B-16; its denominator equals the row sum of its numerator, which is used for accuracy
+            self.transmat_ = safe_div(num_A, num_A.sum(axis=1), self.transmat_)
+        self.emissionprob_ = safe_div(num_B, den_B, self.emissionprob_)
+
+    # ------------------------------------------------------------- evaluation
+    def log_likelihood(self, sequences) -> np.ndarray:
+        """log P(O_k | lambda) for each sequence (scaled forward algorithm, B-5..B-10).
+
+        Raises ``ZeroProbabilityError`` (a ``ValueError``) where a sequence has
+        probability zero — a symbol the model never emits — with the remedy:
+        ``floor()`` the model, or use ``log_likelihood_semicontinuous``.
+        """
+        self._check_fitted()
+        obs, lengths = check_sequences(sequences, self.n_symbols)
+        lls = _loglik_all(self.startprob_, self.transmat_, self.emissionprob_, obs, lengths)
+        if not np.all(np.isfinite(lls)):
+            k = int(np.flatnonzero(~np.isfinite(lls))[0])
+            raise ZeroProbabilityError(
+                f"sequence {k} has probability zero under this model (it contains a symbol or transition "
+                "the model gives probability 0); floor() the model (section 6.2.7) or use "
+                "log_likelihood_semicontinuous")
+        return lls
+
+    def score(self, sequences) -> float:
+        """Total log-likelihood of the sequences."""
+        return float(self.log_likelihood(sequences).sum())
+
+    def log_likelihood_semicontinuous(self, vectors, codebook, sigma2: float) -> np.ndarray:
+        """log P(V | lambda) under semicontinuous evaluation (eqs 6-80..6-84), per sequence of vectors.
+
+        ``vectors``: one (T, K) array or a list of them; ``codebook``: (L, K) array.
+        """
+        self._check_fitted()
+        Q = np.asarray(codebook, dtype=np.float64)
+        if Q.ndim != 2 or Q.shape[0] != self.n_symbols:
+            raise ValueError(f"codebook must have shape ({self.n_symbols}, K), got {Q.shape}")
+        if not np.all(np.isfinite(Q)):
+            raise ValueError("codebook contains NaN or infinite values")
+        if not (np.isfinite(sigma2) and sigma2 > 0):
+            raise ValueError(f"sigma2 must be positive, got {sigma2!r}")
+        if isinstance(vectors, np.ndarray) and vectors.ndim == 2:
+            vectors = [vectors]
+        out = []
+        for k, V in enumerate(vectors):
+            V = np.asarray(V, dtype=np.float64)
+            if V.ndim != 2 or V.shape[1] != Q.shape[1] or V.shape[0] == 0:
+                raise ValueError(f"vectors[{k}] must have shape (T, {Q.shape[1]}) with T > 0, got {V.shape}")
+            if not np.all(np.isfinite(V)):
+                raise ValueError(f"vectors[{k}] contains NaN or infinite values")
+            ll = _semicontinuous_loglik(self.startprob_, self.transmat_, self.emissionprob_,
+                                        np.ascontiguousarray(V), np.ascontiguousarray(Q), float(sigma2))
+            if not np.isfinite(ll):
+                raise ZeroProbabilityError(f"vectors[{k}] has probability zero: increase sigma2")
+            out.append(ll)
+        return np.array(out)
+
+    def sample(self, T: int, random_state=None):
+        """Draw ``T`` symbols (and the hidden states) from the model. Returns (symbols, states)."""
+        self._check_fitted()
+        if int(T) != T or T < 1:
+            raise ValueError(f"T must be a positive integer, got {T!r}")
+        rng = np.random.default_rng(random_state) if random_state is not None else self._rng()
+        n, L = self.n_states, self.n_symbols
+        cA = np.cumsum(self.transmat_, axis=1)
+        cB = np.cumsum(self.emissionprob_, axis=1)
+        u = rng.random((int(T), 2))
+        states = np.empty(int(T), dtype=np.int64)
+        s = min(int(np.searchsorted(np.cumsum(self.startprob_), rng.random(), side="right")), n - 1)
+        for t in range(int(T)):
+            if t:
+                s = min(int(np.searchsorted(cA[s], u[t, 0], side="right")), n - 1)
+            states[t] = s
+        syms = np.array([min(int(np.searchsorted(cB[s], u[t, 1], side="right")), L - 1)
+                         for t, s in enumerate(states)], dtype=np.int64)
+        return syms, states

@@ -1,0 +1,137 @@
+"""Discrete HMMs against hmmlearn (the oracle), stopping rule, flooring, errors."""
+import warnings
+
+import numpy as np
+import pytest
+from hmmlearn.hmm import CategoricalHMM
+
+from hcs_lib.hmm import DiscreteHMM, ZeroProbabilityError
+
+
+def data(seed=0, n_seq=6, L=12):
+    rng = np.random.default_rng(seed)
+    gen = DiscreteHMM(4, L, random_state=seed + 1).init_random()
+    return [gen.sample(int(T), random_state=seed * 100 + i)[0] for i, T in enumerate(rng.integers(150, 800, n_seq))]
+
+
+def oracle_pair(seqs, n=3, L=12, n_iter=100, seed=5):
+    m = DiscreteHMM(n, L, random_state=seed, max_iter=n_iter, tol=-np.inf).init_random()
+    h = CategoricalHMM(n_components=n, n_features=L, init_params="", params="ste", n_iter=n_iter,
+                       tol=-np.inf, implementation="scaling")
+    h.startprob_, h.transmat_, h.emissionprob_ = m.startprob_.copy(), m.transmat_.copy(), m.emissionprob_.copy()
+    m.fit(seqs, init=False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        h.fit(np.concatenate(seqs)[:, None], lengths=[len(s) for s in seqs])
+    return m, h
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_baum_welch_matches_hmmlearn(seed):
+    seqs = data(seed)
+    m, h = oracle_pair(seqs)
+    ours = np.array(m.history_)
+    theirs = np.array(h.monitor_.history)
+    assert ours.size == theirs.size == 100
+    np.testing.assert_allclose(ours, theirs, rtol=1e-9, atol=0)
+    for a, b in ((m.startprob_, h.startprob_), (m.transmat_, h.transmat_), (m.emissionprob_, h.emissionprob_)):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-8)
+    per_seq = [h.score(s[:, None]) for s in seqs]
+    np.testing.assert_allclose(m.log_likelihood(seqs), per_seq, rtol=1e-12)
+
+
+def test_corrected_reestimation_is_monotone():
+    seqs = data(3)
+    m = DiscreteHMM(5, 12, random_state=1, max_iter=150, tol=-np.inf).fit(seqs)
+    assert np.all(np.diff(m.history_) >= -1e-9 * np.abs(m.history_[1:]))
+
+
+def test_printed_reestimation_differs_and_is_not_stochastic():
+    seqs = data(4)
+    a = DiscreteHMM(4, 12, random_state=2, max_iter=30, tol=-np.inf, reestimation="printed").fit(seqs)
+    b = DiscreteHMM(4, 12, random_state=2, max_iter=30, tol=-np.inf).fit(seqs)
+    assert not np.allclose(a.history_, b.history_)
+    # the extra c_t in the printed A denominator leaves rows that do not sum to one
+    assert np.max(np.abs(a.transmat_.sum(axis=1) - 1)) > 1e-3
+
+
+def test_stopping_rule_needs_five_consecutive_small_changes():
+    seqs = data(5)
+    m = DiscreteHMM(3, 12, random_state=0, tol=1e-6, max_iter=2000).fit(seqs)
+    assert m.converged_
+    h = np.array(m.history_)
+    rel = np.diff(h) / np.abs(h[1:])
+    assert np.all(rel[-5:] < 1e-6)
+    assert not np.all(rel[-6:] < 1e-6)   # it stopped at the first run of five
+    assert m.n_iter_ == len(h) < 2000
+
+
+def test_sampling_and_recovery_of_structure():
+    gen = DiscreteHMM(2, 2).set_params([0.5, 0.5], [[0.95, 0.05], [0.05, 0.95]], [[1.0, 0.0], [0.0, 1.0]])
+    syms, states = gen.sample(20000, random_state=0)
+    np.testing.assert_array_equal(syms, states)
+    stay = np.mean(syms[1:] == syms[:-1])
+    assert stay == pytest.approx(0.95, abs=0.01)
+
+
+def test_floor_redistributes_mass_as_stated():
+    m = DiscreteHMM(1, 5).set_params([1.0], [[1.0]], [[0.0, 0.5, 0.3, 0.2, 0.0]])
+    with pytest.raises(ZeroProbabilityError, match="floor"):
+        m.log_likelihood([np.array([0, 1, 2])])
+    rho = 0.01
+    m.floor(rho)
+    # two zero entries: rho m / (1 + rho m) of the mass moves onto them
+    assert m.emissionprob_[0, [0, 4]].sum() == pytest.approx(2 * rho / (1 + 2 * rho))
+    assert np.isfinite(m.log_likelihood([np.array([0, 1, 2])])[0])
+
+
+def test_semicontinuous_tends_to_discrete():
+    m = DiscreteHMM(2, 3, random_state=0).init_random()
+    Q = np.array([[0.0], [1.0], [2.0]])
+    sym = np.array([0, 2, 1, 1, 0, 2])
+    V = Q[sym]                       # vectors on their codewords: the sigma -> 0 limit is discrete
+    discrete = m.log_likelihood([sym])[0]
+    np.testing.assert_allclose(m.log_likelihood_semicontinuous(V, Q, 1e-3)[0], discrete, atol=1e-3)
+    assert abs(m.log_likelihood_semicontinuous(V, Q, 1.0)[0] - discrete) > 0.1
+
+
+def test_million_symbols_do_not_underflow():
+    m = DiscreteHMM(3, 8, random_state=0).init_random()
+    s = m.sample(1_000_000, random_state=1)[0]
+    ll = m.log_likelihood([s])[0]
+    assert np.isfinite(ll) and ll < -1e5
+
+
+@pytest.mark.parametrize("bad, msg", [
+    ([np.array([0, 1, 12])], "outside"),
+    ([np.array([0, -1])], "outside"),
+    ([np.array([0.5, 1.0])], "non-integer"),
+    ([np.array([], dtype=int)], "empty"),
+    ([], "empty"),
+    ([np.array([0.0, np.nan])], "NaN"),
+    ([np.zeros((2, 2), dtype=int)], "1-D"),
+])
+def test_bad_sequences(bad, msg):
+    m = DiscreteHMM(2, 12, random_state=0).init_random()
+    with pytest.raises(ValueError, match=msg):
+        m.log_likelihood(bad)
+    with pytest.raises(ValueError, match=msg):
+        DiscreteHMM(2, 12, random_state=0).fit(bad)
+
+
+def test_bad_parameters():
+    with pytest.raises(ValueError):
+        DiscreteHMM(0, 3)
+    with pytest.raises(ValueError, match="sum to one"):
+        DiscreteHMM(2, 2).set_params([0.5, 0.6], np.eye(2), np.eye(2))
+    with pytest.raises(RuntimeError):
+        DiscreteHMM(2, 2).log_likelihood([np.array([0])])
+    with pytest.raises(ValueError):
+        DiscreteHMM(2, 2, random_state=0).init_random().floor(0.0)
+
+
+def test_same_seed_same_model():
+    seqs = data(6)
+    a = DiscreteHMM(3, 12, random_state=9, max_iter=20).fit(seqs)
+    b = DiscreteHMM(3, 12, random_state=9, max_iter=20).fit(seqs)
+    np.testing.assert_array_equal(a.emissionprob_, b.emissionprob_)
