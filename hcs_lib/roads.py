@@ -161,14 +161,17 @@ class Road:
                 x0, y0 = x0 + (np.cos(p0) - np.cos(p1)) / k, y0 + (np.sin(p1) - np.sin(p0)) / k
                 p0 = p1
             start = end
-        self.s, self.x, self.y, self.psi, self.kappa = s, x, y, psi, kap
+        self._table = np.ascontiguousarray(np.stack([x, y, psi, kap], axis=1))
+        self._table.setflags(write=False)
+        self.s = s
+        self.x, self.y, self.psi, self.kappa = (self._table[:, i] for i in range(4))
         self.length = float(s[-1])
 
     # ------------------------------------------------------------------ tables
     @property
     def table(self) -> np.ndarray:
-        """The (n, 4) table ``[x, y, psi, kappa]`` the compiled kernels read."""
-        return np.ascontiguousarray(np.stack([self.x, self.y, self.psi, self.kappa], axis=1))
+        """The (n, 4) table ``[x, y, psi, kappa]`` the compiled kernels read (built once, read-only)."""
+        return self._table
 
     @property
     def drive_length(self) -> float:

@@ -100,6 +100,33 @@ class SubjectParams:
 _NAMES = [f.name for f in fields(SubjectParams)]
 _IX = {n: i for i, n in enumerate(_NAMES)}
 
+# Positions of the parameters in SubjectParams.as_array(), frozen into the compiled kernels.
+_P_A0 = _IX["a0"]
+_P_A_SLOPE = _IX["a_slope"]
+_P_V_DES = _IX["v_des"]
+_P_B_PLAN = _IX["b_plan"]
+_P_KAPPA_UNSEEN = _IX["kappa_unseen"]
+_P_SIG_V = _IX["sig_v"]
+_P_T_V = _IX["T_v"]
+_P_K_V = _IX["k_v"]
+_P_DPHI_G = _IX["dphi_g"]
+_P_DPHI_B = _IX["dphi_b"]
+_P_SWITCH_THR = _IX["switch_thr"]
+_P_SWITCH_SCALE = _IX["switch_scale"]
+_P_SWITCH_RATE = _IX["switch_rate"]
+_P_PEDAL_TEMP = _IX["pedal_temp"]
+_P_HOLD_BONUS = _IX["hold_bonus"]
+_P_TRACTION = _IX["traction"]
+_P_K_FAR = _IX["k_far"]
+_P_K_NEAR = _IX["k_near"]
+_P_T_FAR = _IX["t_far"]
+_P_D_NEAR = _IX["d_near"]
+_P_CORNER_CUT = _IX["corner_cut"]
+_P_TAU = _IX["tau"]
+_P_T_NM = _IX["T_nm"]
+_P_SIG_STEER = _IX["sig_steer"]
+_P_T_STEER = _IX["T_steer"]
+
 _BASE = SubjectParams()
 
 #: The six subjects, frozen (version :data:`SUBJECTS_VERSION`). See Appendix A of the book.
@@ -184,11 +211,45 @@ def _aim_angle(tab, ds, s, x, y, th, cut):
 
 
 @nb.njit(cache=True)
-def _drive(tab, ds, s_end, sp, vp, dt, state0, phi0, noise, unif, max_steps):
+def _pedal_choice(phi, want, sp, u_switch, u_pick, dt, pmin, pmax, cand, w):
+    """One pedal decision: switch pedal (a hazard), else hold / press / ease by softmax (eqs 2-20/2-21)."""
+    dg = sp[_P_DPHI_G]
+    db = sp[_P_DPHI_B]
+    gas = phi >= 0.0
+    need = (-want - sp[_P_SWITCH_THR]) / sp[_P_SWITCH_SCALE] if gas else (want - sp[_P_SWITCH_THR]) / sp[_P_SWITCH_SCALE]
+    hz = sp[_P_SWITCH_RATE] / (1.0 + np.exp(-need))
+    if u_switch < 1.0 - np.exp(-hz * dt):
+        phi_next = -db if gas else dg
+    else:
+        if gas:
+            cand[0] = phi
+            cand[1] = min(phi + dg, pmax)
+            cand[2] = max(phi - dg, 0.0)
+        else:
+            cand[0] = phi
+            cand[1] = max(phi - db, pmin)
+            cand[2] = min(phi + db, 0.0)
+        tot = 0.0
+        for j in range(3):
+            w[j] = -abs(cand[j] - want) / sp[_P_PEDAL_TEMP]
+        w[0] += sp[_P_HOLD_BONUS]
+        mx = max(w[0], max(w[1], w[2]))
+        for j in range(3):
+            w[j] = np.exp(w[j] - mx)
+            tot += w[j]
+        r = u_pick * tot
+        if r < w[0]:
+            phi_next = cand[0]
+        elif r < w[0] + w[1]:
+            phi_next = cand[1]
+        else:
+            phi_next = cand[2]
+    return phi_next
+
+
+@nb.njit(cache=True)
+def _drive(tab, ds, s_end, sp, vp, dt, state0, phi0, noise, unif, max_steps, hold_phi):
     """Closed-loop run of one virtual subject; returns arrays up to the step it finished."""
-    IX_A0, IX_AS, IX_VD, IX_BP, IX_KU, IX_SV, IX_TV = 0, 1, 2, 3, 4, 5, 6
-    IX_KV, IX_DG, IX_DB, IX_ST, IX_SS, IX_SR, IX_PT, IX_HB, IX_TR = 7, 8, 9, 10, 11, 12, 13, 14, 15
-    IX_KF, IX_KN, IX_TF, IX_DN, IX_CC, IX_TAU, IX_TNM, IX_SST, IX_TST = 16, 17, 18, 19, 20, 21, 22, 23, 24
     m = vp[4]
     cD = vp[2]
     g = vp[9]
@@ -196,9 +257,9 @@ def _drive(tab, ds, s_end, sp, vp, dt, state0, phi0, noise, unif, max_steps):
     dmax = vp[13]
     pmin = vp[14]
     pmax = vp[15]
-    dg = sp[IX_DG]
-    db = sp[IX_DB]
-    n_tau = int(round(sp[IX_TAU] / dt))
+    dg = sp[_P_DPHI_G]
+    db = sp[_P_DPHI_B]
+    n_tau = int(round(sp[_P_TAU] / dt))
     buf = np.zeros(n_tau + 1)
     states = np.empty((max_steps + 1, 6))
     deltas = np.empty(max_steps + 1)
@@ -217,11 +278,11 @@ def _drive(tab, ds, s_end, sp, vp, dt, state0, phi0, noise, unif, max_steps):
     phi = phi0
     ou_v = 0.0
     ou_s = 0.0
-    av = np.exp(-dt / sp[IX_TV])
+    av = np.exp(-dt / sp[_P_T_V])
     bv = np.sqrt(1.0 - av * av)
-    ast = np.exp(-dt / sp[IX_TST])
+    ast = np.exp(-dt / sp[_P_T_STEER])
     bst = np.sqrt(1.0 - ast * ast)
-    lag = dt / sp[IX_TNM]
+    lag = dt / sp[_P_T_NM]
     cand = np.empty(3)
     w = np.empty(3)
     t = 0
@@ -234,28 +295,28 @@ def _drive(tab, ds, s_end, sp, vp, dt, state0, phi0, noise, unif, max_steps):
         th = st[5]
         v = st[1]
         # ---- steering: two-point control on the delayed percept
-        dfar = v * sp[IX_TF]
+        dfar = v * sp[_P_T_FAR]
         if dfar < 15.0:
             dfar = 15.0
         elif dfar > HORIZON:
             dfar = HORIZON
-        cut = sp[IX_CC]
+        cut = sp[_P_CORNER_CUT]
         th_far = _aim_angle(tab, ds, s + dfar, x, y, th, cut)
-        th_near = _aim_angle(tab, ds, s + sp[IX_DN], x, y, th, cut)
+        th_near = _aim_angle(tab, ds, s + sp[_P_D_NEAR], x, y, th, cut)
         for j in range(n_tau):
             buf[j] = buf[j + 1]
-        buf[n_tau] = sp[IX_KF] * th_far + sp[IX_KN] * th_near
-        ou_s = ast * ou_s + bst * sp[IX_SST] * noise[t, 0]
+        buf[n_tau] = sp[_P_K_FAR] * th_far + sp[_P_K_NEAR] * th_near
+        ou_s = ast * ou_s + bst * sp[_P_SIG_STEER] * noise[t, 0]
         delta = delta + lag * (buf[0] + ou_s - delta)
         if delta > dmax:
             delta = dmax
         elif delta < -dmax:
             delta = -dmax
         # ---- speed choice: braking envelope over the previewed curvature
-        a0 = sp[IX_A0]
-        asl = sp[IX_AS]
-        bp = sp[IX_BP]
-        vt = sp[IX_VD]
+        a0 = sp[_P_A0]
+        asl = sp[_P_A_SLOPE]
+        bp = sp[_P_B_PLAN]
+        vt = sp[_P_V_DES]
         for j in range(21):
             dd = 5.0 * j
             i_s = int((s + dd) / ds)
@@ -265,16 +326,16 @@ def _drive(tab, ds, s_end, sp, vp, dt, state0, phi0, noise, unif, max_steps):
             env = np.sqrt(vc * vc + 2.0 * bp * dd)
             if env < vt:
                 vt = env
-        vc = _curve_speed(sp[IX_KU], a0, asl)
+        vc = _curve_speed(sp[_P_KAPPA_UNSEEN], a0, asl)
         env = np.sqrt(vc * vc + 2.0 * bp * HORIZON)
         if env < vt:
             vt = env
-        ou_v = av * ou_v + bv * sp[IX_SV] * noise[t, 1]
+        ou_v = av * ou_v + bv * sp[_P_SIG_V] * noise[t, 1]
         vt = vt * (1.0 + ou_v)
         # ---- wanted force, with a traction budget while cornering
-        want = m * sp[IX_KV] * (vt - v) + m * cD * v * v
+        want = m * sp[_P_K_V] * (vt - v) + m * cD * v * v
         alat = v * st[2]
-        lim = (sp[IX_TR] * mu * g) ** 2 - alat * alat
+        lim = (sp[_P_TRACTION] * mu * g) ** 2 - alat * alat
         budget = m * np.sqrt(lim) if lim > 0.0 else 0.0
         if want > budget:
             want = budget
@@ -282,36 +343,11 @@ def _drive(tab, ds, s_end, sp, vp, dt, state0, phi0, noise, unif, max_steps):
             want = pmax
         elif want < pmin:
             want = pmin
-        # ---- pedal action (eqs 2-20/2-21)
-        gas = phi >= 0.0
-        need = (-want - sp[IX_ST]) / sp[IX_SS] if gas else (want - sp[IX_ST]) / sp[IX_SS]
-        hz = sp[IX_SR] / (1.0 + np.exp(-need))
-        if unif[t, 0] < 1.0 - np.exp(-hz * dt):
-            phi_next = -db if gas else dg
+        # ---- pedal action (eqs 2-20/2-21), unless the pedal is held fixed
+        if hold_phi:
+            phi_next = phi0
         else:
-            if gas:
-                cand[0] = phi
-                cand[1] = min(phi + dg, pmax)
-                cand[2] = max(phi - dg, 0.0)
-            else:
-                cand[0] = phi
-                cand[1] = max(phi - db, pmin)
-                cand[2] = min(phi + db, 0.0)
-            tot = 0.0
-            for j in range(3):
-                w[j] = -abs(cand[j] - want) / sp[IX_PT]
-            w[0] += sp[IX_HB]
-            mx = max(w[0], max(w[1], w[2]))
-            for j in range(3):
-                w[j] = np.exp(w[j] - mx)
-                tot += w[j]
-            r = unif[t, 1] * tot
-            if r < w[0]:
-                phi_next = cand[0]
-            elif r < w[0] + w[1]:
-                phi_next = cand[1]
-            else:
-                phi_next = cand[2]
+            phi_next = _pedal_choice(phi, want, sp, unif[t, 0], unif[t, 1], dt, pmin, pmax, cand, w)
         deltas[t] = delta
         phis[t] = phi
         _rk4_step(st, delta, phi, vp, dt, k1, k2, k3, k4, tmp, states[t + 1])
@@ -328,7 +364,7 @@ def _drive(tab, ds, s_end, sp, vp, dt, state0, phi0, noise, unif, max_steps):
 
 
 def drive_subject(subject, road: Road, seed: int, params: VehicleParams | None = None,
-                  v0: float = 0.0, max_time: float | None = None) -> dict:
+                  v0: float = 0.0, max_time: float | None = None, fixed_phi: float | None = None) -> dict:
     """Drive one virtual subject over ``road`` from its start, at rest by default.
 
     Parameters
@@ -343,6 +379,9 @@ def drive_subject(subject, road: Road, seed: int, params: VehicleParams | None =
     max_time : float, optional
         Stop after this many seconds even if the road is not finished
         (default: long enough for the whole road at 8 m/s).
+    fixed_phi : float, optional
+        Hold the pedal force at this value throughout (steering-only driving,
+        as in the Fig. 6-2 experiment); the subject's pedal model is then unused.
 
     Returns
     -------
@@ -366,13 +405,17 @@ def drive_subject(subject, road: Road, seed: int, params: VehicleParams | None =
         max_time = road.drive_length / 8.0 + 60.0
     if not (np.isfinite(max_time) and max_time > 0):
         raise ValueError(f"max_time must be a positive number of seconds, got {max_time!r}")
+    if fixed_phi is not None and not (np.isfinite(fixed_phi) and vp.phi_min <= fixed_phi <= vp.phi_max):
+        raise ValueError(f"fixed_phi must lie in [{vp.phi_min}, {vp.phi_max}] N, got {fixed_phi!r}")
     max_steps = int(np.ceil(max_time / DT))
     rng = np.random.Generator(np.random.PCG64(int(seed)))
     noise = rng.standard_normal((max_steps, 2))
     unif = rng.random((max_steps, 2))
     state0 = np.array([0.0, v0, 0.0, road.x[0], road.y[0], road.psi[0]])
     states, deltas, phis, s, dxi, t = _drive(road.table, road.ds, road.drive_length, sp.as_array(),
-                                             vp.as_array(), DT, state0, 0.0, noise, unif, max_steps)
+                                             vp.as_array(), DT, state0,
+                                             0.0 if fixed_phi is None else float(fixed_phi), noise, unif,
+                                             max_steps, fixed_phi is not None)
     out = {"t": np.arange(states.shape[0]) * DT}
     for i, name in enumerate(("v_xi", "v_eta", "omega", "x", "y", "theta")):
         out[name] = states[:, i].copy()
