@@ -8,6 +8,8 @@ parts:
   - caption: The thesis, chapter by chapter
     chapters:
       - file: chapters/ch02_experimental_design
+      - file: chapters/ch06_model_validation
   - caption: Appendices
     chapters:
       - file: chapters/appA_human_control_data
+      - file: chapters/appB_hmm_training

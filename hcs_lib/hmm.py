@@ -19,7 +19,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-__all__ = ["DiscreteHMM", "check_sequences", "ZeroProbabilityError"]
+__all__ = ["DiscreteHMM", "check_sequences", "ZeroProbabilityError", "relative_change", "stop_iteration"]
 
 
 class ZeroProbabilityError(ValueError):
@@ -59,6 +59,32 @@ def check_sequences(sequences, n_symbols: int | None = None, name: str = "sequen
         arrs.append(a)
     lengths = np.array([a.size for a in arrs], dtype=np.int64)
     return np.concatenate(arrs), lengths
+
+
+def relative_change(prev: float, total: float, criterion: str = "loglik") -> float:
+    """The quantity eq 6-89 compares with delta_HMM, between two successive log-likelihoods.
+
+    ``"loglik"``: (L_k - L_k-1) / |L_k|.  ``"probability"``: (P_k - P_k-1) / P_k = 1 - exp(L_k-1 - L_k).
+    """
+    if criterion == "loglik":
+        return (total - prev) / abs(total) if total != 0 else 0.0
+    if criterion == "probability":
+        return float(-np.expm1(prev - total))
+    raise ValueError(f"criterion must be 'loglik' or 'probability', got {criterion!r}")
+
+
+def stop_iteration(history, tol: float = 1e-6, n_stall: int = 5, criterion: str = "loglik"):
+    """Where the stopping rule of eq 6-89 would end a run with this log-likelihood history.
+
+    Returns the number of iterations performed at the stop (as ``n_iter_`` of
+    :meth:`DiscreteHMM.fit` reports it), or ``None`` if the rule never fires.
+    """
+    stall = 0
+    for k in range(1, len(history)):
+        stall = stall + 1 if relative_change(history[k - 1], history[k], criterion) < tol else 0
+        if stall >= n_stall:
+            return k + 1
+    return None
 
 
 # ------------------------------------------------------------------ kernels
@@ -133,14 +159,17 @@ def _loglik_all(pi, A, B, obs, lengths):
 
 
 @nb.njit(cache=True)
-def _estep(pi, A, B, obs, lengths, printed):
+def _estep(pi, A, B, obs, lengths, mode):
     """E-step over all sequences; returns per-sequence log-likelihoods and the re-estimation sums.
 
     corrected (B-16/B-17): xi_t(i,j) = ah_t(i) a_ij b_j(o_t+1) bh_t+1(j), gamma_t(i) = ah_t(i) bh_t(i) / c_t,
     A denominators over t < T_k, B sums over all t <= T_k, each sequence with weight 1.
-    printed (Rabiner eqs 110/111 as quoted in B-18/B-20): the same scaled numerators weighted by 1/P_k,
-    denominators ah_t(i) bh_t(i) without the 1/c_t, and the B sums stopping at T_k - 1.
+    mode 1, printed (Rabiner eqs 110/111 as quoted in B-18/B-20): the same scaled numerators weighted by
+    1/P_k, denominators ah_t(i) bh_t(i) without the 1/c_t, and the B sums stopping at T_k - 1.
+    mode 2, the printed 1/P_k weighting alone, everything else corrected.
     """
+    weighted = mode >= 1
+    printed = mode == 1
     n = pi.shape[0]
     L = B.shape[1]
     K = lengths.shape[0]
@@ -155,7 +184,7 @@ def _estep(pi, A, B, obs, lengths, printed):
     num_B = np.zeros((n, L))
     den_B = np.zeros(n)
     weights = np.ones(K)
-    if printed:
+    if weighted:
         # per-sequence log-likelihoods first, for the printed form's 1/P_k weights
         # (up to a common factor, which cancels between numerator and denominator)
         start = 0
@@ -246,6 +275,8 @@ def _semicontinuous_loglik(pi, A, B, V, Q, sigma2):
 
 
 # ------------------------------------------------------------------ the estimator
+_MODES = {"corrected": 0, "printed": 1, "printed-weights": 2}
+
 class DiscreteHMM:
     """A discrete-output hidden Markov model trained by Baum-Welch.
 
@@ -269,8 +300,10 @@ class DiscreteHMM:
         (L_k - L_k-1) / |L_k| < tol.  ``"probability"``: eq 6-89 literally on
         probabilities, 1 - P_k-1 / P_k < tol, which for long sequences is an
         absolute log-likelihood change of about ``tol`` (see book/deviations.md).
-    reestimation : {"corrected", "printed"}
-        Eqs B-16/B-17 (default), or the printed equations App. B shows to be wrong.
+    reestimation : {"corrected", "printed", "printed-weights"}
+        Eqs B-16/B-17 (default); the printed equations App. B shows to be wrong,
+        literally (``"printed"``); or only their 1/P_k weighting of each sequence,
+        with the corrected denominators and rows renormalised (``"printed-weights"``).
 
     Attributes
     ----------
@@ -294,8 +327,8 @@ class DiscreteHMM:
             raise ValueError("tol must be a number (use -inf to run exactly max_iter iterations)")
         if criterion not in ("loglik", "probability"):
             raise ValueError(f"criterion must be 'loglik' or 'probability', got {criterion!r}")
-        if reestimation not in ("corrected", "printed"):
-            raise ValueError(f"reestimation must be 'corrected' or 'printed', got {reestimation!r}")
+        if reestimation not in _MODES:
+            raise ValueError(f"reestimation must be one of {sorted(_MODES)}, got {reestimation!r}")
         self.n_states = int(n_states)
         self.n_symbols = int(n_symbols)
         self.random_state = random_state
@@ -369,14 +402,14 @@ class DiscreteHMM:
         obs, lengths = check_sequences(sequences, self.n_symbols)
         if init or not hasattr(self, "emissionprob_"):
             self.init_random()
-        printed = self.reestimation == "printed"
+        mode = _MODES[self.reestimation]
         self.history_ = []
         self.converged_ = False
         stall = 0
         prev = None
         for it in range(self.max_iter):
             lls, acc_pi, num_A, den_A, num_B, den_B = _estep(
-                self.startprob_, self.transmat_, self.emissionprob_, obs, lengths, printed)
+                self.startprob_, self.transmat_, self.emissionprob_, obs, lengths, mode)
             if not np.all(np.isfinite(lls)):
                 k = int(np.flatnonzero(~np.isfinite(lls))[0])
                 raise ZeroProbabilityError(
@@ -385,16 +418,12 @@ class DiscreteHMM:
             total = float(lls.sum())
             self.history_.append(total)
             if prev is not None:
-                if self.criterion == "loglik":
-                    change = (total - prev) / abs(total) if total != 0 else 0.0
-                else:
-                    change = -np.expm1(prev - total)    # (P_k - P_k-1) / P_k
-                stall = stall + 1 if change < self.tol else 0
+                stall = stall + 1 if relative_change(prev, total, self.criterion) < self.tol else 0
                 if stall >= self.n_stall:
                     self.converged_ = True
                     break
             prev = total
-            self._m_step(acc_pi, num_A, den_A, num_B, den_B, printed)
+            self._m_step(acc_pi, num_A, den_A, num_B, den_B, mode == 1)
         self.n_iter_ = len(self.history_)
         return self
 

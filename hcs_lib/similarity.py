@@ -16,10 +16,50 @@ import numpy as np
 from scipy.special import logsumexp
 
 from .hmm import DiscreteHMM, check_sequences
-from .spectral import fourier_psd, normalize
+from .spectral import feature_matrix, fourier_psd, normalize, scale_vector
+from .vq import LBGQuantizer
 
-__all__ = ["similarity", "SimilarityResult", "fit_hmm", "normalized_probability", "cross_probabilities",
+__all__ = ["SymbolEncoder", "similarity", "SimilarityResult", "fit_hmm", "normalized_probability", "cross_probabilities",
            "sigma_from_p", "GaussianBayes", "spectral_similarity", "spectral_features"]
+
+
+class SymbolEncoder:
+    """The signal-to-symbol conversion T_all of eq 6-70, fitted on a collection of data sets.
+
+    ``fit(datasets)`` computes the shared scale vector s (eq 6-40), the feature
+    matrices V^n (eq 6-65) and an LBG codebook Q_L over all of them;
+    ``transform(X)`` maps one (t, D) data set to its symbol sequence O_n (eq 6-68).
+
+    Parameters
+    ----------
+    transforms : sequence of {'F', 'HF', 'W', 'G'}
+        One per column (phi-bar).
+    kappa1, kappa2 : int
+        Frame length and frame step (eq 6-63).
+    n_symbols : int
+        Codebook size L (a power of two).
+    """
+
+    def __init__(self, transforms, kappa1: int = 16, kappa2: int = 8, n_symbols: int = 128, **vq_kw):
+        self.transforms = list(transforms)
+        self.kappa1 = int(kappa1)
+        self.kappa2 = int(kappa2)
+        self.n_symbols = int(n_symbols)
+        self.vq_kw = vq_kw
+
+    def features(self, X) -> np.ndarray:
+        if not hasattr(self, "scale_"):
+            raise RuntimeError("SymbolEncoder is not fitted; call fit(datasets) first")
+        return feature_matrix(normalize(X, self.scale_), self.transforms, self.kappa1, self.kappa2)
+
+    def fit(self, datasets):
+        self.scale_ = scale_vector(datasets)
+        V = np.concatenate([self.features(X) for X in datasets])
+        self.quantizer_ = LBGQuantizer(self.n_symbols, **self.vq_kw).fit(V)
+        return self
+
+    def transform(self, X) -> np.ndarray:
+        return self.quantizer_.predict(self.features(X))
 
 
 def _as_set(O, name):

@@ -135,3 +135,28 @@ def test_same_seed_same_model():
     a = DiscreteHMM(3, 12, random_state=9, max_iter=20).fit(seqs)
     b = DiscreteHMM(3, 12, random_state=9, max_iter=20).fit(seqs)
     np.testing.assert_array_equal(a.emissionprob_, b.emissionprob_)
+
+
+def test_stop_iteration_agrees_with_fit():
+    from hcs_lib.hmm import stop_iteration
+    seqs = data(7)
+    m = DiscreteHMM(3, 12, random_state=4, tol=1e-6, max_iter=3000).fit(seqs)
+    full = DiscreteHMM(3, 12, random_state=4, tol=-np.inf, max_iter=m.n_iter_ + 50).fit(seqs)
+    np.testing.assert_array_equal(full.history_[:m.n_iter_], m.history_)
+    assert stop_iteration(full.history_, 1e-6, 5) == m.n_iter_
+    assert stop_iteration(full.history_, 1e-6, 1) < m.n_iter_
+
+
+def test_printed_weighting_alone_breaks_monotonicity():
+    src = DiscreteHMM(6, 16, random_state=11).init_random()
+    src.transmat_ = 0.7 * np.eye(6) + 0.3 * src.transmat_
+    seqs = [src.sample(T, random_state=i)[0] for i, T in enumerate([150, 300, 600, 1200, 2400])]
+    start = DiscreteHMM(4, 16, random_state=5).init_random()
+    h = {}
+    for form in ("corrected", "printed-weights"):
+        m = DiscreteHMM(4, 16, max_iter=120, tol=-np.inf, reestimation=form)
+        m.set_params(start.startprob_, start.transmat_, start.emissionprob_).fit(seqs, init=False)
+        h[form] = np.array(m.history_)
+        np.testing.assert_allclose(m.transmat_.sum(axis=1), 1.0)
+    assert np.all(np.diff(h["corrected"]) >= -1e-9 * np.abs(h["corrected"][1:]))
+    assert np.sum(np.diff(h["printed-weights"]) < 0) >= 3
