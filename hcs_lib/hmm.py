@@ -89,14 +89,17 @@ def stop_iteration(history, tol: float = 1e-6, n_stall: int = 5, criterion: str 
 
 # ------------------------------------------------------------------ kernels
 @nb.njit(cache=True)
-def _forward(pi, A, B, obs, alpha, c):
-    """Scaled forward pass (B-5..B-9); returns log P(O|lambda), or -inf if P = 0."""
+def _forward(pi, A, BT, obs, alpha, c):
+    """Scaled forward pass (B-5..B-9); returns log P(O|lambda), or -inf if P = 0.
+
+    ``BT`` is the emission matrix transposed, (L, n): one contiguous row per symbol.
+    """
     T = obs.shape[0]
     n = pi.shape[0]
     s = 0.0
     o = obs[0]
     for i in range(n):
-        alpha[0, i] = pi[i] * B[i, o]
+        alpha[0, i] = pi[i] * BT[o, i]
         s += alpha[0, i]
     if s <= 0.0:
         return -np.inf
@@ -110,7 +113,7 @@ def _forward(pi, A, B, obs, alpha, c):
             acc = 0.0
             for i in range(n):
                 acc += alpha[t - 1, i] * A[i, j]
-            acc *= B[j, o]
+            acc *= BT[o, j]
             alpha[t, j] = acc
             s += acc
         if s <= 0.0:
@@ -125,7 +128,7 @@ def _forward(pi, A, B, obs, alpha, c):
 
 
 @nb.njit(cache=True)
-def _backward(A, B, obs, c, beta):
+def _backward(A, BT, obs, c, beta):
     """Scaled backward pass (B-11..B-14) with the forward pass's c_t."""
     T = obs.shape[0]
     n = A.shape[0]
@@ -135,7 +138,7 @@ def _backward(A, B, obs, c, beta):
     for t in range(T - 2, -1, -1):
         o = obs[t + 1]
         for j in range(n):
-            tmp[j] = B[j, o] * beta[t + 1, j]
+            tmp[j] = BT[o, j] * beta[t + 1, j]
         for i in range(n):
             acc = 0.0
             for j in range(n):
@@ -147,13 +150,14 @@ def _backward(A, B, obs, c, beta):
 def _loglik_all(pi, A, B, obs, lengths):
     n = pi.shape[0]
     out = np.empty(lengths.shape[0])
+    BT = np.ascontiguousarray(B.T)
     tmax = lengths.max()
     alpha = np.empty((tmax, n))
     c = np.empty(tmax)
     start = 0
     for k in range(lengths.shape[0]):
         T = lengths[k]
-        out[k] = _forward(pi, A, B, obs[start:start + T], alpha, c)
+        out[k] = _forward(pi, A, BT, obs[start:start + T], alpha, c)
         start += T
     return out
 
@@ -173,6 +177,7 @@ def _estep(pi, A, B, obs, lengths, mode):
     n = pi.shape[0]
     L = B.shape[1]
     K = lengths.shape[0]
+    BT = np.ascontiguousarray(B.T)
     tmax = lengths.max()
     alpha = np.empty((tmax, n))
     beta = np.empty((tmax, n))
@@ -181,7 +186,7 @@ def _estep(pi, A, B, obs, lengths, mode):
     acc_pi = np.zeros(n)
     num_A = np.zeros((n, n))
     den_A = np.zeros(n)
-    num_B = np.zeros((n, L))
+    num_BT = np.zeros((L, n))      # accumulated transposed: one contiguous row per symbol
     den_B = np.zeros(n)
     weights = np.ones(K)
     if weighted:
@@ -190,10 +195,10 @@ def _estep(pi, A, B, obs, lengths, mode):
         start = 0
         for k in range(K):
             T = lengths[k]
-            lls[k] = _forward(pi, A, B, obs[start:start + T], alpha, c)
+            lls[k] = _forward(pi, A, BT, obs[start:start + T], alpha, c)
             start += T
         if not np.all(np.isfinite(lls)):
-            return lls, acc_pi, num_A, den_A, num_B, den_B
+            return lls, acc_pi, num_A, den_A, num_BT.T, den_B
         lmin = lls.min()
         for k in range(K):
             weights[k] = np.exp(lmin - lls[k])
@@ -203,16 +208,16 @@ def _estep(pi, A, B, obs, lengths, mode):
         T = lengths[k]
         o = obs[start:start + T]
         w = weights[k]
-        lls[k] = _forward(pi, A, B, o, alpha, c)
+        lls[k] = _forward(pi, A, BT, o, alpha, c)
         if not np.isfinite(lls[k]):
-            return lls, acc_pi, num_A, den_A, num_B, den_B
-        _backward(A, B, o, c, beta)
+            return lls, acc_pi, num_A, den_A, num_BT.T, den_B
+        _backward(A, BT, o, c, beta)
         for i in range(n):
             acc_pi[i] += w * alpha[0, i] * beta[0, i] / c[0]
         for t in range(T - 1):
             o1 = o[t + 1]
             for j in range(n):
-                tmp[j] = B[j, o1] * beta[t + 1, j]
+                tmp[j] = BT[o1, j] * beta[t + 1, j]
             for i in range(n):
                 ai = alpha[t, i]
                 for j in range(n):
@@ -227,10 +232,10 @@ def _estep(pi, A, B, obs, lengths, mode):
                 if t < T - 1:
                     den_A[i] += w * g
                 if t < t_end:
-                    num_B[i, ot] += w * g
+                    num_BT[ot, i] += w * g
                     den_B[i] += w * g
         start += T
-    return lls, acc_pi, num_A, den_A, num_B, den_B
+    return lls, acc_pi, num_A, den_A, num_BT.T, den_B
 
 
 @nb.njit(cache=True)
