@@ -88,7 +88,7 @@ def stop_iteration(history, tol: float = 1e-6, n_stall: int = 5, criterion: str 
 
 
 # ------------------------------------------------------------------ kernels
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _forward(pi, A, BT, obs, alpha, c):
     """Scaled forward pass (B-5..B-9); returns log P(O|lambda), or -inf if P = 0.
 
@@ -127,7 +127,7 @@ def _forward(pi, A, BT, obs, alpha, c):
     return ll
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _backward(A, BT, obs, c, beta):
     """Scaled backward pass (B-11..B-14) with the forward pass's c_t."""
     T = obs.shape[0]
@@ -146,7 +146,7 @@ def _backward(A, BT, obs, c, beta):
             beta[t, i] = acc * c[t]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _loglik_all(pi, A, B, obs, lengths):
     n = pi.shape[0]
     out = np.empty(lengths.shape[0])
@@ -162,7 +162,7 @@ def _loglik_all(pi, A, B, obs, lengths):
     return out
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _estep(pi, A, B, obs, lengths, mode):
     """E-step over all sequences; returns per-sequence log-likelihoods and the re-estimation sums.
 
@@ -238,7 +238,7 @@ def _estep(pi, A, B, obs, lengths, mode):
     return lls, acc_pi, num_A, den_A, num_BT.T, den_B
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _semicontinuous_loglik(pi, A, B, V, Q, sigma2):
     """Scaled forward pass with b~_j(v) = sum_l exp(-|q_l - v|^2 / sigma2) b_j(l) (eqs 6-80..6-83)."""
     T = V.shape[0]

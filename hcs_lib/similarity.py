@@ -19,7 +19,7 @@ from .hmm import DiscreteHMM, check_sequences
 from .spectral import feature_matrix, fourier_psd, normalize, scale_vector
 from .vq import LBGQuantizer
 
-__all__ = ["SymbolEncoder", "similarity", "SimilarityResult", "fit_hmm", "normalized_probability", "cross_probabilities",
+__all__ = ["SymbolEncoder", "similarity", "SimilarityResult", "fit_hmm", "fit_hmms", "normalized_probability", "cross_probabilities",
            "sigma_from_p", "GaussianBayes", "spectral_similarity", "spectral_features"]
 
 
@@ -80,6 +80,26 @@ def fit_hmm(sequences, n_states: int = 8, n_symbols: int | None = None, rho: flo
     if rho is not None:
         m.floor(rho)
     return m
+
+
+def fit_hmms(sets, n_states: int = 8, n_symbols: int | None = None, rho: float | None = 1e-4,
+             random_state=None, n_jobs: int = 2, **kw) -> list:
+    """Fit one HMM per set of sequences (as :func:`fit_hmm`), ``n_jobs`` at a time.
+
+    The compiled Baum-Welch kernels release the GIL, so threads run fits in parallel.
+    Each set gets its own seed drawn from ``random_state``: results do not depend on ``n_jobs``.
+    """
+    from concurrent.futures import ThreadPoolExecutor
+
+    sets = [_as_set(S, "sets") for S in sets]
+    if n_symbols is None:
+        n_symbols = max(int(check_sequences(S)[0].max()) for S in sets) + 1
+    seeds = np.random.default_rng(random_state).integers(2**31, size=len(sets))
+    job = lambda a: fit_hmm(a[0], n_states, n_symbols, rho, int(a[1]), **kw)  # noqa: E731
+    if n_jobs <= 1:
+        return [job(a) for a in zip(sets, seeds)]
+    with ThreadPoolExecutor(max_workers=int(n_jobs)) as ex:
+        return list(ex.map(job, zip(sets, seeds)))
 
 
 def normalized_probability(model: DiscreteHMM, sequences) -> float:

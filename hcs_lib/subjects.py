@@ -42,7 +42,7 @@ from .sim import DT, VehicleParams, _rk4_step
 __all__ = ["SubjectParams", "SUBJECTS", "CALIBRATION_TOLERANCE", "SUBJECT_NAMES", "SUBJECTS_VERSION", "drive_subject", "run_seed"]
 
 #: Bump whenever any subject's parameters or the driver model change.
-SUBJECTS_VERSION = "1.0"
+SUBJECTS_VERSION = "1.1"
 
 
 @dataclass(frozen=True)
@@ -77,6 +77,8 @@ class SubjectParams:
     T_nm: float = 0.10          # neuromuscular lag (s)
     sig_steer: float = 0.005    # OU steering noise (rad)
     T_steer: float = 0.5        # its time constant (s)
+    # practice (section 7.1.6): a novice accepts less lateral acceleration and plans gentler braking
+    practice_gap: float = 0.0   # fraction by which a0 and b_plan fall short at practice 0
 
     def __post_init__(self):
         for f in fields(self):
@@ -89,9 +91,18 @@ class SubjectParams:
                      "pedal_temp", "traction", "t_far", "d_near", "T_nm", "T_steer"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"SubjectParams.{name} must be positive, got {getattr(self, name)!r}")
+        if self.practice_gap >= 1:
+            raise ValueError(f"SubjectParams.practice_gap must be below 1, got {self.practice_gap!r}")
 
     def as_array(self) -> np.ndarray:
         return np.array([getattr(self, f.name) for f in fields(self)], dtype=np.float64)
+
+    def at_practice(self, practice: float) -> "SubjectParams":
+        """The driver at a level of practice in [0, 1] (1: fully practised, as in Appendix A)."""
+        if not (np.isfinite(practice) and 0 <= practice <= 1):
+            raise ValueError(f"practice must be in [0, 1], got {practice!r}")
+        f = 1.0 - self.practice_gap * (1.0 - practice)
+        return replace(self, a0=self.a0 * f, b_plan=self.b_plan * f)
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -149,7 +160,10 @@ SUBJECTS: dict[str, SubjectParams] = {
     # fastest, aggressive: late hard braking, little caution about the unseen road, cuts corners
     "Groucho": replace(_BASE, kappa_unseen=1 / 300, tau=0.20, a0=12.46, a_slope=0.1538, v_des=48.42,
                        b_plan=7.133, k_v=1.303, dphi_g=575.7, dphi_b=855.7, sig_steer=0.002373,
-                       sig_v=0.01, corner_cut=2.719, k_far=0.3014, traction=0.9374),
+                       sig_v=0.01, corner_cut=2.719, k_far=0.3014, traction=0.9374,
+                       # improves quickly with practice (section 7.1.6): fitted so that at practice 0
+                       # his mean speed on road #1 is the thesis's first-run 65.9 mi/h
+                       practice_gap=0.181),
     # erratic: noisy speed target and steering, longer delay, large, hesitant pedal steps
     "Harpo": replace(_BASE, tau=0.24, pedal_temp=400.0, hold_bonus=0.8, a0=9.783, a_slope=0.1202,
                      v_des=53.09, b_plan=7.429, k_v=3.934, dphi_g=541.8, dphi_b=967.8, sig_steer=0.002,
@@ -364,7 +378,8 @@ def _drive(tab, ds, s_end, sp, vp, dt, state0, phi0, noise, unif, max_steps, hol
 
 
 def drive_subject(subject, road: Road, seed: int, params: VehicleParams | None = None,
-                  v0: float = 0.0, max_time: float | None = None, fixed_phi: float | None = None) -> dict:
+                  v0: float = 0.0, max_time: float | None = None, fixed_phi: float | None = None,
+                  practice: float = 1.0) -> dict:
     """Drive one virtual subject over ``road`` from its start, at rest by default.
 
     Parameters
@@ -382,6 +397,9 @@ def drive_subject(subject, road: Road, seed: int, params: VehicleParams | None =
     fixed_phi : float, optional
         Hold the pedal force at this value throughout (steering-only driving,
         as in the Fig. 6-2 experiment); the subject's pedal model is then unused.
+    practice : float
+        Level of practice in [0, 1] (section 7.1.6); 1, the default, is the
+        practised driver of Appendix A.
 
     Returns
     -------
@@ -398,6 +416,7 @@ def drive_subject(subject, road: Road, seed: int, params: VehicleParams | None =
         raise TypeError(f"subject must be a name or SubjectParams, got {type(subject).__name__}")
     if not isinstance(road, Road):
         raise TypeError(f"road must be a hcs_lib.roads.Road, got {type(road).__name__}")
+    sp = sp.at_practice(practice)
     vp = params if params is not None else VehicleParams()
     if not (np.isfinite(v0) and 0 <= v0 <= vp.top_speed):
         raise ValueError(f"v0 must be in [0, {vp.top_speed:.1f}] m/s, got {v0!r}")
