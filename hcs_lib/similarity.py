@@ -52,8 +52,9 @@ class SymbolEncoder:
             raise RuntimeError("SymbolEncoder is not fitted; call fit(datasets) first")
         return feature_matrix(normalize(X, self.scale_), self.transforms, self.kappa1, self.kappa2)
 
-    def fit(self, datasets):
-        self.scale_ = scale_vector(datasets)
+    def fit(self, datasets, scale=None):
+        """Fit the scale vector (unless ``scale`` is given) and the codebook on ``datasets``."""
+        self.scale_ = scale_vector(datasets) if scale is None else np.asarray(scale, dtype=np.float64)
         V = np.concatenate([self.features(X) for X in datasets])
         self.quantizer_ = LBGQuantizer(self.n_symbols, **self.vq_kw).fit(V)
         return self

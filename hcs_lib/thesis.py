@@ -29,3 +29,22 @@ TABLE_A1 = {
               (51.7, 4.2, 0.158, 0.043, 0.70, 0.25, 1.36),
               (56.1, 5.7, 0.204, 0.058, 1.01, 0.34, 4.50)],
 }
+
+#: Chapter 7's headline counts: (correct, total) as the thesis reports them.
+CH7_COUNTS = {
+    "sigma (Tables 7-1..7-3)": (36, 36),
+    "Bayes, zeta (Tables 7-4..7-6)": (27, 36),
+    "Bayes, share of vectors": (23, 36),
+    "spectral (Tables 7-7..7-9)": (21, 36),
+    "one-sided (Tables 7-17..7-19)": (32, 36),
+    "tasks, sigma (Tables 7-10, 7-11)": (12, 12),
+    "tasks, Bayes (Tables 7-12, 7-13)": (8, 12),
+    "drift, sigma (Table 7-14a)": (5, 6),
+    "drift, Bayes (Table 7-14b)": (1, 6),
+    "Navlab, sigma (Table 7-15)": (7, 7),
+    "Navlab, Bayes (Table 7-16)": (5, 7),
+}
+#: Delta_sigma of eq 7-36 (section 7.3.3).
+CH7_DELTA_SIGMA = {"preprocessed (7-6)": 0.345, "G, kappa = 1": 0.276, "G, kappa1 = 2 kappa2 = 16": 0.016}
+#: Groucho's mean speed on his first and fourth practice runs (section 7.1.6), mi/h.
+CH7_DRIFT_SPEEDS = (65.9, 71.9)

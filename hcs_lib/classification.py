@@ -1,0 +1,379 @@
+"""Chapter 7: telling drivers apart — the classification experiments of section 7.1.
+
+Protocol (eqs 7-1..7-4): for each road k, the six runs on road k are *labelled*
+data, one class per subject; the twelve runs of the same subjects on the other two
+roads are *unlabelled* and are assigned to the class that scores highest.  Every
+table here has that shape: for road k, 12 rows (subject i, road j != k, in the
+thesis's order) by 6 columns (subject l's run on road k).
+
+Expensive tables go through :mod:`hcs_lib.cache`, keyed by their parameters and
+by the trial (noise seed) of the runs.
+"""
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from .cache import cached
+from .config import QUICK
+from .data import load_run, run_statistics
+from .roads import ROAD_LENGTH, make_road
+from .similarity import (GaussianBayes, SymbolEncoder, fit_hmms, spectral_features,
+                         spectral_similarity)
+from .spectral import feature_matrix, normalize, scale_vector
+from .subjects import SUBJECT_NAMES, SUBJECTS_VERSION
+
+__all__ = ["SIGNALS", "TRANSFORMS", "run_signals", "row_index", "similarity_tables", "bayes_tables",
+           "spectral_tables", "dtw_tables", "count_correct", "discrimination", "sigma_matrix",
+           "maneuver_segments", "dtw_distance", "task_tables", "drift_tables", "vowels_tables",
+           "protocol_table"]
+
+#: X^(i,j) of eq 7-5: the three states and the two commands.
+SIGNALS = ("v_xi", "v_eta", "omega", "delta", "phi")
+#: Transform per signal (eq 7-6): Hamming-Fourier PSD for states, Walsh PSD for commands.
+TRANSFORMS = {"v_xi": "HF", "v_eta": "HF", "omega": "HF", "delta": "W", "phi": "W", "d_xi": "HF"}
+ROADS = (1, 2, 3)
+N_SUBJ = len(SUBJECT_NAMES)
+
+
+def run_signals(run, columns=SIGNALS) -> np.ndarray:
+    """The (t, D) data set X of a run with the given columns."""
+    return np.column_stack([getattr(run, c) for c in columns])
+
+
+def row_index(k: int):
+    """Rows of the road-k tables: (subject index i, road j) for j != k, in the thesis's order."""
+    return [(i, j) for i in range(N_SUBJ) for j in ROADS if j != k]
+
+
+def _runs(trial):
+    return {(i, j): load_run(n, j, trial) for i, n in enumerate(SUBJECT_NAMES) for j in ROADS}
+
+
+def _key(trial, **kw):
+    return dict(trial=int(trial), length=ROAD_LENGTH, subjects=SUBJECTS_VERSION, quick=QUICK, **kw)
+
+
+def sigma_matrix(P: np.ndarray) -> np.ndarray:
+    """sigma for every pair from a table P[a, b] = P(O_a | lambda_b)^(1/T_a) (eq 6-15)."""
+    d = np.diag(P)
+    return np.sqrt(P * P.T / np.outer(d, d))
+
+
+def similarity_tables(trial: int = 0, seed: int = 0, columns=SIGNALS, transforms=None, kappa1: int = 16,
+                      kappa2: int = 8, n_symbols: int = 128, n_states: int = 8, n_jobs: int = 2) -> dict:
+    """sigma (eq 6-15) and the one-sided measure (eq 7-24) for the road-k protocol of section 7.1.2.
+
+    Returns a dict of arrays: ``sigma`` and ``one_sided``, each (3, 12, 6) — road k, row
+    (i, j != k), labelled column l; ``one_sided[k, r, l]`` is sigma~(lambda_(l,k), O(i,j,k)) =
+    P(O(i,j,k) | lambda_(l,k)) / P(O(l,k,k) | lambda_(l,k)).  ``n_iter`` gives the Baum-Welch
+    iterations of every model.
+    """
+    columns = tuple(columns)
+    transforms = tuple(TRANSFORMS[c] for c in columns) if transforms is None else tuple(transforms)
+    params = _key(trial, seed=int(seed), columns=list(columns), transforms=list(transforms), kappa1=kappa1,
+                  kappa2=kappa2, n_symbols=n_symbols, n_states=n_states)
+
+    def compute():
+        runs = _runs(trial)
+        X = {key: run_signals(r, columns) for key, r in runs.items()}
+        sig = np.empty((3, 2 * N_SUBJ, N_SUBJ))
+        one = np.empty_like(sig)
+        iters = []
+        for kk, k in enumerate(ROADS):
+            enc = SymbolEncoder(transforms, kappa1, kappa2, n_symbols).fit([X[(i, k)] for i in range(N_SUBJ)])
+            keys = [(i, k) for i in range(N_SUBJ)] + row_index(k)
+            O = [enc.transform(X[key]) for key in keys]
+            models = fit_hmms([[o] for o in O], n_states, n_symbols, random_state=[seed, k], n_jobs=n_jobs)
+            iters += [m.n_iter_ for m in models]
+            lls = np.array([[m.log_likelihood([o])[0] for m in models] for o in O])
+            P = np.exp(lls / np.array([len(o) for o in O])[:, None])
+            S = sigma_matrix(P)
+            sig[kk] = S[N_SUBJ:, :N_SUBJ]
+            one[kk] = P[N_SUBJ:, :N_SUBJ] / np.diag(P)[None, :N_SUBJ]
+        return {"sigma": sig, "one_sided": one, "n_iter": np.array(iters)}
+
+    return cached("ch07_sigma", params, compute)
+
+
+def bayes_tables(trial: int = 0, kappa: int = 1, columns=SIGNALS) -> dict:
+    """zeta of eq 7-12 and the share-of-vectors criterion, for the road-k protocol.
+
+    Features are the normalised signals (scale s^k of eq 7-1) in frames of ``kappa``
+    samples with the unity transform G (eq 7-14; kappa > 1 gives the time histories of Fig. 7-3).
+    Returns ``zeta`` and ``fraction``, each (3, 12, 6).
+    """
+    params = _key(trial, kappa=int(kappa), columns=list(columns))
+
+    def compute():
+        runs = _runs(trial)
+        X = {key: run_signals(r, columns) for key, r in runs.items()}
+        zeta = np.empty((3, 2 * N_SUBJ, N_SUBJ))
+        frac = np.empty_like(zeta)
+        G = ["G"] * len(columns)
+        for kk, k in enumerate(ROADS):
+            s = scale_vector([X[(i, k)] for i in range(N_SUBJ)])
+            U = {key: feature_matrix(normalize(x, s), G, kappa, kappa) for key, x in X.items()}
+            bayes = GaussianBayes().fit([U[(i, k)] for i in range(N_SUBJ)])
+            for r, key in enumerate(row_index(k)):
+                zeta[kk, r] = bayes.zeta(U[key])
+                frac[kk, r] = bayes.fraction(U[key])
+        return {"zeta": zeta, "fraction": frac}
+
+    return cached("ch07_bayes", params, compute)
+
+
+def spectral_tables(trial: int = 0, length: int = 2**16) -> dict:
+    """sigma_s of eqs 7-16..7-20 (zero-padded whole-run Fourier PSDs), for the road-k protocol."""
+    params = _key(trial, frame=int(length))
+
+    def compute():
+        runs = _runs(trial)
+        X = {key: run_signals(r) for key, r in runs.items()}
+        s = scale_vector(list(X.values()))
+        v = {key: spectral_features(x, s, length) for key, x in X.items()}
+        out = np.empty((3, 2 * N_SUBJ, N_SUBJ))
+        dist = np.empty_like(out)
+        for kk, k in enumerate(ROADS):
+            for r, key in enumerate(row_index(k)):
+                for l in range(N_SUBJ):
+                    out[kk, r, l] = spectral_similarity(v[key], v[(l, k)], length)
+                    dist[kk, r, l] = np.sqrt(np.sum((v[key] - v[(l, k)]) ** 2) / length)
+        return {"sigma_s": out, "d_s": dist}
+
+    return cached("ch07_spectral", params, compute)
+
+
+@nb.njit(cache=True, nogil=True)
+def _dtw(a, b):
+    n, m = a.shape[0], b.shape[0]
+    prev = np.full(m + 1, np.inf)
+    cur = np.empty(m + 1)
+    prev[0] = 0.0
+    for i in range(1, n + 1):
+        cur[0] = np.inf
+        for j in range(1, m + 1):
+            d = 0.0
+            for c in range(a.shape[1]):
+                e = a[i - 1, c] - b[j - 1, c]
+                d += e * e
+            best = prev[j - 1]
+            if prev[j] < best:
+                best = prev[j]
+            if cur[j - 1] < best:
+                best = cur[j - 1]
+            cur[j] = np.sqrt(d) + best
+        for j in range(m + 1):
+            prev[j] = cur[j]
+    return prev[m]
+
+
+def dtw_distance(a, b) -> float:
+    """Dynamic-time-warping distance (Euclidean local cost, unconstrained warping path)."""
+    a = np.ascontiguousarray(a, dtype=np.float64)
+    b = np.ascontiguousarray(b, dtype=np.float64)
+    if a.ndim != 2 or b.ndim != 2 or a.shape[1] != b.shape[1] or min(len(a), len(b)) == 0:
+        raise ValueError("a and b must be non-empty (T, D) arrays with the same D")
+    return float(_dtw(a, b))
+
+
+def dtw_tables(trial: int = 0, rate_hz: float = 2.0) -> dict:
+    """1-nearest-neighbour DTW: distances (3, 12, 6) between the normalised signals, averaged to ``rate_hz``."""
+    params = _key(trial, rate_hz=float(rate_hz))
+
+    def compute():
+        runs = _runs(trial)
+        X = {key: run_signals(r) for key, r in runs.items()}
+        s = scale_vector(list(X.values()))
+        step = int(round(50 / rate_hz))
+        Z = {}
+        for key, x in X.items():
+            u = normalize(x, s)
+            n = len(u) // step
+            Z[key] = u[: n * step].reshape(n, step, -1).mean(axis=1)
+        out = np.empty((3, 2 * N_SUBJ, N_SUBJ))
+        for kk, k in enumerate(ROADS):
+            for r, key in enumerate(row_index(k)):
+                for l in range(N_SUBJ):
+                    out[kk, r, l] = dtw_distance(Z[key], Z[(l, k)])
+        return {"dist": out}
+
+    return cached("ch07_dtw", params, compute)
+
+
+def count_correct(table, larger_is_better: bool = True) -> int:
+    """Rows whose best column is their own subject (eq 7-4 / 7-13), over a (3, 12, 6) table."""
+    table = np.asarray(table)
+    truth = np.array([[i for i, _ in row_index(k)] for k in ROADS])
+    best = table.argmax(axis=2) if larger_is_better else table.argmin(axis=2)
+    return int(np.sum(best == truth))
+
+
+def discrimination(table):
+    """delta_sigma of eq 7-34 per row (3, 12) and Delta_sigma of eq 7-36."""
+    table = np.asarray(table)
+    delta = np.empty(table.shape[:2])
+    for kk, k in enumerate(ROADS):
+        for r, (i, _) in enumerate(row_index(k)):
+            others = np.delete(table[kk, r], i)
+            delta[kk, r] = others.max() / table[kk, r, i]
+    return delta, float(-np.log(delta.mean()))
+
+
+def maneuver_segments(run, road, min_len: int = 16):
+    """Left-hand and right-hand maneuvers of a run: contiguous stretches on left (right) curves.
+
+    Returns two lists of (start, stop) sample ranges, each at least ``min_len`` samples.
+    """
+    s, _ = road.track(run.x, run.y)
+    kap = road.curvature(s)
+    out = []
+    for sign in (-1, 1):
+        on = np.sign(kap) == sign
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], on.astype(int), [0]])))
+        segs = [(a, b) for a, b in zip(edges[::2], edges[1::2]) if b - a >= min_len]
+        out.append(segs)
+    return out[0], out[1]
+
+
+def task_tables(trial: int = 0, seed: int = 0, kappa1: int = 16, kappa2: int = 8, n_symbols: int = 128,
+                n_states: int = 8, n_jobs: int = 2) -> dict:
+    """Section 7.1.5: left- and right-hand maneuvers of each subject, split into two halves.
+
+    Returns ``sigma`` (2, 6, 6): [turn, row = second half of subject j, column = first half of
+    subject i], and ``zeta`` (2, 6, 6), the Bayes measure with the first halves as classes.
+    """
+    params = _key(trial, seed=int(seed), kappa1=kappa1, kappa2=kappa2, n_symbols=n_symbols, n_states=n_states)
+
+    def compute():
+        runs = _runs(trial)
+        transforms = [TRANSFORMS[c] for c in SIGNALS]
+        halves = {}   # (turn, subject, half) -> list of (t, D) arrays
+        for (i, j), run in runs.items():
+            X = run_signals(run)
+            left, right = maneuver_segments(run, make_road(j), min_len=kappa1)
+            for turn, segs in enumerate((left, right)):
+                for n, (a, b) in enumerate(segs):
+                    halves.setdefault((turn, i, n % 2), []).append(X[a:b])
+        allX = [x for v in halves.values() for x in v]
+        s = scale_vector(allX)
+        sig = np.empty((2, N_SUBJ, N_SUBJ))
+        zeta = np.empty_like(sig)
+        for turn in (0, 1):
+            first = [halves[(turn, i, 0)] for i in range(N_SUBJ)]
+            second = [halves[(turn, i, 1)] for i in range(N_SUBJ)]
+            enc = SymbolEncoder(transforms, kappa1, kappa2, n_symbols).fit([x for S in first for x in S], scale=s)
+            sets = [[enc.transform(x) for x in S] for S in first + second]
+            models = fit_hmms(sets, n_states, n_symbols, random_state=[seed, 7, turn], n_jobs=n_jobs)
+            T = np.array([sum(len(o) for o in S) for S in sets])
+            lls = np.array([[m.log_likelihood(S).sum() for m in models] for S in sets])
+            S_ = sigma_matrix(np.exp(lls / T[:, None]))
+            sig[turn] = S_[N_SUBJ:, :N_SUBJ]
+            bayes = GaussianBayes().fit([normalize(np.concatenate(S), s) for S in first])
+            for r in range(N_SUBJ):
+                zeta[turn, r] = bayes.zeta(normalize(np.concatenate(second[r]), s))
+        return {"sigma": sig, "zeta": zeta}
+
+    return cached("ch07_task", params, compute)
+
+
+def drift_tables(seed: int = 0, n_symbols: int = 64, n_states: int = 8, kappa1: int = 16, kappa2: int = 8,
+                 n_jobs: int = 2) -> dict:
+    """Section 7.1.6: Groucho's four practice runs on road #1 against one run each of Curly and Moe.
+
+    Groucho's run r (r = 1..4) is driven at practice level (r - 1)/3.  Returns ``speed``
+    (6,) mean speeds (mi/h) of [G1, G2, G3, G4, Curly, Moe]; ``sigma`` (2, 3, 2): for rival
+    Curly (0) and Moe (1), rows G1..G3, columns [G4, rival]; ``zeta`` the same for Bayes.
+    """
+    from .subjects import drive_subject, run_seed
+
+    params = dict(seed=int(seed), n_symbols=n_symbols, n_states=n_states, kappa1=kappa1, kappa2=kappa2,
+                  length=ROAD_LENGTH, subjects=SUBJECTS_VERSION, quick=QUICK)
+
+    def compute():
+        road = make_road(1)
+        runs = [drive_subject("Groucho", road, run_seed("Groucho", 1, 20 + r), practice=r / 3) for r in range(4)]
+        runs += [drive_subject(n, road, run_seed(n, 1, 20)) for n in ("Curly", "Moe")]
+        X = [np.column_stack([r[c] for c in SIGNALS]) for r in runs]
+        speed = np.array([run_statistics(r)[0] for r in runs])
+        enc = SymbolEncoder([TRANSFORMS[c] for c in SIGNALS], kappa1, kappa2, n_symbols).fit(X)
+        O = [enc.transform(x) for x in X]
+        models = fit_hmms([[o] for o in O], n_states, n_symbols, random_state=[seed, 11], n_jobs=n_jobs)
+        lls = np.array([[m.log_likelihood([o])[0] for m in models] for o in O])
+        S = sigma_matrix(np.exp(lls / np.array([len(o) for o in O])[:, None]))
+        s = scale_vector(X)
+        U = [normalize(x, s) for x in X]
+        sig = np.empty((2, 3, 2))
+        zeta = np.empty_like(sig)
+        for rv, rival in enumerate((4, 5)):
+            bayes = GaussianBayes().fit([U[3], U[rival]])
+            for r in range(3):
+                sig[rv, r] = [S[r, 3], S[r, rival]]
+                zeta[rv, r] = bayes.zeta(U[r])
+        return {"speed": speed, "sigma": sig, "zeta": zeta}
+
+    return cached("ch07_drift", params, compute)
+
+
+def vowels_tables(seed: int = 0, n_symbols: int = 64, n_states: int = 8, n_jobs: int = 2) -> dict:
+    """Section 7.2's experiment on real data: the nine Japanese Vowels speakers.
+
+    Frames (12 LPC cepstra) are normalised with the training data's scale vector and
+    vector-quantised directly (unity transform, kappa = 1: utterances are only 7..29
+    frames long).  One HMM per speaker is trained on his 30 training utterances and,
+    for sigma, one on his test utterances taken together.
+
+    Returns ``sigma`` (9, 9) [test set of speaker j, training set of speaker i], ``zeta`` (9, 9)
+    (Bayes, training frames as classes), per-utterance predictions ``pred_ml`` (maximum
+    likelihood under the speakers' models), ``pred_one_sided`` (sigma~ of eq 7-24) and
+    ``pred_bayes`` (zeta per utterance), and ``y_test``.
+    """
+    from .datasets import load_japanese_vowels
+
+    params = dict(seed=int(seed), n_symbols=n_symbols, n_states=n_states)
+
+    def compute():
+        Xtr, ytr, Xte, yte = load_japanese_vowels()
+        s = scale_vector(Xtr)
+        enc = SymbolEncoder(["G"] * 12, 1, 1, n_symbols).fit(Xtr, scale=s)
+        Otr = [enc.transform(x) for x in Xtr]
+        Ote = [enc.transform(x) for x in Xte]
+        speakers = np.arange(1, 10)
+        train_sets = [[o for o, y in zip(Otr, ytr) if y == c] for c in speakers]
+        test_sets = [[o for o, y in zip(Ote, yte) if y == c] for c in speakers]
+        models = fit_hmms(train_sets + test_sets, n_states, n_symbols, random_state=[seed, 13], n_jobs=n_jobs)
+        sets = train_sets + test_sets
+        T = np.array([sum(len(o) for o in S) for S in sets])
+        lls = np.array([[m.log_likelihood(S).sum() for m in models] for S in sets])
+        S_ = sigma_matrix(np.exp(lls / T[:, None]))
+        sigma = S_[9:, :9]
+        Utr = [normalize(x, s) for x in Xtr]
+        bayes = GaussianBayes().fit([np.concatenate([u for u, y in zip(Utr, ytr) if y == c]) for c in speakers])
+        zeta = np.array([bayes.zeta(np.concatenate([normalize(x, s) for x, y in zip(Xte, yte) if y == c]))
+                         for c in speakers])
+        spk = models[:9]
+        P_self = np.exp(np.diag(lls)[:9] / T[:9])
+        ll_utt = np.array([[m.log_likelihood([o])[0] for m in spk] for o in Ote])
+        lens = np.array([len(o) for o in Ote])[:, None]
+        pred_ml = speakers[ll_utt.argmax(axis=1)]
+        pred_one = speakers[(np.exp(ll_utt / lens) / P_self[None, :]).argmax(axis=1)]
+        pred_bayes = speakers[np.array([bayes.zeta(normalize(x, s)).argmax() for x in Xte])]
+        return {"sigma": sigma, "zeta": zeta, "pred_ml": pred_ml, "pred_one_sided": pred_one,
+                "pred_bayes": pred_bayes, "y_test": yte}
+
+    return cached("ch07_vowels", params, compute)
+
+
+def protocol_table(values, k: int, caption: str = "", fmt: str = ".3f", larger_is_better: bool = True,
+                   row_label: str = "O({i},{j},{k})", col_label: str = "O({l},{k},{k})"):
+    """One road's (12, 6) table as a :class:`hcs_lib.plotting.Table`, each row's best cell in bold."""
+    from .plotting import Table
+
+    values = np.asarray(values)
+    rows, hl = [], set()
+    for r, (i, j) in enumerate(row_index(k)):
+        best = int(values[r].argmax() if larger_is_better else values[r].argmin())
+        hl.add((r, best + 1))
+        rows.append([row_label.format(i=i + 1, j=j, k=k)] + list(values[r]))
+    cols = [""] + [col_label.format(l=l + 1, k=k) for l in range(N_SUBJ)]
+    return Table(cols, rows, caption=caption, fmt=["s"] + [fmt] * N_SUBJ, highlight=hl)
