@@ -9,6 +9,7 @@ parts:
     chapters:
       - file: chapters/ch02_experimental_design
       - file: chapters/ch06_model_validation
+      - file: chapters/ch07_human_to_human
   - caption: Appendices
     chapters:
       - file: chapters/appA_human_control_data
