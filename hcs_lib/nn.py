@@ -1,0 +1,465 @@
+"""Cascade neural networks (thesis section 3.2, Fig. 3-1) and fixed two-hidden-layer networks,
+each trained by quickprop or by node-decoupled extended Kalman filtering (Table 3-1: Cq, Ck, Fq, Fk).
+
+Estimators follow scikit-learn: parameters in ``__init__``, ``fit(X, y, X_val, y_val)``,
+``predict(X)``, learned attributes ending in ``_``.
+
+Cascade network: the bias and the inputs feed every unit; hidden unit i also sees
+hidden units 1..i-1; the outputs (linear) see everything.  Training starts with no
+hidden unit (direct input-output weights), then repeatedly trains a pool of
+candidate units, installs the best, freezes its input-side weights and retrains the
+output weights.  How candidates are trained depends on the trainer:
+
+* ``trainer="quickprop"`` (Cq, as in Fahlman & Lebiere's cascade-correlation):
+  candidates maximise the covariance S between their output and the network's
+  residual error; output weights are then retrained by quickprop on the squared error.
+* ``trainer="ndekf"`` (Ck): each candidate is trained *together with the output
+  weights* (n_o + 1 node groups of NDEKF) to reduce the residual error directly, and
+  the candidate that leaves the lowest training error is installed.  A covariance
+  objective has no target to filter against; the Kalman filter needs an error signal,
+  which the network's own output error provides (the same choice as Cascade-2).
+
+The number of weights is eq 3-1 with the bias counted as one more input.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import ndekf as K
+from .quickprop import QuickpropState, quickprop_step
+
+__all__ = ["CascadeNetwork", "FixedNetwork", "DEFAULT_POOL", "rms", "cascade_weights", "fixed_weights",
+           "equivalent_fixed_size", "cost_ratio"]
+
+#: The default candidate pool: eight units of different activation functions (section 3.2).
+DEFAULT_POOL = (("sigmoid", 1.0), ("gaussian", 1.0), ("sin", 1.0), ("cos", 1.0), ("sin", 2.0), ("cos", 2.0),
+                ("sin", 3.0), ("bessel", 1.0))
+
+
+def rms(pred, y) -> float:
+    """Root-mean-square error over all patterns and outputs."""
+    return float(np.sqrt(np.mean((np.asarray(pred) - np.asarray(y)) ** 2)))
+
+
+def _check_xy(X, y, name="X"):
+    X = np.asarray(X, dtype=np.float64)
+    if X.ndim == 1:
+        X = X[:, None]
+    if X.ndim != 2 or X.shape[0] == 0 or X.shape[1] == 0:
+        raise ValueError(f"{name} must be a non-empty 2-D array (n_samples, n_features), got shape {X.shape}")
+    if not np.all(np.isfinite(X)):
+        raise ValueError(f"{name} contains NaN or infinite values")
+    if y is None:
+        return X, None
+    y = np.asarray(y, dtype=np.float64)
+    if y.ndim == 1:
+        y = y[:, None]
+    if y.ndim != 2 or y.shape[0] != X.shape[0]:
+        raise ValueError(f"y must be (n_samples,) or (n_samples, n_outputs) with n_samples = {X.shape[0]}, "
+                         f"got shape {y.shape}")
+    if not np.all(np.isfinite(y)):
+        raise ValueError("y contains NaN or infinite values")
+    return X, y
+
+
+def cascade_weights(n_in: int, n_h: int, n_o: int) -> int:
+    """n_w of eq 3-1 (n_in counting the bias unit)."""
+    return n_in * n_o + n_h * (n_in + n_o) + (n_h - 1) * n_h // 2
+
+
+def fixed_weights(n_in: int, n_H: int, n_o: int) -> int:
+    """Weights of the fixed network with two hidden layers of n_H/2 units (right side of eq 3-20)."""
+    h = n_H / 2
+    return int(round(n_in * h + h * h + n_o * h))
+
+
+def equivalent_fixed_size(n_in: int, n_h: int, n_o: int) -> int:
+    """n_H/2, the units per layer of the fixed network with about the weights of an n_h-unit cascade (eq 3-20)."""
+    nw = cascade_weights(n_in, n_h, n_o)
+    b = n_in + n_o
+    return max(1, int(round((-b + np.sqrt(b * b + 4 * nw)) / 2)))
+
+
+def cost_ratio(n_in, n_h, n_o: int = 1, n_c: int = 8):
+    """rho = gamma_Ck / gamma_BP of eq 3-19 (costs per training pattern, eqs 3-12..3-18, 3-20).
+
+    Multiplications and additions weigh 1, function evaluations 5; the Ck cost is
+    averaged over hidden units i = 1..n_h and multiplied by the candidate pool n_c;
+    the backpropagation network has the same number of weights (eq 3-20).  The
+    n_o x n_o inversion of eq 3-12 is counted as n_o^3 operations.
+    """
+    n_in = np.asarray(n_in, dtype=np.float64)
+    n_h = np.asarray(n_h, dtype=np.float64)
+    n_in, n_h = np.broadcast_arrays(n_in, n_h)
+    out = np.empty(n_in.shape)
+    for idx in np.ndindex(n_in.shape):
+        ni, nh = n_in[idx], int(n_h[idx])
+        i = np.arange(1, nh + 1)
+        nt = ni + i
+        mult = 2 * nt**2 * (n_o + 1) + 4 * nt * n_o + n_o**3 + 4 * n_o**2 + 7 * n_o - 2
+        add = (nt**2 * (n_o + 1) + nt * (9 * n_o + 7) + 2 * n_o**2 + 4 * n_o - 16) / 2
+        fev = 3 * n_o + 1
+        g_ck = n_c * np.mean(mult + add + 5 * fev + n_o**3)
+        nw = ni * n_o + nh * (ni + n_o) + (nh - 1) * nh / 2
+        hH = (-(ni + n_o) + np.sqrt((ni + n_o) ** 2 + 4 * nw)) / 2
+        nH = 2 * hH
+        g_bp = ((5 / 4) * nH**2 + nH * (2 * ni + 1) + n_o * (2.5 * nH + 1)
+                + nH**2 + 1.5 * nH * ni + nH * (2 * n_o - 2) + 5 * 2 * (nH + n_o))
+        out[idx] = g_ck / g_bp
+    return out if out.ndim else float(out)
+
+
+# ------------------------------------------------------------------ helpers
+def _act_np(kind, freq, x):
+    code = K.ACTIVATIONS[kind]
+    if code == 0:
+        s = 1.0 / (1.0 + np.exp(-np.clip(x, -50, 50)))
+        return s - 0.5, s * (1 - s)
+    if code == 1:
+        g = np.exp(-x * x)
+        return g, -2 * x * g
+    if code == 2:
+        return np.sin(freq * x), freq * np.cos(freq * x)
+    if code == 3:
+        return np.cos(freq * x), -freq * np.sin(freq * x)
+    v, d = K.activation("bessel", x)
+    return v, d
+
+
+def _perms(rng, epochs, N):
+    return np.array([rng.permutation(N) for _ in range(epochs)], dtype=np.int64).reshape(epochs, N)
+
+
+# ------------------------------------------------------------------ cascade network
+class CascadeNetwork:
+    """A cascade network trained by NDEKF (Ck) or quickprop (Cq).
+
+    Parameters
+    ----------
+    trainer : {"ndekf", "quickprop"}
+    n_candidates : int
+        Size of the candidate pool (8 in the thesis); candidates cycle through ``activations``.
+    max_hidden : int
+        Hidden units to install at most.
+    epochs_per_unit : int
+        NDEKF: epochs per hidden unit, split evenly between candidate and output training.
+        (Quickprop phases instead run until ``patience`` or ``qp_max_epochs``.)
+    eta_q, eta_p : float
+        NDEKF process noise and initial covariance scale, P_0 = I / eta_p (eqs 3-6, 3-7, 3-35).
+    activations : sequence of (name, frequency)
+        Candidate activation functions (names from ``hcs_lib.ndekf.ACTIVATIONS``).
+    random_state : int, optional
+    qp_max_epochs, patience : int
+        Quickprop: maximum epochs per phase, and the epochs without ``threshold``
+        relative improvement that end a phase (cascor's defaults: 8, 0.01 outputs / 0.03 candidates).
+
+    Attributes
+    ----------
+    n_hidden_ : int, n_weights_ : int
+    hidden_ : list of dict (weights, activation, frequency), frozen once installed
+    stages_ : list of output weight matrices, one per number of hidden units 0..n_hidden_
+    history_ : dict with ``epoch_rms`` (training RMS after every epoch), ``unit_epochs``,
+        ``train_rms`` and ``val_rms`` per stage, ``p_ratio`` (eq 3-37) per stage (NDEKF)
+    best_stage_ : int, the stage with the lowest validation RMS (the one ``predict`` uses)
+    """
+
+    def __init__(self, trainer: str = "ndekf", n_candidates: int = 8, max_hidden: int = 15,
+                 epochs_per_unit: int = 10, eta_q: float = 1e-4, eta_p: float = 1e-2, activations=DEFAULT_POOL,
+                 random_state=None, qp_max_epochs: int = 500, patience: int = 8):
+        if trainer not in ("ndekf", "quickprop"):
+            raise ValueError(f"trainer must be 'ndekf' or 'quickprop', got {trainer!r}")
+        for name, v in (("n_candidates", n_candidates), ("max_hidden", max_hidden),
+                        ("epochs_per_unit", epochs_per_unit), ("qp_max_epochs", qp_max_epochs), ("patience", patience)):
+            if int(v) != v or v < (0 if name == "max_hidden" else 1):
+                raise ValueError(f"{name} must be a {'non-negative' if name == 'max_hidden' else 'positive'} integer, got {v!r}")
+        if not (eta_q >= 0 and eta_p > 0):
+            raise ValueError("eta_q must be >= 0 and eta_p > 0")
+        acts = [(a, 1.0) if isinstance(a, str) else (a[0], float(a[1])) for a in activations]
+        bad = [a for a, _ in acts if a not in K.ACTIVATIONS]
+        if not acts or bad:
+            raise ValueError(f"activations must name functions from {sorted(K.ACTIVATIONS)}; got {bad or 'none'}")
+        self.trainer = trainer
+        self.n_candidates = int(n_candidates)
+        self.max_hidden = int(max_hidden)
+        self.epochs_per_unit = int(epochs_per_unit)
+        self.eta_q = float(eta_q)
+        self.eta_p = float(eta_p)
+        self.activations = acts
+        self.random_state = random_state
+        self.qp_max_epochs = int(qp_max_epochs)
+        self.patience = int(patience)
+
+    # -------------------------------------------------------------- structure
+    def _hidden_values(self, X, n=None):
+        """Z = [1, x, h_1 .. h_n] for the first n installed units."""
+        n = len(self.hidden_) if n is None else n
+        Z = np.empty((X.shape[0], 1 + X.shape[1] + n))
+        Z[:, 0] = 1.0
+        Z[:, 1:1 + X.shape[1]] = X
+        for i, u in enumerate(self.hidden_[:n]):
+            net = Z[:, :1 + X.shape[1] + i] @ u["w"]
+            Z[:, 1 + X.shape[1] + i] = _act_np(u["kind"], u["freq"], net)[0]
+        return Z
+
+    @property
+    def n_hidden_(self) -> int:
+        return self.best_stage_
+
+    @property
+    def n_weights_(self) -> int:
+        return cascade_weights(self.n_inputs_ + 1, self.n_hidden_, self.n_outputs_)
+
+    def predict(self, X, stage: int | None = None):
+        """Network outputs, with the selected number of hidden units (or ``stage`` of them)."""
+        if not hasattr(self, "stages_"):
+            raise RuntimeError("this CascadeNetwork is not fitted; call fit(X, y) first")
+        X, _ = _check_xy(X, None)
+        if X.shape[1] != self.n_inputs_:
+            raise ValueError(f"X must have {self.n_inputs_} features, got {X.shape[1]}")
+        stage = self.best_stage_ if stage is None else int(stage)
+        if not 0 <= stage < len(self.stages_):
+            raise ValueError(f"stage must be in 0..{len(self.stages_) - 1}")
+        Z = self._hidden_values(X, stage)
+        out = Z @ self.stages_[stage].T
+        return out[:, 0] if self._y1d else out
+
+    def staged_predict(self, X):
+        """Predictions after each stage (0, 1, ..., all installed hidden units)."""
+        for s in range(len(self.stages_)):
+            yield self.predict(X, stage=s)
+
+    # -------------------------------------------------------------- training
+    def fit(self, X, y, X_val=None, y_val=None):
+        """Train; with validation data the stage of lowest validation RMS is kept (section 3.4.1)."""
+        X, Y = _check_xy(X, y)
+        self._y1d = np.ndim(y) == 1
+        if (X_val is None) != (y_val is None):
+            raise ValueError("give both X_val and y_val, or neither")
+        if X_val is not None:
+            X_val, Y_val = _check_xy(X_val, y_val, "X_val")
+            if X_val.shape[1] != X.shape[1] or Y_val.shape[1] != Y.shape[1]:
+                raise ValueError("validation data must have the training data's numbers of features and outputs")
+        rng = np.random.default_rng(self.random_state)
+        self.n_inputs_, self.n_outputs_ = X.shape[1], Y.shape[1]
+        self.hidden_ = []
+        self.stages_ = []
+        hist = {"epoch_rms": [], "unit_epochs": [], "train_rms": [], "val_rms": [], "p_ratio": []}
+        W = np.zeros((Y.shape[1], 1 + X.shape[1]))
+        Z = self._hidden_values(X)
+        W = self._train_outputs(Z, Y, W, rng, hist)
+        self._record_stage(W, Z, Y, X_val, Y_val if X_val is not None else None, hist)
+        for _ in range(self.max_hidden):
+            W = self._add_unit(Z, Y, W, rng, hist)
+            Z = self._hidden_values(X)
+            W = self._train_outputs(Z, Y, W, rng, hist)
+            self._record_stage(W, Z, Y, X_val, Y_val if X_val is not None else None, hist)
+        self.history_ = hist
+        scores = hist["val_rms"] if X_val is not None else hist["train_rms"]
+        self.best_stage_ = int(np.argmin(scores))
+        return self
+
+    def _record_stage(self, W, Z, Y, X_val, Y_val, hist):
+        self.stages_.append(W.copy())
+        hist["train_rms"].append(rms(Z @ W.T, Y))
+        if X_val is not None:
+            Zv = self._hidden_values(X_val)
+            hist["val_rms"].append(rms(Zv @ W.T, Y_val))
+        if getattr(self, "_lastP", None) is not None:
+            P = self._lastP
+            off = np.abs(P).sum() - np.abs(np.diag(P)).sum()
+            hist["p_ratio"].append(float(off / np.abs(np.diag(P)).sum()))
+
+    def _train_outputs(self, Z, Y, W, rng, hist):
+        if self.trainer == "ndekf":
+            E = max(1, self.epochs_per_unit // 2)
+            W = np.ascontiguousarray(W)
+            for _ in range(E):   # one epoch per call, to record the training error after each
+                P = K.output_epochs(Z, Y, W, _perms(rng, 1, Z.shape[0]), self.eta_q, self.eta_p)
+                hist["epoch_rms"].append(rms(Z @ W.T, Y))
+            self._lastP = P[0]
+            hist["unit_epochs"].append(E)
+            return W
+        # quickprop on the squared error, cascor's output-phase settings
+        N = Z.shape[0]
+        st = QuickpropState(W.shape)
+        eps = 0.35 / N
+        best, since, n_ep = np.inf, 0, 0
+        for _ in range(self.qp_max_epochs):
+            R = Z @ W.T - Y
+            err = float(np.sum(R * R))
+            hist["epoch_rms"].append(np.sqrt(err / R.size))
+            n_ep += 1
+            if err < best * (1 - 0.01):
+                best, since = err, 0
+            else:
+                since += 1
+                if since >= self.patience:
+                    break
+            quickprop_step(W, R.T @ Z, st, eps, mu=2.0, decay=1e-4)
+        hist["unit_epochs"].append(n_ep)
+        self._lastP = None
+        return W
+
+    def _pool(self, rng, nz):
+        n_c = self.n_candidates
+        kinds = np.array([K.ACTIVATIONS[self.activations[c % len(self.activations)][0]] for c in range(n_c)])
+        freqs = np.array([self.activations[c % len(self.activations)][1] for c in range(n_c)])
+        Wc = rng.uniform(-1.0, 1.0, size=(n_c, nz))
+        return kinds, freqs, Wc
+
+    def _add_unit(self, Z, Y, W, rng, hist):
+        N, nz = Z.shape
+        n_o = Y.shape[1]
+        kinds, freqs, Wc = self._pool(rng, nz)
+        names = {v: k for k, v in K.ACTIVATIONS.items()}
+        if self.trainer == "ndekf":
+            E = max(1, self.epochs_per_unit - self.epochs_per_unit // 2)
+            Wout = np.concatenate([np.repeat(W[None], self.n_candidates, axis=0),
+                                   rng.uniform(-0.1, 0.1, size=(self.n_candidates, n_o, 1))], axis=2)
+            Wc = np.ascontiguousarray(Wc)
+            Wout = np.ascontiguousarray(Wout)
+            sse = K.candidate_epochs(Z, Y, Wc, kinds, freqs, Wout, _perms(rng, E, N), self.eta_q, self.eta_p)
+            best = int(np.argmin(sse))
+            hist["epoch_rms"].extend([np.sqrt(sse[best] / Y.size)] * E)
+            hist["unit_epochs"].append(E)
+            self.hidden_.append({"w": Wc[best].copy(), "kind": names[int(kinds[best])], "freq": float(freqs[best])})
+            return Wout[best].copy()
+        # cascade-correlation candidates: maximise S = sum_o |sum_p (V - Vbar)(E - Ebar)|
+        R = Z @ W.T - Y
+        Rc = R - R.mean(axis=0)
+        st = QuickpropState(Wc.shape)
+        eps = 1.0 / (N * nz)
+        best_S, since, n_ep = np.full(self.n_candidates, -np.inf), 0, 0
+        for _ in range(self.qp_max_epochs):
+            net = Z @ Wc.T
+            V = np.empty_like(net)
+            D = np.empty_like(net)
+            for c in range(self.n_candidates):
+                V[:, c], D[:, c] = _act_np(names[int(kinds[c])], freqs[c], net[:, c])
+            C = (V - V.mean(axis=0)).T @ Rc           # (n_c, n_o)
+            S = np.abs(C).sum(axis=1)
+            n_ep += 1
+            if np.max(S) > np.max(best_S) * (1 + 0.03) or not np.isfinite(np.max(best_S)):
+                since = 0
+            else:
+                since += 1
+            best_S = np.maximum(best_S, S)
+            if since >= self.patience:
+                break
+            G = (Rc @ np.sign(C).T) * D               # dS/dV_pc * f'(net_pc)
+            quickprop_step(Wc, -(G.T @ Z), st, eps, mu=2.0, decay=0.0)
+        net = Z @ Wc.T
+        S = np.array([np.abs((_act_np(names[int(kinds[c])], freqs[c], net[:, c])[0]
+                              - _act_np(names[int(kinds[c])], freqs[c], net[:, c])[0].mean()) @ Rc).sum()
+                      for c in range(self.n_candidates)])
+        best = int(np.argmax(S))
+        hist["unit_epochs"].append(n_ep)
+        self.hidden_.append({"w": Wc[best].copy(), "kind": names[int(kinds[best])], "freq": float(freqs[best])})
+        return np.concatenate([W, np.zeros((n_o, 1))], axis=1)
+
+
+# ------------------------------------------------------------------ fixed network
+class FixedNetwork:
+    """Two hidden layers of ``n_hidden`` units each, all weights trained at once (Fq, Fk).
+
+    Parameters
+    ----------
+    trainer : {"ndekf", "quickprop"}
+    n_hidden : int
+        Units per hidden layer (n_H / 2).
+    activation : {"sigmoid", "sin", ...}
+    epochs : int
+        Training epochs (the thesis: 150 for Fk, up to 60,000 for Fq).
+    eta_q, eta_p : NDEKF parameters.
+    epsilon, mu, decay : quickprop parameters (epsilon is divided by the number of patterns).
+    random_state : int, optional
+    eval_every : int
+        Epochs between validation checks (the weights of the best check are kept).
+    """
+
+    def __init__(self, trainer: str = "ndekf", n_hidden: int = 8, activation: str = "sigmoid", epochs: int = 150,
+                 eta_q: float = 1e-4, eta_p: float = 1e-2, epsilon: float = 0.35, mu: float = 2.0,
+                 decay: float = 1e-4, random_state=None, eval_every: int = 1, freq: float = 1.0):
+        if trainer not in ("ndekf", "quickprop"):
+            raise ValueError(f"trainer must be 'ndekf' or 'quickprop', got {trainer!r}")
+        if activation not in K.ACTIVATIONS:
+            raise ValueError(f"activation must be one of {sorted(K.ACTIVATIONS)}, got {activation!r}")
+        for name, v in (("n_hidden", n_hidden), ("epochs", epochs), ("eval_every", eval_every)):
+            if int(v) != v or v < 1:
+                raise ValueError(f"{name} must be a positive integer, got {v!r}")
+        self.trainer = trainer
+        self.n_hidden = int(n_hidden)
+        self.activation = activation
+        self.epochs = int(epochs)
+        self.eta_q, self.eta_p = float(eta_q), float(eta_p)
+        self.epsilon, self.mu, self.decay = float(epsilon), float(mu), float(decay)
+        self.random_state = random_state
+        self.eval_every = int(eval_every)
+        self.freq = float(freq)
+
+    @property
+    def n_weights_(self) -> int:
+        return sum(w.size for w in self.weights_)
+
+    def _forward(self, X, Ws):
+        W1, W2, W3 = Ws
+        n1 = X @ W1[:, 1:].T + W1[:, 0]
+        h1, d1 = _act_np(self.activation, self.freq, n1)
+        n2 = h1 @ W2[:, 1:].T + W2[:, 0]
+        h2, d2 = _act_np(self.activation, self.freq, n2)
+        out = h2 @ W3[:, 1:].T + W3[:, 0]
+        return out, (h1, d1, h2, d2)
+
+    def predict(self, X):
+        if not hasattr(self, "weights_"):
+            raise RuntimeError("this FixedNetwork is not fitted; call fit(X, y) first")
+        X, _ = _check_xy(X, None)
+        if X.shape[1] != self.weights_[0].shape[1] - 1:
+            raise ValueError(f"X must have {self.weights_[0].shape[1] - 1} features, got {X.shape[1]}")
+        out = self._forward(X, self.weights_)[0]
+        return out[:, 0] if self._y1d else out
+
+    def fit(self, X, y, X_val=None, y_val=None):
+        X, Y = _check_xy(X, y)
+        self._y1d = np.ndim(y) == 1
+        if (X_val is None) != (y_val is None):
+            raise ValueError("give both X_val and y_val, or neither")
+        if X_val is not None:
+            X_val, Y_val = _check_xy(X_val, y_val, "X_val")
+        rng = np.random.default_rng(self.random_state)
+        n_in, n_o, h = X.shape[1], Y.shape[1], self.n_hidden
+        Ws = [rng.uniform(-1, 1, size=(h, n_in + 1)), rng.uniform(-1, 1, size=(h, h + 1)) / np.sqrt(h),
+              rng.uniform(-1, 1, size=(n_o, h + 1)) / np.sqrt(h)]
+        hist = {"train_rms": [], "val_rms": [], "epochs": []}
+        best = (np.inf, [w.copy() for w in Ws])
+        states = [QuickpropState(w.shape) for w in Ws]
+        N = X.shape[0]
+        for e in range(self.epochs):
+            if self.trainer == "ndekf":
+                K.fixed_epochs(X, Y, Ws[0], Ws[1], Ws[2], K.ACTIVATIONS[self.activation], self.freq,
+                               _perms(rng, 1, N), self.eta_q, self.eta_p)
+            else:
+                out, (h1, d1, h2, d2) = self._forward(X, Ws)
+                R = out - Y
+                g3 = np.concatenate([R.sum(0)[:, None], R.T @ h2], axis=1)
+                B2 = (R @ Ws[2][:, 1:]) * d2
+                g2 = np.concatenate([B2.sum(0)[:, None], B2.T @ h1], axis=1)
+                B1 = (B2 @ Ws[1][:, 1:]) * d1
+                g1 = np.concatenate([B1.sum(0)[:, None], B1.T @ X], axis=1)
+                for w, g, s in zip(Ws, (g1, g2, g3), states):
+                    quickprop_step(w, g, s, self.epsilon / N, self.mu, self.decay)
+            if (e + 1) % self.eval_every == 0 or e == self.epochs - 1:
+                tr = rms(self._forward(X, Ws)[0], Y)
+                if not np.isfinite(tr):
+                    raise FloatingPointError("training diverged (non-finite error); lower epsilon or eta")
+                hist["train_rms"].append(tr)
+                hist["epochs"].append(e + 1)
+                score = tr
+                if X_val is not None:
+                    score = rms(self._forward(X_val, Ws)[0], Y_val)
+                    hist["val_rms"].append(score)
+                if score < best[0]:
+                    best = (score, [w.copy() for w in Ws])
+        self.weights_ = best[1]
+        self.history_ = hist
+        return self

@@ -1,0 +1,67 @@
+"""Quickprop (Fahlman 1988), with the safeguards of Fahlman's C cascade-correlation code (v1.33).
+
+Each weight takes a step from a parabola fitted through its current and previous
+slopes, capped at ``mu`` times its previous step; while the slope keeps its sign
+a gradient term ``-epsilon * slope`` is added; a weight whose previous step was
+zero takes a plain gradient step.  ``slope`` is dE/dw of the error being
+*minimised* (plus ``decay * w``).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["QuickpropState", "quickprop_step", "minimize"]
+
+
+class QuickpropState:
+    """Per-weight memory of quickprop: the previous step and the previous slope."""
+
+    def __init__(self, shape):
+        self.prev_step = np.zeros(shape)
+        self.prev_slope = np.zeros(shape)
+
+
+def quickprop_step(w, slope, state: QuickpropState, epsilon: float, mu: float = 1.75, decay: float = 0.0):
+    """One quickprop update of the weight array ``w`` in place; returns the step taken.
+
+    Parameters follow cascor: ``epsilon`` the gradient-step size, ``mu`` the
+    maximum growth factor (shrink factor mu / (1 + mu)), ``decay`` a weight decay
+    added to the slope.
+    """
+    s = slope + decay * w
+    d = state.prev_step
+    p = state.prev_slope
+    shrink = mu / (1.0 + mu)
+    step = np.zeros_like(w)
+    neg, pos, zero = d < 0, d > 0, d == 0
+    # linear term while the slope still points the same way (or after a zero step)
+    step -= np.where((neg & (s > 0)) | (pos & (s < 0)) | zero, epsilon * s, 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        quad = d * s / (p - s)
+    cap_neg = neg & (s >= shrink * p)
+    cap_pos = pos & (s <= shrink * p)
+    step += np.where(cap_neg | cap_pos, mu * d, 0.0)
+    step += np.where((neg & ~cap_neg) | (pos & ~cap_pos), np.nan_to_num(quad), 0.0)
+    w += step
+    state.prev_step = step
+    state.prev_slope = s
+    return step
+
+
+def minimize(fun_grad, w0, epsilon: float = 0.01, mu: float = 1.75, decay: float = 0.0, max_epochs: int = 1000,
+             tol: float = 0.0):
+    """Minimise ``fun_grad(w) -> (f, grad)`` by quickprop from ``w0``; returns (w, history of f)."""
+    w = np.array(w0, dtype=np.float64)
+    if not np.all(np.isfinite(w)):
+        raise ValueError("w0 must be finite")
+    st = QuickpropState(w.shape)
+    hist = []
+    for _ in range(int(max_epochs)):
+        f, g = fun_grad(w)
+        hist.append(float(f))
+        if not np.isfinite(f):
+            raise FloatingPointError("the objective became non-finite; lower epsilon or mu")
+        if np.max(np.abs(g)) <= tol:
+            break
+        quickprop_step(w, np.asarray(g, dtype=np.float64), st, epsilon, mu, decay)
+    return w, hist
