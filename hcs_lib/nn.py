@@ -375,11 +375,14 @@ class FixedNetwork:
     random_state : int, optional
     eval_every : int
         Epochs between validation checks (the weights of the best check are kept).
+    plateau : int, optional
+        End training once the best check has not improved by 1 % for this many epochs.
     """
 
     def __init__(self, trainer: str = "ndekf", n_hidden: int = 8, activation: str = "sigmoid", epochs: int = 150,
                  eta_q: float = 1e-4, eta_p: float = 1e-2, epsilon: float = 0.35, mu: float = 2.0,
-                 decay: float = 1e-4, random_state=None, eval_every: int = 1, freq: float = 1.0):
+                 decay: float = 1e-4, random_state=None, eval_every: int = 1, freq: float = 1.0,
+                 plateau: int | None = None):
         if trainer not in ("ndekf", "quickprop"):
             raise ValueError(f"trainer must be 'ndekf' or 'quickprop', got {trainer!r}")
         if activation not in K.ACTIVATIONS:
@@ -396,6 +399,7 @@ class FixedNetwork:
         self.random_state = random_state
         self.eval_every = int(eval_every)
         self.freq = float(freq)
+        self.plateau = None if plateau is None else int(plateau)
 
     @property
     def n_weights_(self) -> int:
@@ -431,9 +435,11 @@ class FixedNetwork:
         Ws = [rng.uniform(-1, 1, size=(h, n_in + 1)), rng.uniform(-1, 1, size=(h, h + 1)) / np.sqrt(h),
               rng.uniform(-1, 1, size=(n_o, h + 1)) / np.sqrt(h)]
         hist = {"train_rms": [], "val_rms": [], "epochs": []}
+        self.epochs_run_ = 0
         best = (np.inf, [w.copy() for w in Ws])
         states = [QuickpropState(w.shape) for w in Ws]
         N = X.shape[0]
+        last_gain = 0
         for e in range(self.epochs):
             if self.trainer == "ndekf":
                 K.fixed_epochs(X, Y, Ws[0], Ws[1], Ws[2], K.ACTIVATIONS[self.activation], self.freq,
@@ -458,8 +464,13 @@ class FixedNetwork:
                 if X_val is not None:
                     score = rms(self._forward(X_val, Ws)[0], Y_val)
                     hist["val_rms"].append(score)
+                if score < best[0] * (1 - 0.01):
+                    last_gain = e
                 if score < best[0]:
                     best = (score, [w.copy() for w in Ws])
+                if self.plateau is not None and e - last_gain >= self.plateau:
+                    break
         self.weights_ = best[1]
         self.history_ = hist
+        self.epochs_run_ = hist["epochs"][-1] if hist["epochs"] else 0
         return self

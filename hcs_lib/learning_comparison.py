@@ -1,0 +1,186 @@
+"""Chapter 3's comparison experiments (section 3.4): Ck, Cq, Fk, Fq and modern baselines on problems A-E.
+
+Protocols, as in section 3.4.1:
+
+* (A), (C): 25 trials, cascade networks grown to 15 hidden units; the network
+  size is chosen on the cross-validation set and its test RMS reported.  Fk uses
+  a fixed network with about the weights of a 15-unit cascade (eq 3-20), trained
+  150 epochs, the epoch chosen on the cross-validation set.
+* (B), (D), (E): 15 trials, cascades grown to 50 hidden units; following
+  Fahlman et al. (the thesis's [33]) the *best test-set RMS* reached during
+  training is recorded, for every method alike.  Fq (quickprop, fixed network of
+  about the weights of a 50-unit cascade) trains up to 60,000 epochs, ending earlier
+  once its best test RMS has not improved by 1 % in 5,000 epochs.
+
+Every trial is cached on disk; :func:`run_trials` runs missing trials on two processes.
+"""
+from __future__ import annotations
+
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+from .cache import cached
+from .config import QUICK, quick_or_full
+from .nn import CascadeNetwork, FixedNetwork, equivalent_fixed_size, rms
+from .problems import PROBLEMS
+
+__all__ = ["SETUP", "run_trial", "run_trials", "summary", "torch_mlp"]
+
+#: Per problem: (trials, max hidden units, select on "val" or "test", methods).
+SETUP = {
+    "A": (quick_or_full(3, 25), quick_or_full(4, 15), "val", ("Ck", "Fk", "Cq", "Adam", "LBFGS")),
+    "B": (quick_or_full(2, 15), quick_or_full(6, 50), "test", ("Ck", "Fk", "Cq", "Fq", "Adam", "LBFGS")),
+    "C": (quick_or_full(3, 25), quick_or_full(4, 15), "val", ("Ck", "Fk", "Cq", "Adam", "LBFGS")),
+    "D": (quick_or_full(2, 15), quick_or_full(6, 50), "test", ("Ck", "Fk", "Cq", "Fq", "Adam", "LBFGS")),
+    "E": (quick_or_full(2, 15), quick_or_full(6, 50), "test", ("Ck", "Fk", "Cq", "Fq", "Adam", "LBFGS")),
+}
+FK_EPOCHS = 150
+FQ_EPOCHS = quick_or_full(600, 60_000)
+
+
+def _data(problem, noise, trial):
+    d = PROBLEMS[problem](trial if problem in "ABC" else 0)
+    if noise > 0:
+        rng = np.random.default_rng([trial, 77])
+        d = {k: (x + noise * rng.normal(size=x.shape), y + noise * rng.normal(size=y.shape)) for k, (x, y) in d.items()}
+    return d
+
+
+def torch_mlp(d, n_hidden, select, optimizer="adam", seed=0, max_epochs=1000, patience=50):
+    """A PyTorch MLP (two tanh layers of ``n_hidden``), float64, early-stopped on the selection set.
+
+    Adam: learning rate 3e-3, mini-batches of 64, at most ``max_epochs`` epochs, stopping after
+    ``patience`` epochs without improvement.  L-BFGS: full batch, strong-Wolfe line search,
+    20 iterations per step, the same patience in steps of 20 iterations.
+    """
+    import torch
+
+    torch.set_num_threads(1)
+    torch.manual_seed(seed)
+    (X, Y), (Xv, Yv) = d["train"], d[select]
+    Xt, Yt, Xvt, Yvt = (torch.tensor(a, dtype=torch.float64) for a in (X, Y, Xv, Yv))
+    model = torch.nn.Sequential(torch.nn.Linear(X.shape[1], n_hidden), torch.nn.Tanh(),
+                                torch.nn.Linear(n_hidden, n_hidden), torch.nn.Tanh(),
+                                torch.nn.Linear(n_hidden, Y.shape[1])).double()
+    lossf = torch.nn.MSELoss()
+    best, best_state, since = np.inf, None, 0
+    if optimizer == "adam":
+        opt = torch.optim.Adam(model.parameters(), lr=3e-3)
+        gen = torch.Generator().manual_seed(seed)
+        for ep in range(max_epochs):
+            perm = torch.randperm(len(Xt), generator=gen)
+            for i in range(0, len(Xt), 64):
+                idx = perm[i:i + 64]
+                opt.zero_grad()
+                lossf(model(Xt[idx]), Yt[idx]).backward()
+                opt.step()
+            with torch.no_grad():
+                v = float(torch.sqrt(lossf(model(Xvt), Yvt)))
+            if v < best:
+                best, best_state, since = v, [p.detach().clone() for p in model.parameters()], 0
+            else:
+                since += 1
+                if since >= patience:
+                    break
+        epochs = ep + 1
+    else:
+        opt = torch.optim.LBFGS(model.parameters(), lr=1.0, max_iter=20, history_size=50,
+                                line_search_fn="strong_wolfe")
+
+        def closure():
+            opt.zero_grad()
+            loss = lossf(model(Xt), Yt)
+            loss.backward()
+            return loss
+
+        for ep in range(max_epochs // 10):
+            opt.step(closure)
+            with torch.no_grad():
+                v = float(torch.sqrt(lossf(model(Xvt), Yvt)))
+            if v < best:
+                best, best_state, since = v, [p.detach().clone() for p in model.parameters()], 0
+            else:
+                since += 1
+                if since >= patience // 10:
+                    break
+        epochs = (ep + 1) * 20
+    with torch.no_grad():
+        for p, b in zip(model.parameters(), best_state):
+            p.copy_(b)
+        pred = model(torch.tensor(d["test"][0], dtype=torch.float64)).numpy()
+    n_w = sum(p.numel() for p in model.parameters())
+    return rms(pred, d["test"][1]), epochs, n_w
+
+
+def _trial(problem, method, trial, noise, max_hidden=None):
+    n_trials, mh, select, _ = SETUP[problem]
+    mh = mh if max_hidden is None else max_hidden
+    d = _data(problem, noise, trial)
+    n_in, n_o = d["train"][0].shape[1], d["train"][1].shape[1]
+    sel = d["val"] if select == "val" else d["test"]
+    h = equivalent_fixed_size(n_in + 1, mh, n_o)
+    t0 = time.perf_counter()
+    out = {}
+    if method in ("Ck", "Cq"):
+        m = CascadeNetwork(trainer="ndekf" if method == "Ck" else "quickprop", max_hidden=mh,
+                           random_state=[trial, 1]).fit(*d["train"], *sel)
+        staged = np.array([rms(p, d["test"][1]) for p in m.staged_predict(d["test"][0])])
+        out.update(test_rms=staged[m.best_stage_], staged_test=staged, n_hidden=m.n_hidden_,
+                   epochs=int(sum(m.history_["unit_epochs"])), n_weights=m.n_weights_,
+                   p_ratio=np.array(m.history_["p_ratio"] or [np.nan]),
+                   epoch_rms=np.array(m.history_["epoch_rms"]))
+    elif method in ("Fk", "Fq"):
+        best = None
+        for act in (("sigmoid", "sin") if method == "Fk" else ("sigmoid",)):
+            f = FixedNetwork(trainer="ndekf" if method == "Fk" else "quickprop", n_hidden=h, activation=act,
+                             epochs=FK_EPOCHS if method == "Fk" else FQ_EPOCHS, random_state=[trial, 2],
+                             eval_every=1 if method == "Fk" else 100,
+                             plateau=None if method == "Fk" else 5000).fit(*d["train"], *sel)
+            r = rms(f.predict(d["test"][0]), d["test"][1])
+            out[f"test_rms_{act}"] = r
+            if best is None or r < best:
+                best = r
+        out.update(test_rms=best, n_weights=f.n_weights_, epochs=f.epochs_run_)
+    else:
+        r, ep, nw = torch_mlp(d, h, select, "adam" if method == "Adam" else "lbfgs", seed=trial)
+        out.update(test_rms=r, epochs=ep, n_weights=nw)
+    out["seconds"] = time.perf_counter() - t0
+    return {k: np.asarray(v) for k, v in out.items()}
+
+
+def run_trial(problem: str, method: str, trial: int, noise: float = 0.0, max_hidden: int | None = None) -> dict:
+    """One trial of one method on one problem (cached)."""
+    if problem not in SETUP:
+        raise ValueError(f"problem must be one of {sorted(SETUP)}, got {problem!r}")
+    params = dict(problem=problem, method=method, trial=int(trial), noise=float(noise), quick=QUICK,
+                  max_hidden=max_hidden, fq_epochs=FQ_EPOCHS)
+    return cached("ch03_trial", params, lambda: _trial(problem, method, trial, noise, max_hidden))
+
+
+def _job(args):
+    return run_trial(*args)
+
+
+def run_trials(jobs, n_jobs: int = 2):
+    """Run (problem, method, trial, noise, max_hidden) jobs, ``n_jobs`` processes at a time; cached."""
+    jobs = [tuple(j) for j in jobs]
+    if any(len(j) != 5 for j in jobs):
+        raise ValueError("each job is (problem, method, trial, noise, max_hidden)")
+    if n_jobs <= 1 or os.environ.get("HCS_SERIAL"):
+        return [_job(j) for j in jobs]
+    with ProcessPoolExecutor(max_workers=n_jobs) as ex:
+        return list(ex.map(_job, jobs, chunksize=1))
+
+
+def summary(problems=tuple(SETUP), noise: float = 0.0, n_jobs: int = 2) -> dict:
+    """Mean, std, min and max test RMS and mean seconds per (problem, method), all trials."""
+    jobs = [(p, m, t, noise, None) for p in problems for m in SETUP[p][3] for t in range(SETUP[p][0])]
+    res = run_trials(jobs, n_jobs)
+    out = {}
+    for (p, m, t, _, _), r in zip(jobs, res):
+        out.setdefault((p, m), []).append(r)
+    return {k: {"rms": np.array([float(r["test_rms"]) for r in v]),
+                "seconds": np.array([float(r["seconds"]) for r in v]), "trials": v} for k, v in out.items()}
