@@ -117,7 +117,9 @@ def torch_mlp(d, n_hidden, select, optimizer="adam", seed=0, max_epochs=1000, pa
 
 def _trial(problem, method, trial, noise, max_hidden=None):
     n_trials, mh, select, _ = SETUP[problem]
-    mh = mh if max_hidden is None else max_hidden
+    if max_hidden is not None:
+        # the regime of problems (A) and (C) (section 3.4.3): 15 units, chosen on the validation set
+        mh, select = max_hidden, "val"
     d = _data(problem, noise, trial)
     n_in, n_o = d["train"][0].shape[1], d["train"][1].shape[1]
     sel = d["val"] if select == "val" else d["test"]
@@ -152,7 +154,11 @@ def _trial(problem, method, trial, noise, max_hidden=None):
 
 
 def run_trial(problem: str, method: str, trial: int, noise: float = 0.0, max_hidden: int | None = None) -> dict:
-    """One trial of one method on one problem (cached)."""
+    """One trial of one method on one problem (cached).
+
+    ``max_hidden`` switches to the regime of problems (A) and (C) with that many units
+    (selection on the cross-validation set), as section 3.4.3 does for the noisy runs.
+    """
     if problem not in SETUP:
         raise ValueError(f"problem must be one of {sorted(SETUP)}, got {problem!r}")
     params = dict(problem=problem, method=method, trial=int(trial), noise=float(noise), quick=QUICK,
