@@ -2,7 +2,11 @@
 
 A result is a dict of NumPy arrays, stored as one ``.npz`` file whose name is a
 hash of (kind, parameters, hash of the library's source).  A changed library
-therefore never serves stale data and an unchanged one never recomputes.  Each
+therefore never serves stale data and an unchanged one never recomputes.  A
+computation may name the module it lives in (``deps``): the key then hashes that
+module and every ``hcs_lib`` module it imports, directly or not, so that editing
+an unrelated module (a plot helper, the table of thesis numbers) does not throw
+away hours of results.  Each
 file carries a checksum of its contents and is written atomically (temporary
 file, then rename); a corrupt, partial or tampered file is detected, deleted and
 rebuilt, never loaded.
@@ -12,6 +16,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import re
 import tempfile
 import warnings
 import zipfile
@@ -22,7 +27,7 @@ import numpy as np
 
 from . import config
 
-__all__ = ["library_hash", "cached", "cache_path"]
+__all__ = ["library_hash", "module_closure", "cached", "cache_path"]
 
 _CHECK = "__checksum__"
 
@@ -38,6 +43,52 @@ def library_hash() -> str:
     return h.hexdigest()
 
 
+_ROOT = Path(__file__).resolve().parent
+_IMPORT = re.compile(r"^\s*(?:from\s+(\.[\w.]*|hcs_lib[\w.]*)\s+import\s+([\w, ()]+)|import\s+(hcs_lib[\w.]*))",
+                     re.MULTILINE)
+
+
+def _module_file(name: str) -> Path:
+    rel = name.split(".")[1:] if name.startswith("hcs_lib") else name.split(".")
+    p = _ROOT.joinpath(*rel)
+    return p / "__init__.py" if p.is_dir() else p.with_suffix(".py")
+
+
+def module_closure(name: str) -> list:
+    """``name`` (e.g. ``"hcs_lib.nn"``) and every hcs_lib module it imports, transitively, sorted."""
+    seen, todo = set(), [name]
+    while todo:
+        mod = todo.pop()
+        if mod in seen:
+            continue
+        f = _module_file(mod)
+        if not f.exists():
+            continue
+        seen.add(mod)
+        for rel, names, absolute in _IMPORT.findall(f.read_text()):
+            if absolute:
+                todo.append(absolute)
+                continue
+            if rel.startswith("hcs_lib"):
+                base = rel
+            else:
+                base = "hcs_lib" + ("." + rel.lstrip(".") if rel.strip(".") else "")
+            todo.append(base)
+            if base == "hcs_lib":   # "from . import a, b": the names are modules
+                todo += ["hcs_lib." + n.split()[0] for n in names.replace("(", " ").replace(")", " ").split(",")
+                         if n.strip()]
+    return sorted(seen)
+
+
+@lru_cache(maxsize=64)
+def _closure_hash(name: str) -> str:
+    h = hashlib.sha256()
+    for mod in module_closure(name):
+        h.update(mod.encode())
+        h.update(_module_file(mod).read_bytes())
+    return h.hexdigest()
+
+
 def _checksum(arrays: dict) -> str:
     h = hashlib.sha256()
     for k in sorted(arrays):
@@ -49,12 +100,15 @@ def _checksum(arrays: dict) -> str:
     return h.hexdigest()
 
 
-def cache_path(kind: str, params: dict) -> Path:
-    """The file a result of ``kind`` with ``params`` is cached in."""
+def cache_path(kind: str, params: dict, deps: str | None = None) -> Path:
+    """The file a result of ``kind`` with ``params`` is cached in (``deps``: see :func:`cached`)."""
     if not kind.isidentifier():
         raise ValueError(f"cache kind must be an identifier-like name, got {kind!r}")
+    if deps is not None and not _module_file(deps).exists():
+        raise ValueError(f"deps must name an hcs_lib module, got {deps!r}")
+    src = library_hash() if deps is None else _closure_hash(deps)
     try:
-        blob = json.dumps({"kind": kind, "params": params, "lib": library_hash()}, sort_keys=True)
+        blob = json.dumps({"kind": kind, "params": params, "lib": src}, sort_keys=True)
     except TypeError as exc:
         raise ValueError(f"cache parameters must be JSON-serialisable: {exc}") from None
     key = hashlib.sha256(blob.encode()).hexdigest()[:32]
@@ -90,9 +144,14 @@ def _write(path: Path, arrays: dict) -> None:
         raise
 
 
-def cached(kind: str, params: dict, compute):
-    """Return ``compute()`` (a dict of arrays), from the cache when it holds a valid copy."""
-    path = cache_path(kind, params)
+def cached(kind: str, params: dict, compute, deps: str | None = None):
+    """Return ``compute()`` (a dict of arrays), from the cache when it holds a valid copy.
+
+    ``deps``: the module the computation lives in (``__name__``); the key then depends on
+    the source of that module and of the hcs_lib modules it imports.  Without it, on the
+    whole library.
+    """
+    path = cache_path(kind, params, deps)
     if path.exists():
         got = _read(path)
         if got is not None:

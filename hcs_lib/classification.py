@@ -93,7 +93,7 @@ def similarity_tables(trial: int = 0, seed: int = 0, columns=SIGNALS, transforms
             one[kk] = P[N_SUBJ:, :N_SUBJ] / np.diag(P)[None, :N_SUBJ]
         return {"sigma": sig, "one_sided": one, "n_iter": np.array(iters)}
 
-    return cached("ch07_sigma", params, compute)
+    return cached("ch07_sigma", params, compute, deps=__name__)
 
 
 def bayes_tables(trial: int = 0, kappa: int = 1, columns=SIGNALS) -> dict:
@@ -120,7 +120,7 @@ def bayes_tables(trial: int = 0, kappa: int = 1, columns=SIGNALS) -> dict:
                 frac[kk, r] = bayes.fraction(U[key])
         return {"zeta": zeta, "fraction": frac}
 
-    return cached("ch07_bayes", params, compute)
+    return cached("ch07_bayes", params, compute, deps=__name__)
 
 
 def spectral_tables(trial: int = 0, length: int = 2**16) -> dict:
@@ -141,7 +141,7 @@ def spectral_tables(trial: int = 0, length: int = 2**16) -> dict:
                     dist[kk, r, l] = np.sqrt(np.sum((v[key] - v[(l, k)]) ** 2) / length)
         return {"sigma_s": out, "d_s": dist}
 
-    return cached("ch07_spectral", params, compute)
+    return cached("ch07_spectral", params, compute, deps=__name__)
 
 
 @nb.njit(cache=True, nogil=True)
@@ -198,7 +198,7 @@ def dtw_tables(trial: int = 0, rate_hz: float = 2.0) -> dict:
                     out[kk, r, l] = dtw_distance(Z[key], Z[(l, k)])
         return {"dist": out}
 
-    return cached("ch07_dtw", params, compute)
+    return cached("ch07_dtw", params, compute, deps=__name__)
 
 
 def count_correct(table, larger_is_better: bool = True) -> int:
@@ -274,7 +274,7 @@ def task_tables(trial: int = 0, seed: int = 0, kappa1: int = 16, kappa2: int = 8
                 zeta[turn, r] = bayes.zeta(normalize(np.concatenate(second[r]), s))
         return {"sigma": sig, "zeta": zeta}
 
-    return cached("ch07_task", params, compute)
+    return cached("ch07_task", params, compute, deps=__name__)
 
 
 def drift_tables(seed: int = 0, n_symbols: int = 64, n_states: int = 8, kappa1: int = 16, kappa2: int = 8,
@@ -312,7 +312,7 @@ def drift_tables(seed: int = 0, n_symbols: int = 64, n_states: int = 8, kappa1: 
                 zeta[rv, r] = bayes.zeta(U[r])
         return {"speed": speed, "sigma": sig, "zeta": zeta}
 
-    return cached("ch07_drift", params, compute)
+    return cached("ch07_drift", params, compute, deps=__name__)
 
 
 def vowels_tables(seed: int = 0, n_symbols: int = 64, n_states: int = 8, n_jobs: int = 2) -> dict:
@@ -361,7 +361,7 @@ def vowels_tables(seed: int = 0, n_symbols: int = 64, n_states: int = 8, n_jobs:
         return {"sigma": sigma, "zeta": zeta, "pred_ml": pred_ml, "pred_one_sided": pred_one,
                 "pred_bayes": pred_bayes, "y_test": yte}
 
-    return cached("ch07_vowels", params, compute)
+    return cached("ch07_vowels", params, compute, deps=__name__)
 
 
 def protocol_table(values, k: int, caption: str = "", fmt: str = ".3f", larger_is_better: bool = True,

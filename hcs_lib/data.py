@@ -134,7 +134,7 @@ def load_run(subject: str, road: int, trial: int = 0) -> Run:
         out = drive_subject(subject, make_road(road), seed)
         return {c: out[c] for c in COLUMNS} | {"finished": np.array(out["finished"])}
 
-    arrays = cached("run", params, compute)
+    arrays = cached("run", params, compute, deps=__name__)
     cols = {c: arrays[c] for c in COLUMNS}
     prov = {"source": "virtual subject (hcs_lib.subjects)", "subject": subject, "road": road,
             "trial": int(trial), "seed": seed, "subjects_version": SUBJECTS_VERSION,

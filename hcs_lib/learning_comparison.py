@@ -38,7 +38,9 @@ SETUP = {
     "E": (quick_or_full(2, 15), quick_or_full(6, 50), "test", ("Ck", "Fk", "Cq", "Fq", "Adam", "LBFGS")),
 }
 FK_EPOCHS = 150
-FQ_EPOCHS = quick_or_full(600, 60_000)
+FQ_EPOCHS = quick_or_full(200, 60_000)
+#: Modern baselines: at most this many epochs, stopping after PATIENCE without improvement.
+MLP_EPOCHS, MLP_PATIENCE = quick_or_full(60, 1000), quick_or_full(10, 50)
 
 
 def _data(problem, noise, trial):
@@ -61,12 +63,32 @@ def torch_mlp(d, n_hidden, select, optimizer="adam", seed=0, max_epochs=1000, pa
     torch.set_num_threads(1)
     torch.manual_seed(seed)
     (X, Y), (Xv, Yv) = d["train"], d[select]
-    Xt, Yt, Xvt, Yvt = (torch.tensor(a, dtype=torch.float64) for a in (X, Y, Xv, Yv))
+    # standardise inputs and targets on the training set, as any practitioner would
+    mx, sx = X.mean(axis=0), X.std(axis=0) + 1e-12
+    my, sy = Y.mean(axis=0), Y.std(axis=0) + 1e-12
+    Xt, Yt, Xvt, Yvt = (torch.tensor(a, dtype=torch.float64)
+                        for a in ((X - mx) / sx, (Y - my) / sy, (Xv - mx) / sx, (Yv - my) / sy))
     model = torch.nn.Sequential(torch.nn.Linear(X.shape[1], n_hidden), torch.nn.Tanh(),
                                 torch.nn.Linear(n_hidden, n_hidden), torch.nn.Tanh(),
                                 torch.nn.Linear(n_hidden, Y.shape[1])).double()
     lossf = torch.nn.MSELoss()
-    best, best_state, since = np.inf, None, 0
+
+    class Stopper:
+        """Keeps the parameters of the best selection-set RMS; says when patience has run out."""
+
+        def __init__(self, patience):
+            self.best, self.state, self.since, self.patience = np.inf, None, 0, patience
+
+        def check(self):
+            with torch.no_grad():
+                v = float(torch.sqrt(lossf(model(Xvt), Yvt)))
+            if v < self.best:
+                self.best, self.state, self.since = v, [q.detach().clone() for q in model.parameters()], 0
+            else:
+                self.since += 1
+            return self.since >= self.patience
+
+    stopper = Stopper(patience if optimizer == "adam" else max(1, patience // 10))
     if optimizer == "adam":
         opt = torch.optim.Adam(model.parameters(), lr=3e-3)
         gen = torch.Generator().manual_seed(seed)
@@ -77,14 +99,8 @@ def torch_mlp(d, n_hidden, select, optimizer="adam", seed=0, max_epochs=1000, pa
                 opt.zero_grad()
                 lossf(model(Xt[idx]), Yt[idx]).backward()
                 opt.step()
-            with torch.no_grad():
-                v = float(torch.sqrt(lossf(model(Xvt), Yvt)))
-            if v < best:
-                best, best_state, since = v, [p.detach().clone() for p in model.parameters()], 0
-            else:
-                since += 1
-                if since >= patience:
-                    break
+            if stopper.check():
+                break
         epochs = ep + 1
     else:
         opt = torch.optim.LBFGS(model.parameters(), lr=1.0, max_iter=20, history_size=50,
@@ -98,19 +114,13 @@ def torch_mlp(d, n_hidden, select, optimizer="adam", seed=0, max_epochs=1000, pa
 
         for ep in range(max_epochs // 10):
             opt.step(closure)
-            with torch.no_grad():
-                v = float(torch.sqrt(lossf(model(Xvt), Yvt)))
-            if v < best:
-                best, best_state, since = v, [p.detach().clone() for p in model.parameters()], 0
-            else:
-                since += 1
-                if since >= patience // 10:
-                    break
+            if stopper.check():
+                break
         epochs = (ep + 1) * 20
     with torch.no_grad():
-        for p, b in zip(model.parameters(), best_state):
+        for p, b in zip(model.parameters(), stopper.state):
             p.copy_(b)
-        pred = model(torch.tensor(d["test"][0], dtype=torch.float64)).numpy()
+        pred = model(torch.tensor((d["test"][0] - mx) / sx, dtype=torch.float64)).numpy() * sy + my
     n_w = sum(p.numel() for p in model.parameters())
     return rms(pred, d["test"][1]), epochs, n_w
 
@@ -147,7 +157,8 @@ def _trial(problem, method, trial, noise, max_hidden=None):
                 best = r
         out.update(test_rms=best, n_weights=f.n_weights_, epochs=f.epochs_run_)
     else:
-        r, ep, nw = torch_mlp(d, h, select, "adam" if method == "Adam" else "lbfgs", seed=trial)
+        r, ep, nw = torch_mlp(d, h, select, "adam" if method == "Adam" else "lbfgs", seed=trial,
+                              max_epochs=MLP_EPOCHS, patience=MLP_PATIENCE)
         out.update(test_rms=r, epochs=ep, n_weights=nw)
     out["seconds"] = time.perf_counter() - t0
     return {k: np.asarray(v) for k, v in out.items()}
@@ -163,7 +174,7 @@ def run_trial(problem: str, method: str, trial: int, noise: float = 0.0, max_hid
         raise ValueError(f"problem must be one of {sorted(SETUP)}, got {problem!r}")
     params = dict(problem=problem, method=method, trial=int(trial), noise=float(noise), quick=QUICK,
                   max_hidden=max_hidden, fq_epochs=FQ_EPOCHS)
-    return cached("ch03_trial", params, lambda: _trial(problem, method, trial, noise, max_hidden))
+    return cached("ch03_trial", params, lambda: _trial(problem, method, trial, noise, max_hidden), deps=__name__)
 
 
 def _job(args):

@@ -76,16 +76,22 @@ def _act(kind, freq, x):
     return j0, -j1
 
 
+@nb.njit(cache=True)
+def _act_flat(kind, freq, x):
+    v = np.empty(x.size)
+    d = np.empty(x.size)
+    for i in range(x.size):
+        v[i], d[i] = _act(kind, freq, x[i])
+    return v, d
+
+
 def activation(kind: str, x, freq: float = 1.0):
-    """Vectorised activation value and derivative, for tests and plots."""
+    """Activation value and derivative of an array of net inputs (the kernels' own formulas)."""
     if kind not in ACTIVATIONS:
         raise ValueError(f"unknown activation {kind!r}; choose from {sorted(ACTIVATIONS)}")
     x = np.asarray(x, dtype=np.float64)
-    v = np.empty_like(x)
-    d = np.empty_like(x)
-    for i, xi in np.ndenumerate(x):
-        v[i], d[i] = _act(ACTIVATIONS[kind], freq, xi)
-    return v, d
+    v, d = _act_flat(ACTIVATIONS[kind], float(freq), np.ascontiguousarray(x).ravel())
+    return v.reshape(x.shape), d.reshape(x.shape)
 
 
 @nb.njit(cache=True, inline="always")

@@ -62,6 +62,19 @@ def _check_xy(X, y, name="X"):
     return X, y
 
 
+def _check_fit_data(X, y, X_val, y_val):
+    """Validated (X, Y, X_val, Y_val) for ``fit``; the validation pair is optional but all or nothing."""
+    X, Y = _check_xy(X, y)
+    if (X_val is None) != (y_val is None):
+        raise ValueError("give both X_val and y_val, or neither")
+    Y_val = None
+    if X_val is not None:
+        X_val, Y_val = _check_xy(X_val, y_val, "X_val")
+        if X_val.shape[1] != X.shape[1] or Y_val.shape[1] != Y.shape[1]:
+            raise ValueError("validation data must have the training data's numbers of features and outputs")
+    return X, Y, X_val, Y_val
+
+
 def cascade_weights(n_in: int, n_h: int, n_o: int) -> int:
     """n_w of eq 3-1 (n_in counting the bias unit)."""
     return n_in * n_o + n_h * (n_in + n_o) + (n_h - 1) * n_h // 2
@@ -111,19 +124,8 @@ def cost_ratio(n_in, n_h, n_o: int = 1, n_c: int = 8):
 
 # ------------------------------------------------------------------ helpers
 def _act_np(kind, freq, x):
-    code = K.ACTIVATIONS[kind]
-    if code == 0:
-        s = 1.0 / (1.0 + np.exp(-np.clip(x, -50, 50)))
-        return s - 0.5, s * (1 - s)
-    if code == 1:
-        g = np.exp(-x * x)
-        return g, -2 * x * g
-    if code == 2:
-        return np.sin(freq * x), freq * np.cos(freq * x)
-    if code == 3:
-        return np.cos(freq * x), -freq * np.sin(freq * x)
-    v, d = K.activation("bessel", x)
-    return v, d
+    """Activation value and derivative for an array (the compiled kernel's formulas)."""
+    return K.activation(kind, x, freq)
 
 
 def _perms(rng, epochs, N):
@@ -231,14 +233,8 @@ class CascadeNetwork:
     # -------------------------------------------------------------- training
     def fit(self, X, y, X_val=None, y_val=None):
         """Train; with validation data the stage of lowest validation RMS is kept (section 3.4.1)."""
-        X, Y = _check_xy(X, y)
+        X, Y, X_val, Y_val = _check_fit_data(X, y, X_val, y_val)
         self._y1d = np.ndim(y) == 1
-        if (X_val is None) != (y_val is None):
-            raise ValueError("give both X_val and y_val, or neither")
-        if X_val is not None:
-            X_val, Y_val = _check_xy(X_val, y_val, "X_val")
-            if X_val.shape[1] != X.shape[1] or Y_val.shape[1] != Y.shape[1]:
-                raise ValueError("validation data must have the training data's numbers of features and outputs")
         rng = np.random.default_rng(self.random_state)
         self.n_inputs_, self.n_outputs_ = X.shape[1], Y.shape[1]
         self.hidden_ = []
@@ -247,12 +243,12 @@ class CascadeNetwork:
         W = np.zeros((Y.shape[1], 1 + X.shape[1]))
         Z = self._hidden_values(X)
         W = self._train_outputs(Z, Y, W, rng, hist)
-        self._record_stage(W, Z, Y, X_val, Y_val if X_val is not None else None, hist)
+        self._record_stage(W, Z, Y, X_val, Y_val, hist)
         for _ in range(self.max_hidden):
             W = self._add_unit(Z, Y, W, rng, hist)
             Z = self._hidden_values(X)
             W = self._train_outputs(Z, Y, W, rng, hist)
-            self._record_stage(W, Z, Y, X_val, Y_val if X_val is not None else None, hist)
+            self._record_stage(W, Z, Y, X_val, Y_val, hist)
         self.history_ = hist
         scores = hist["val_rms"] if X_val is not None else hist["train_rms"]
         self.best_stage_ = int(np.argmin(scores))
@@ -424,12 +420,8 @@ class FixedNetwork:
         return out[:, 0] if self._y1d else out
 
     def fit(self, X, y, X_val=None, y_val=None):
-        X, Y = _check_xy(X, y)
+        X, Y, X_val, Y_val = _check_fit_data(X, y, X_val, y_val)
         self._y1d = np.ndim(y) == 1
-        if (X_val is None) != (y_val is None):
-            raise ValueError("give both X_val and y_val, or neither")
-        if X_val is not None:
-            X_val, Y_val = _check_xy(X_val, y_val, "X_val")
         rng = np.random.default_rng(self.random_state)
         n_in, n_o, h = X.shape[1], Y.shape[1], self.n_hidden
         Ws = [rng.uniform(-1, 1, size=(h, n_in + 1)), rng.uniform(-1, 1, size=(h, h + 1)) / np.sqrt(h),

@@ -48,3 +48,12 @@ CH7_COUNTS = {
 CH7_DELTA_SIGMA = {"preprocessed (7-6)": 0.345, "G, kappa = 1": 0.276, "G, kappa1 = 2 kappa2 = 16": 0.016}
 #: Groucho's mean speed on his first and fourth practice runs (section 7.1.6), mi/h.
 CH7_DRIFT_SPEEDS = (65.9, 71.9)
+
+#: Table 3-2: test RMS x 1e-3, mean (std); None where the thesis has no entry (Fq on A and C).
+TABLE_3_2 = {
+    "A": {"Ck": (42.1, 4.2), "Fk": (127.1, 37.3), "Cq": (94.5, 6.2), "Fq": None},
+    "B": {"Ck": (7.4, 2.0), "Fk": (12.4, 3.2), "Cq": (14.5, 4.0), "Fq": (65.0, 18.2)},
+    "C": {"Ck": (15.6, 1.5), "Fk": (20.7, 4.8), "Cq": (29.9, 2.0), "Fq": None},
+    "D": {"Ck": (4.6, 0.6), "Fk": (10.2, 4.0), "Cq": (9.4, 2.7), "Fq": (16.7, 2.2)},
+    "E": {"Ck": (42.0, 5.9), "Fk": (60.5, 3.1), "Cq": (72.6, 16.3), "Fq": (90.3, 8.3)},
+}

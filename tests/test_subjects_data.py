@@ -218,3 +218,25 @@ def test_normalizer_and_excision():
         features.InputSpace()
     with pytest.raises(RuntimeError):
         features.Normalizer().transform(X)
+
+
+def test_cache_dependencies_follow_imports(tmp_path, monkeypatch):
+    closure = cache.module_closure("hcs_lib.learning_comparison")
+    assert {"hcs_lib.nn", "hcs_lib.ndekf", "hcs_lib.quickprop", "hcs_lib.problems"} <= set(closure)
+    assert "hcs_lib.thesis" not in closure and "hcs_lib.hmm" not in closure
+    p_dep = cache.cache_path("thing", {"n": 1}, deps="hcs_lib.learning_comparison")
+    # an edit to a module outside the closure leaves the key alone; one inside changes it
+    real = cache._module_file
+    fake = tmp_path / "thesis.py"
+    fake.write_text(real("hcs_lib.thesis").read_text() + "\n# edited\n")
+    monkeypatch.setattr(cache, "_module_file", lambda m: fake if m == "hcs_lib.thesis" else real(m))
+    cache._closure_hash.cache_clear()
+    assert cache.cache_path("thing", {"n": 1}, deps="hcs_lib.learning_comparison") == p_dep
+    fake_nn = tmp_path / "nn.py"
+    fake_nn.write_text(real("hcs_lib.nn").read_text() + "\n# edited\n")
+    monkeypatch.setattr(cache, "_module_file", lambda m: fake_nn if m == "hcs_lib.nn" else real(m))
+    cache._closure_hash.cache_clear()
+    assert cache.cache_path("thing", {"n": 1}, deps="hcs_lib.learning_comparison") != p_dep
+    cache._closure_hash.cache_clear()
+    with pytest.raises(ValueError, match="deps"):
+        cache.cache_path("thing", {}, deps="hcs_lib.nothing")
