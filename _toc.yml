@@ -8,6 +8,7 @@ parts:
   - caption: The thesis, chapter by chapter
     chapters:
       - file: chapters/ch02_experimental_design
+      - file: chapters/ch03_cascade_ndekf
       - file: chapters/ch06_model_validation
       - file: chapters/ch07_human_to_human
   - caption: Appendices
