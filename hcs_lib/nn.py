@@ -345,9 +345,10 @@ class CascadeNetwork:
             G = (Rc @ np.sign(C).T) * D               # dS/dV_pc * f'(net_pc)
             quickprop_step(Wc, -(G.T @ Z), st, eps, mu=2.0, decay=0.0)
         net = Z @ Wc.T
-        S = np.array([np.abs((_act_np(names[int(kinds[c])], freqs[c], net[:, c])[0]
-                              - _act_np(names[int(kinds[c])], freqs[c], net[:, c])[0].mean()) @ Rc).sum()
-                      for c in range(self.n_candidates)])
+        S = np.empty(self.n_candidates)
+        for c in range(self.n_candidates):
+            v = _act_np(names[int(kinds[c])], freqs[c], net[:, c])[0]
+            S[c] = np.abs((v - v.mean()) @ Rc).sum()
         best = int(np.argmax(S))
         hist["unit_epochs"].append(n_ep)
         self.hidden_.append({"w": Wc[best].copy(), "kind": names[int(kinds[best])], "freq": float(freqs[best])})
