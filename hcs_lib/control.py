@@ -23,7 +23,7 @@ _HIST = ("v_xi", "v_eta", "omega", "delta", "phi")
 
 def drive_policy(policy, road: Road, space: InputSpace, n_steps: int, v0: float = 15.0,
                  fixed_phi: float | None = None, params: VehicleParams | None = None,
-                 stop_offroad: float | None = None) -> dict:
+                 stop_offroad: float | None = None, state0=None, u0=None) -> dict:
     """Drive ``policy`` over ``road`` from its start for ``n_steps`` steps.
 
     Parameters
@@ -40,6 +40,10 @@ def drive_policy(policy, road: Road, space: InputSpace, n_steps: int, v0: float 
         Hold phi at this force and let the policy steer only.
     stop_offroad : float, optional
         End the run early once |d_xi| exceeds this many metres.
+    state0, u0 : array_like, optional
+        Initial state (6,) and initial controls (delta, phi) acting over the first step;
+        by default the car starts on the median at the road's start at ``v0`` with
+        delta = 0 and phi = ``fixed_phi`` (or 0).
 
     Returns
     -------
@@ -55,9 +59,14 @@ def drive_policy(policy, road: Road, space: InputSpace, n_steps: int, v0: float 
     p = vp.as_array()
     n_r = max(space.n_rx, space.n_ry)
     states = np.zeros((n_steps + 1, 6))
-    states[0] = [0.0, v0, 0.0, road.x[0], road.y[0], road.psi[0]]
+    states[0] = [0.0, v0, 0.0, road.x[0], road.y[0], road.psi[0]] if state0 is None else state0
     u = np.zeros((n_steps + 1, 2))
-    u[0, 1] = 0.0 if fixed_phi is None else fixed_phi
+    if u0 is None:
+        u[0, 1] = 0.0 if fixed_phi is None else fixed_phi
+    else:
+        u[0] = u0
+    if not (np.all(np.isfinite(states[0])) and np.all(np.isfinite(u[0]))):
+        raise ValueError("state0 and u0 must be finite")
     s_arr = np.zeros(n_steps + 1)
     d_arr = np.zeros(n_steps + 1)
     s_arr[0], d_arr[0] = road.project(states[0, 3], states[0, 4], 0.0)

@@ -1,0 +1,108 @@
+"""Models of human control strategy (thesis Chapter 4): an input space plus a learned static map.
+
+An :class:`HCSModel` joins an :class:`~hcs_lib.features.InputSpace` {x^nx, u^nu, z^nr}
+(eq 2-28) with a regressor (a :class:`~hcs_lib.nn.CascadeNetwork`, a fixed network, or
+anything with ``fit(X, y, X_val, y_val)`` and ``predict(X)``), keeps its own
+normalisation, and drives the simulator in closed loop.
+
+Training data are prepared as in section 4.1.3: the off-road stretches of each run
+and the second before each are excised; every input and output is mapped onto
+[-1, 1]; the patterns are shuffled and split, half for training and half for testing
+(the network stops on the test half's error).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .control import drive_policy
+from .features import InputSpace, Normalizer, input_vectors, offroad_keep_mask
+from .roads import OFFROAD_DXI, Road
+
+__all__ = ["HCSModel"]
+
+
+class HCSModel:
+    """A learned HCS model Gamma: zeta(k) -> u(k+1) = (delta, phi).
+
+    Parameters
+    ----------
+    space : InputSpace
+    network : regressor
+        Fitted on normalised inputs and outputs.
+    test_fraction : float
+        Share of the patterns held out to stop training (one half in the thesis).
+    random_state : int, optional
+        Seed of the shuffle.
+    """
+
+    def __init__(self, space: InputSpace, network, test_fraction: float = 0.5, random_state=None):
+        if not isinstance(space, InputSpace):
+            raise TypeError(f"space must be an InputSpace, got {type(space).__name__}")
+        if not (hasattr(network, "fit") and hasattr(network, "predict")):
+            raise TypeError("network must have fit(X, y, X_val, y_val) and predict(X)")
+        if not 0 < test_fraction < 1:
+            raise ValueError(f"test_fraction must be in (0, 1), got {test_fraction!r}")
+        self.space = space
+        self.network = network
+        self.test_fraction = float(test_fraction)
+        self.random_state = random_state
+
+    def training_data(self, runs, roads):
+        """Raw (X, Y) over the runs, off-road stretches and the second before them excised."""
+        runs, roads = list(runs), list(roads)
+        if len(runs) != len(roads) or not runs:
+            raise ValueError("give one road per run (and at least one run)")
+        Xs, Ys = [], []
+        for run, road in zip(runs, roads):
+            if not isinstance(road, Road):
+                raise TypeError(f"roads must be hcs_lib.roads.Road objects, got {type(road).__name__}")
+            X, Y, k = input_vectors(run, road, self.space)
+            d_xi = np.asarray(run["d_xi"] if isinstance(run, dict) else run.d_xi)
+            keep = offroad_keep_mask(d_xi, OFFROAD_DXI, 1.0)
+            ok = keep[k] & keep[k + 1]
+            Xs.append(X[ok])
+            Ys.append(Y[ok])
+        return np.concatenate(Xs), np.concatenate(Ys)
+
+    def fit(self, runs, roads):
+        """Fit on one or more runs (each with the road it was driven on)."""
+        X, Y = self.training_data(runs, roads)
+        if len(X) < 4:
+            raise ValueError("too few patterns left after excision to train and test")
+        self.in_norm_ = Normalizer().fit(X)
+        self.out_norm_ = Normalizer().fit(Y)
+        Z, T = self.in_norm_.transform(X), self.out_norm_.transform(Y)
+        perm = np.random.default_rng(self.random_state).permutation(len(Z))
+        n_test = int(round(self.test_fraction * len(Z)))
+        te, tr = perm[:n_test], perm[n_test:]
+        self.network.fit(Z[tr], T[tr], Z[te], T[te])
+        self.train_rms_ = float(np.sqrt(np.mean((self._predict_norm(Z[tr]) - T[tr]) ** 2)))
+        self.test_rms_ = float(np.sqrt(np.mean((self._predict_norm(Z[te]) - T[te]) ** 2)))
+        self.n_patterns_ = len(Z)
+        return self
+
+    def _predict_norm(self, Z):
+        out = np.asarray(self.network.predict(Z), dtype=np.float64)
+        return out.reshape(len(Z), -1)
+
+    def predict(self, X):
+        """u(k+1) = (delta, phi) for raw input vectors X (n, n_in) of this model's input space."""
+        if not hasattr(self, "in_norm_"):
+            raise RuntimeError("this HCSModel is not fitted; call fit(runs, roads) first")
+        X = np.asarray(X, dtype=np.float64)
+        if X.ndim == 1:
+            X = X[None]
+        if X.ndim != 2 or X.shape[1] != self.space.n_in:
+            raise ValueError(f"inputs must have {self.space.n_in} columns for the input space {self.space}, "
+                             f"got shape {X.shape}; was the model fitted on another input space?")
+        return self.out_norm_.inverse_transform(self._predict_norm(self.in_norm_.transform(X)))
+
+    def policy(self, zeta):
+        """The model as a closed-loop policy for :func:`hcs_lib.control.drive_policy`."""
+        return self.predict(zeta)[0]
+
+    def drive(self, road: Road, n_steps: int, **kw) -> dict:
+        """Drive ``road`` in closed loop (controls clipped to eqs 2-18/2-19); see ``drive_policy``."""
+        if not hasattr(self, "in_norm_"):
+            raise RuntimeError("this HCSModel is not fitted; call fit(runs, roads) first")
+        return drive_policy(self.policy, road, self.space, n_steps, **kw)

@@ -1,0 +1,87 @@
+"""HCS models (Chapter 4 groundwork): fitting, normalisation, closed loop."""
+import numpy as np
+import pytest
+
+from hcs_lib import control, features, nn, roads, subjects
+from hcs_lib.hcs_model import HCSModel
+
+
+def test_replaying_recorded_controls_reproduces_the_run():
+    road = roads.make_road(1, 2000.0)
+    run = subjects.drive_subject("Moe", road, seed=4)
+    n = 1500
+    k = {"i": 0}
+
+    def replay(z):
+        k["i"] += 1
+        return run["delta"][k["i"]], run["phi"][k["i"]]
+
+    s0 = [run[c][0] for c in ("v_xi", "v_eta", "omega", "x", "y", "theta")]
+    out = control.drive_policy(replay, road, features.InputSpace(n_delta=1), n, state0=s0,
+                               u0=(run["delta"][0], run["phi"][0]))
+    for c in ("x", "y", "v_eta", "omega", "d_xi"):
+        np.testing.assert_allclose(out[c], run[c][:n + 1], atol=1e-9)
+    np.testing.assert_array_equal(out["phi"], run["phi"][:n + 1])
+
+
+def _linear_driver_run(road, n=6000, seed=0):
+    """A known, stable linear controller of {delta^1, r_x^4} (steering) with a held pedal, plus noise."""
+    space = features.InputSpace(n_delta=1, n_rx=4)
+    w = np.array([0.5, 0.01, 0.002, 0.0, 0.0])
+    rng = np.random.default_rng(seed)
+    out = control.drive_policy(lambda z: z @ w + 1e-3 * rng.normal(), road, space, n, v0=15.0, fixed_phi=300.0)
+    return space, w, out
+
+
+def test_linear_ck_recovers_a_known_linear_controller():
+    road = roads.make_road(3, 3000.0)
+    space, w, run = _linear_driver_run(road)
+    model = HCSModel(space, nn.CascadeNetwork(trainer="ndekf", max_hidden=0, epochs_per_unit=10),
+                     random_state=0).fit([run], [road])
+    X, Y, _ = features.input_vectors(run, road, space)
+    assert np.abs(run["d_xi"]).max() < 5          # the generating controller keeps the road
+    pred = model.predict(X[:2000])[:, 0]
+    np.testing.assert_allclose(pred, X[:2000] @ w, atol=5e-4)
+    assert model.test_rms_ < 0.05
+
+
+def test_normalisation_is_shared_and_invertible():
+    road = roads.make_road(3, 3000.0)
+    space, w, run = _linear_driver_run(road, n=2000)
+    model = HCSModel(space, nn.CascadeNetwork(max_hidden=1), random_state=1).fit([run], [road])
+    X, Y = model.training_data([run], [road])
+    Z = model.in_norm_.transform(X)
+    np.testing.assert_allclose(np.abs(Z).max(axis=0), 1.0)
+    np.testing.assert_allclose(model.in_norm_.inverse_transform(Z), X, atol=1e-12)
+    direct = model.out_norm_.inverse_transform(model.network.predict(Z).reshape(len(Z), -1))
+    np.testing.assert_allclose(model.predict(X), direct)
+    # the policy used in the loop is the same map
+    np.testing.assert_allclose(model.policy(X[5]), direct[5])
+
+
+def test_model_refuses_inputs_of_another_space():
+    road = roads.make_road(3, 3000.0)
+    space, w, run = _linear_driver_run(road, n=1500)
+    model = HCSModel(space, nn.CascadeNetwork(max_hidden=0), random_state=1).fit([run], [road])
+    with pytest.raises(ValueError, match="input space"):
+        model.predict(np.zeros((3, space.n_in + 1)))
+    with pytest.raises(RuntimeError):
+        HCSModel(space, nn.CascadeNetwork()).predict(np.zeros((1, space.n_in)))
+    with pytest.raises(TypeError):
+        HCSModel("x^3", nn.CascadeNetwork())
+
+
+def test_excision_of_offroad_patterns():
+    road = roads.make_road(3, 3000.0)
+    space, w, run = _linear_driver_run(road, n=1500)
+    run = dict(run)
+    d = run["d_xi"].copy()
+    d[700:760] = 8.0                      # pretend the car left the road for 1.2 s
+    run["d_xi"] = d
+    model = HCSModel(space, nn.CascadeNetwork(max_hidden=0))
+    X, _ = model.training_data([run], [road])
+    full, _, k = features.input_vectors(run, road, space)
+    keep = features.offroad_keep_mask(d)
+    assert len(X) == int(np.sum(keep[k] & keep[k + 1]))
+    # samples 650..759 are cut (the second before, then 1.2 s off road); a pattern needs k and k+1
+    assert len(full) - len(X) == 111
