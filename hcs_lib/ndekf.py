@@ -282,6 +282,49 @@ def candidate_epochs(Z, Y, Wc, kinds, freqs, Wout, perms, eta_q, eta_p):
     return sse
 
 
+@nb.njit(cache=True, inline="always")
+def _layer_forward(W, z_in, z_out, deriv, kind, freq):
+    """z_out = [1, g(W z_in)] and deriv = g'(W z_in) for one hidden layer (bias first)."""
+    z_out[0] = 1.0
+    for i in range(W.shape[0]):
+        net = 0.0
+        for a in range(z_in.shape[0]):
+            net += W[i, a] * z_in[a]
+        v, d = _act(kind, freq, net)
+        z_out[i + 1] = v
+        deriv[i] = d
+
+
+@nb.njit(cache=True, inline="always")
+def _gain_into_M(P, z, phi, psi, M):
+    """phi = P z; add (z' phi) psi psi' to M (a node's term of eq 3-5)."""
+    _matvec(P, z, phi)
+    s = 0.0
+    for a in range(z.shape[0]):
+        s += z[a] * phi[a]
+    n_o = psi.shape[0]
+    for r in range(n_o):
+        for c in range(n_o):
+            M[r, c] += s * psi[r] * psi[c]
+
+
+@nb.njit(cache=True, inline="always")
+def _node_update(w, P, phi, psi, Minv, Axi, eta_q):
+    """Eqs 3-3 and 3-6 for one node: w += (psi' A xi) phi, P -= (psi' A psi) phi phi' - eta_Q I."""
+    n_o = psi.shape[0]
+    g = 0.0
+    cc = 0.0
+    for o in range(n_o):
+        ap = 0.0
+        for r in range(n_o):
+            ap += Minv[o, r] * psi[r]
+        g += psi[o] * Axi[o]
+        cc += psi[o] * ap
+    for a in range(w.shape[0]):
+        w[a] += g * phi[a]
+    _rank1_update(P, phi, cc, eta_q)
+
+
 # ------------------------------------------------------------------ fixed-architecture kernel
 @nb.njit(cache=True, nogil=True)
 def fixed_epochs(X, Y, W1, W2, W3, kind, freq, perms, eta_q, eta_p):
@@ -316,8 +359,6 @@ def fixed_epochs(X, Y, W1, W2, W3, kind, freq, perms, eta_q, eta_p):
     phi1 = np.empty((h1, n_in + 1))
     phi2 = np.empty((h2, h1 + 1))
     phi3 = np.empty((n_o, h2 + 1))
-    a1 = np.empty(h1)
-    a2 = np.empty(h2)
     a3 = np.empty(n_o)
     xi = np.empty(n_o)
     M = np.empty((n_o, n_o))
@@ -327,22 +368,8 @@ def fixed_epochs(X, Y, W1, W2, W3, kind, freq, perms, eta_q, eta_p):
             z1[0] = 1.0
             for a in range(n_in):
                 z1[a + 1] = X[p, a]
-            z2[0] = 1.0
-            for i in range(h1):
-                net = 0.0
-                for a in range(n_in + 1):
-                    net += W1[i, a] * z1[a]
-                v, d = _act(kind, freq, net)
-                z2[i + 1] = v
-                d1[i] = d
-            z3[0] = 1.0
-            for i in range(h2):
-                net = 0.0
-                for a in range(h1 + 1):
-                    net += W2[i, a] * z2[a]
-                v, d = _act(kind, freq, net)
-                z3[i + 1] = v
-                d2[i] = d
+            _layer_forward(W1, z1, z2, d1, kind, freq)
+            _layer_forward(W2, z2, z3, d2, kind, freq)
             for o in range(n_o):
                 out = 0.0
                 for a in range(h2 + 1):
@@ -363,23 +390,9 @@ def fixed_epochs(X, Y, W1, W2, W3, kind, freq, perms, eta_q, eta_p):
                     M[i, j] = 0.0
                 M[i, i] = 1.0
             for i in range(h1):
-                _matvec(P1[i], z1, phi1[i])
-                s = 0.0
-                for a in range(n_in + 1):
-                    s += z1[a] * phi1[i, a]
-                a1[i] = s
-                for r in range(n_o):
-                    for c in range(n_o):
-                        M[r, c] += s * psi1[i, r] * psi1[i, c]
+                _gain_into_M(P1[i], z1, phi1[i], psi1[i], M)
             for i in range(h2):
-                _matvec(P2[i], z2, phi2[i])
-                s = 0.0
-                for a in range(h1 + 1):
-                    s += z2[a] * phi2[i, a]
-                a2[i] = s
-                for r in range(n_o):
-                    for c in range(n_o):
-                        M[r, c] += s * psi2[i, r] * psi2[i, c]
+                _gain_into_M(P2[i], z2, phi2[i], psi2[i], M)
             for o in range(n_o):
                 _matvec(P3[o], z3, phi3[o])
                 s = 0.0
@@ -390,25 +403,9 @@ def fixed_epochs(X, Y, W1, W2, W3, kind, freq, perms, eta_q, eta_p):
             Minv = _inv_small(M)
             Axi = Minv @ xi
             for i in range(h1):
-                Ap = Minv @ psi1[i]
-                g = 0.0
-                cc = 0.0
-                for o in range(n_o):
-                    g += psi1[i, o] * Axi[o]
-                    cc += psi1[i, o] * Ap[o]
-                for a in range(n_in + 1):
-                    W1[i, a] += g * phi1[i, a]
-                _rank1_update(P1[i], phi1[i], cc, eta_q)
+                _node_update(W1[i], P1[i], phi1[i], psi1[i], Minv, Axi, eta_q)
             for i in range(h2):
-                Ap = Minv @ psi2[i]
-                g = 0.0
-                cc = 0.0
-                for o in range(n_o):
-                    g += psi2[i, o] * Axi[o]
-                    cc += psi2[i, o] * Ap[o]
-                for a in range(h1 + 1):
-                    W2[i, a] += g * phi2[i, a]
-                _rank1_update(P2[i], phi2[i], cc, eta_q)
+                _node_update(W2[i], P2[i], phi2[i], psi2[i], Minv, Axi, eta_q)
             for o in range(n_o):
                 for a in range(h2 + 1):
                     W3[o, a] += Axi[o] * phi3[o, a]
