@@ -271,8 +271,6 @@ def _drive(tab, ds, s_end, sp, vp, dt, state0, phi0, noise, unif, max_steps, hol
     dmax = vp[13]
     pmin = vp[14]
     pmax = vp[15]
-    dg = sp[_P_DPHI_G]
-    db = sp[_P_DPHI_B]
     n_tau = int(round(sp[_P_TAU] / dt))
     buf = np.zeros(n_tau + 1)
     states = np.empty((max_steps + 1, 6))

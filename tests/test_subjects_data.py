@@ -1,13 +1,12 @@
 """Virtual subjects (determinism, calibration), runs (file format), features, cache."""
 import json
-import warnings
 from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from hcs_lib import cache, config, data, features, roads, subjects, thesis
-from hcs_lib.sim import DT, VehicleParams, label_actions
+from hcs_lib.sim import DT, label_actions
 
 
 @pytest.fixture(autouse=True)
