@@ -1,114 +1,361 @@
-"""Driving a static control policy in the loop (Fig. 2-4(b)).
+"""Controllers in the loop (Fig. 2-4(b)): one interface for everything that drives the simulator.
 
-A policy is a static map from the input vector zeta(k) of an
-:class:`~hcs_lib.features.InputSpace` (eq 2-26) to the next controls u(k+1)
-(eq 2-23).  :func:`drive_policy` runs it in closed loop on the simulator: at
-each 1/50 s step it assembles zeta(k) from the car's recent states, its own past
-controls and the road view, asks the policy for u(k+1) = (delta, phi), clips it to
-eqs 2-18/2-19, and advances the car one RK4 step under u(k) — the convention of
-the recorded runs, where the controls stored at sample k act from k to k+1.
+At each 1/50 s step a *controller* sees the input vector zeta(k) of its
+:class:`~hcs_lib.features.InputSpace` (eq 2-26) — the car's recent states, its own
+past controls and the road view of eq 2-24 — and returns the next controls
+u(k+1) = (delta, phi) (eq 2-23).  A controller is any object with a ``space``
+attribute and a vectorised ``act(zeta, k)``: ``zeta`` is an (n, n_in) array, one row
+per car it drives, and the answer an (n, 2) array.  :class:`PolicyController` wraps a
+plain function, :class:`ReplayController` replays a recorded run, and
+:class:`hcs_lib.hcs_model.HCSModel` (Chapter 4) is itself a controller.
+
+:func:`drive` runs N cars at once — one vectorised controller for all of them or one
+controller per car, each car on its own road — with the per-car work (assembling
+zeta, the road view, the RK4 step, the projection onto the road) in compiled
+kernels, so that the Python loop does one call of each controller per step.
+Controls are clipped to eqs 2-18/2-19; as in the recorded runs, u(k) acts from k to
+k+1 and the answer u(k+1) acts on the next step.  :func:`stability_profile` is the
+s-curve experiment of Figs 4-11..4-15 as one such batch.
 """
 from __future__ import annotations
 
+import numba as nb
 import numpy as np
 
 from .features import InputSpace
-from .roads import HORIZON, Road, _project, _view
-from .sim import DT, VehicleParams, _integrate_batch
+from .roads import HORIZON, Road, _project, _view, s_curve
+from .sim import DT, VehicleParams, _rk4_step
 
-__all__ = ["drive_policy"]
+__all__ = ["Controller", "PolicyController", "ReplayController", "drive", "drive_policy",
+           "stability_profile", "MPH"]
 
-_HIST = ("v_xi", "v_eta", "omega", "delta", "phi")
+#: One mile per hour in m/s (the thesis quotes initial speeds in mi/h).
+MPH = 0.44704
+
+_SIGNALS = ("v_xi", "v_eta", "omega", "x", "y", "theta")
+
+
+class Controller:
+    """Base class of closed-loop controllers: ``act(zeta, k) -> (n, 2)`` for the rows of ``zeta``.
+
+    Subclasses set ``space`` (an :class:`~hcs_lib.features.InputSpace`) and implement
+    :meth:`act`.  :meth:`reset` is called once before a drive with the number of cars
+    the controller will drive (stateful controllers clear their state there).
+    """
+
+    space: InputSpace
+
+    def reset(self, n_cars: int) -> None:
+        """Prepare to drive ``n_cars`` cars (default: nothing to do)."""
+
+    def act(self, zeta: np.ndarray, k: int) -> np.ndarray:   # pragma: no cover - interface
+        raise NotImplementedError
+
+
+class PolicyController(Controller):
+    """A static policy ``u(k+1) = policy(zeta(k))`` as a controller.
+
+    Parameters
+    ----------
+    policy : callable
+        ``policy(zeta)``; with ``vectorised=False`` it gets one input vector (n_in,) and
+        returns (delta, phi) (or delta alone when the drive holds phi fixed); with
+        ``vectorised=True`` it gets the (n, n_in) block of all its cars and returns (n, 2)
+        (or (n,) deltas).
+    space : InputSpace
+    vectorised : bool
+    """
+
+    def __init__(self, policy, space: InputSpace, vectorised: bool = False):
+        if not callable(policy):
+            raise TypeError("policy must be callable: policy(zeta) -> (delta, phi)")
+        if not isinstance(space, InputSpace):
+            raise TypeError(f"space must be an InputSpace, got {type(space).__name__}")
+        self.policy = policy
+        self.space = space
+        self.vectorised = bool(vectorised)
+
+    def act(self, zeta, k):
+        if self.vectorised:
+            out = np.asarray(self.policy(zeta), dtype=np.float64)
+        else:
+            out = np.array([np.asarray(self.policy(z), dtype=np.float64).reshape(-1) for z in zeta])
+        return out.reshape(len(zeta), -1)
+
+
+class ReplayController(Controller):
+    """Replays recorded controls: at step k it answers the recorded u(k+1), whatever it sees.
+
+    With the recorded initial state, a replay reproduces the recorded run (the
+    test of the closed loop); past the end of the record it holds the last controls.
+    """
+
+    def __init__(self, delta, phi):
+        d = np.asarray(delta, dtype=np.float64)
+        p = np.asarray(phi, dtype=np.float64)
+        if d.ndim != 1 or d.shape != p.shape or d.size < 2:
+            raise ValueError("delta and phi must be 1-D arrays of the same length (at least 2)")
+        if not (np.all(np.isfinite(d)) and np.all(np.isfinite(p))):
+            raise ValueError("delta and phi must be finite")
+        self.u = np.column_stack([d, p])
+        self.space = InputSpace(n_delta=1)
+
+    def act(self, zeta, k):
+        return np.repeat(self.u[min(k + 1, len(self.u) - 1)][None], len(zeta), axis=0)
+
+
+# ------------------------------------------------------------------ kernels
+@nb.njit(cache=True)
+def _observe(tabs, lens, ds, ridx, states, u, s_arr, k, cars, counts, horizon, out):
+    """zeta(k) (eq 2-26) of each car in ``cars`` into the rows of ``out``."""
+    n_r = max(counts[5], counts[6])
+    z = np.empty(2 * max(n_r, 1))
+    for row in range(cars.shape[0]):
+        c = cars[row]
+        j = 0
+        for v in range(5):
+            for lag in range(counts[v] - 1, -1, -1):
+                t = k - lag
+                if t < 0:
+                    t = 0   # before the start: the initial value
+                out[row, j] = states[c, t, v] if v < 3 else u[c, t, v - 3]
+                j += 1
+        if n_r > 0:
+            r = ridx[c]
+            st = states[c, k]
+            _view(tabs[r, :lens[r]], ds[r], s_arr[c, k], st[3], st[4], st[5], n_r, horizon, z)
+            if counts[5] > 0:
+                for i in range(n_r):
+                    out[row, j] = z[i]
+                    j += 1
+            if counts[6] > 0:
+                for i in range(n_r):
+                    out[row, j] = z[n_r + i]
+                    j += 1
+
+
+@nb.njit(cache=True)
+def _advance(tabs, lens, ds, ridx, s_end, states, u, s_arr, d_arr, k, p, dt, active, stop_off, k_end):
+    """One RK4 step under u(k) for every active car, its projection, and the end-of-run test."""
+    k1 = np.empty(6)
+    k2 = np.empty(6)
+    k3 = np.empty(6)
+    k4 = np.empty(6)
+    tmp = np.empty(6)
+    n_active = 0
+    for c in range(states.shape[0]):
+        if not active[c]:
+            continue
+        _rk4_step(states[c, k], u[c, k, 0], u[c, k, 1], p, dt, k1, k2, k3, k4, tmp, states[c, k + 1])
+        r = ridx[c]
+        s, d = _project(tabs[r, :lens[r]], ds[r], states[c, k + 1, 3], states[c, k + 1, 4], s_arr[c, k], 30.0)
+        s_arr[c, k + 1] = s
+        d_arr[c, k + 1] = d
+        if (stop_off > 0.0 and abs(d) > stop_off) or s >= s_end[r]:
+            active[c] = False
+            k_end[c] = k + 1
+        else:
+            n_active += 1
+    return n_active
+
+
+# ------------------------------------------------------------------ driving
+def _as_list(x, name):
+    if isinstance(x, (list, tuple)):
+        if not x:
+            raise ValueError(f"{name} must not be empty")
+        return list(x)
+    return [x]
+
+
+def drive(controllers, roads, n_steps: int, v0=15.0, fixed_phi: float | None = None,
+          params: VehicleParams | None = None, stop_offroad: float | None = None, state0=None, u0=None) -> dict:
+    """Drive N cars in closed loop, each from the start of its road, for at most ``n_steps`` steps.
+
+    Parameters
+    ----------
+    controllers : Controller or list of Controller
+        One controller for all cars (it gets all their input vectors in one call), or
+        one per car.
+    roads : Road or list of Road
+        One road for all cars or one per car.
+    n_steps : int
+        Steps at most; a car stops early at the end of its road (``Road.drive_length``)
+        or, with ``stop_offroad``, once |d_xi| exceeds that many metres.
+    v0 : float or array_like (N,)
+        Initial forward speed (m/s); histories before the start hold the initial values.
+    fixed_phi : float, optional
+        Hold phi at this force; the controllers then steer only (their first output is delta).
+    params : VehicleParams, optional
+    stop_offroad : float, optional
+    state0 : array_like (6,) or (N, 6), optional
+        Initial states (default: on the median at the road's start, heading along it, at ``v0``).
+    u0 : array_like (2,) or (N, 2), optional
+        Controls acting over the first step (default: delta = 0, phi = ``fixed_phi`` or 0).
+
+    Returns
+    -------
+    dict
+        ``t`` (T+1,) and, each (N, T+1) with NaN after a car's last sample, ``v_xi, v_eta,
+        omega, x, y, theta, delta, phi, s, d_xi``; ``n_samples`` (N,) the samples of each car;
+        ``finished`` (N,) whether it reached the end of its road.
+    """
+    if int(n_steps) != n_steps or n_steps < 1:
+        raise ValueError(f"n_steps must be a positive integer, got {n_steps!r}")
+    n_steps = int(n_steps)
+    ctrls = _as_list(controllers, "controllers")
+    rlist = _as_list(roads, "roads")
+    for c in ctrls:
+        if not (hasattr(c, "act") and isinstance(getattr(c, "space", None), InputSpace)):
+            raise TypeError("each controller needs an InputSpace `space` and act(zeta, k); "
+                            "wrap a plain function in PolicyController(policy, space)")
+    for r in rlist:
+        if not isinstance(r, Road):
+            raise TypeError(f"roads must be hcs_lib.roads.Road objects, got {type(r).__name__}")
+    v0 = np.atleast_1d(np.asarray(v0, dtype=np.float64))
+    sizes = {len(x) for x in (ctrls, rlist, v0) if len(x) > 1}
+    if state0 is not None and np.ndim(state0) == 2:
+        sizes.add(len(state0))
+    if len(sizes) > 1:
+        raise ValueError(f"controllers, roads, v0 and state0 give different numbers of cars: {sorted(sizes)}")
+    N = sizes.pop() if sizes else 1
+    vp = params if params is not None else VehicleParams()
+    p = vp.as_array()
+
+    # roads: one padded table per distinct road, an index per car
+    uniq, ridx = [], np.empty(N, dtype=np.int64)
+    for c in range(N):
+        r = rlist[c if len(rlist) > 1 else 0]
+        for i, q in enumerate(uniq):
+            if q is r:
+                ridx[c] = i
+                break
+        else:
+            uniq.append(r)
+            ridx[c] = len(uniq) - 1
+    lens = np.array([r.table.shape[0] for r in uniq], dtype=np.int64)
+    tabs = np.zeros((len(uniq), lens.max(), 4))
+    for i, r in enumerate(uniq):
+        tabs[i, :lens[i]] = r.table
+    ds = np.array([r.ds for r in uniq])
+    s_end = np.array([r.drive_length for r in uniq])
+
+    states = np.full((N, n_steps + 1, 6), np.nan)
+    u = np.full((N, n_steps + 1, 2), np.nan)
+    if state0 is None:
+        for c in range(N):
+            r = uniq[ridx[c]]
+            states[c, 0] = [0.0, v0[c if len(v0) > 1 else 0], 0.0, r.x[0], r.y[0], r.psi[0]]
+    else:
+        states[:, 0] = np.broadcast_to(np.asarray(state0, dtype=np.float64), (N, 6))
+    if u0 is None:
+        u[:, 0] = [0.0, 0.0 if fixed_phi is None else fixed_phi]
+    else:
+        u[:, 0] = np.broadcast_to(np.asarray(u0, dtype=np.float64), (N, 2))
+    if not (np.all(np.isfinite(states[:, 0])) and np.all(np.isfinite(u[:, 0]))):
+        raise ValueError("state0 and u0 must be finite")
+    s_arr = np.full((N, n_steps + 1), np.nan)
+    d_arr = np.full((N, n_steps + 1), np.nan)
+    for c in range(N):
+        r = uniq[ridx[c]]
+        s_arr[c, 0], d_arr[c, 0] = r.project(states[c, 0, 3], states[c, 0, 4], 0.0)
+
+    # groups: (controller, its cars, counts of its input space)
+    if len(ctrls) == 1:
+        groups = [(ctrls[0], np.arange(N))]
+    else:
+        groups = [(c, np.array([i])) for i, c in enumerate(ctrls)]
+    groups = [(c, cars, np.array(c.space.counts, dtype=np.int64), np.empty((len(cars), c.space.n_in)))
+              for c, cars in groups]
+    for c in ctrls:
+        c.reset(N if len(ctrls) == 1 else 1)
+    active = np.ones(N, dtype=np.bool_)
+    k_end = np.full(N, n_steps, dtype=np.int64)
+    lo = np.array([-vp.delta_max, vp.phi_min])
+    hi = np.array([vp.delta_max, vp.phi_max])
+    stop = -1.0 if stop_offroad is None else float(stop_offroad)
+    cur = groups
+    n_active = N
+    for k in range(n_steps):
+        for ctrl, cars, counts, buf in cur:
+            _observe(tabs, lens, ds, ridx, states, u, s_arr, k, cars, counts, HORIZON, buf)
+            out = np.asarray(ctrl.act(buf, k), dtype=np.float64).reshape(len(cars), -1)
+            if fixed_phi is None:
+                if out.shape[1] != 2:
+                    raise ValueError(f"the controller must return (delta, phi) per car, got shape {out.shape}")
+                new = out
+            else:
+                new = np.column_stack([out[:, 0], np.full(len(cars), float(fixed_phi))])
+            if not np.all(np.isfinite(new)):
+                raise ValueError(f"the controller returned a non-finite control at step {k}")
+            u[cars, k + 1] = np.clip(new, lo, hi)
+        n_now = _advance(tabs, lens, ds, ridx, s_end, states, u, s_arr, d_arr, k, p, DT, active, stop, k_end)
+        if n_now == 0:
+            break
+        if n_now != n_active:   # some cars finished: drop them from their groups
+            n_active = n_now
+            cur = []
+            for ctrl, cars, counts, _ in groups:
+                left = cars[active[cars]]
+                if len(left):
+                    cur.append((ctrl, left, counts, np.empty((len(left), ctrl.space.n_in))))
+    T = int(k_end.max())
+    out = {"t": np.arange(T + 1) * DT}
+    for i, name in enumerate(_SIGNALS):
+        out[name] = states[:, :T + 1, i]
+    out.update(delta=u[:, :T + 1, 0], phi=u[:, :T + 1, 1], s=s_arr[:, :T + 1], d_xi=d_arr[:, :T + 1])
+    for c in range(N):   # the last sample's controls were never applied: blank what lies beyond
+        for name in (*_SIGNALS, "delta", "phi", "s", "d_xi"):
+            out[name][c, k_end[c] + 1:] = np.nan
+    out["n_samples"] = k_end + 1
+    out["finished"] = np.array([s_arr[c, k_end[c]] >= s_end[ridx[c]] for c in range(N)])
+    return out
 
 
 def drive_policy(policy, road: Road, space: InputSpace, n_steps: int, v0: float = 15.0,
                  fixed_phi: float | None = None, params: VehicleParams | None = None,
                  stop_offroad: float | None = None, state0=None, u0=None) -> dict:
-    """Drive ``policy`` over ``road`` from its start for ``n_steps`` steps.
+    """Drive one static ``policy(zeta) -> (delta, phi)`` over ``road``; 1-D arrays per signal.
 
-    Parameters
-    ----------
-    policy : callable
-        ``policy(zeta) -> (delta, phi)`` (or a scalar delta when ``fixed_phi`` is given),
-        with ``zeta`` the raw (un-normalised) input vector of ``space``.
-    road, space : Road, InputSpace
-    n_steps : int
-    v0 : float
-        Initial forward speed (m/s); the histories start at rest values (zeros, delta = 0,
-        phi = ``fixed_phi`` or 0) on the median.
-    fixed_phi : float, optional
-        Hold phi at this force and let the policy steer only.
-    stop_offroad : float, optional
-        End the run early once |d_xi| exceeds this many metres.
-    state0, u0 : array_like, optional
-        Initial state (6,) and initial controls (delta, phi) acting over the first step;
-        by default the car starts on the median at the road's start at ``v0`` with
-        delta = 0 and phi = ``fixed_phi`` (or 0).
+    The single-car form of :func:`drive` (see there for the parameters); ``policy`` gets
+    one raw input vector of ``space`` per step (or, with ``fixed_phi``, returns delta only).
+    Returns a dict of arrays ``t, v_xi, v_eta, omega, x, y, theta, delta, phi, s, d_xi``.
+    """
+    ctrl = policy if isinstance(policy, Controller) else PolicyController(policy, space)
+    out = drive(ctrl, road, n_steps, v0=v0, fixed_phi=fixed_phi, params=params, stop_offroad=stop_offroad,
+                state0=state0, u0=u0)
+    n = int(out["n_samples"][0])
+    res = {"t": out["t"][:n]}
+    for name in (*_SIGNALS, "delta", "phi", "s", "d_xi"):
+        res[name] = out[name][0, :n].copy()
+    return res
+
+
+def stability_profile(controller, radii, speeds_mph, sweep_deg: float = 90.0, lost: float = 10.0,
+                      min_speed: float = 2.0, params: VehicleParams | None = None) -> dict:
+    """max |d_xi| of ``controller`` through the s-curve of Fig. 4-11 over a grid of radii and initial speeds.
+
+    All ``len(radii) * len(speeds_mph)`` runs are one batch of :func:`drive`.  A run
+    ends at the end of the s-curve or once the car is ``lost`` metres off the median
+    (its value is then at least ``lost``); a run that crawls below ``min_speed`` m/s
+    on average is given the steps to finish at that speed and no more.
 
     Returns
     -------
-    dict of arrays ``t, v_xi, v_eta, omega, x, y, theta, delta, phi, s, d_xi``.
+    dict with ``radii`` (R,), ``speeds_mph`` (V,), ``max_dxi`` (R, V) and ``finished`` (R, V).
     """
-    if not callable(policy):
-        raise TypeError("policy must be callable: policy(zeta) -> (delta, phi)")
-    if not isinstance(space, InputSpace):
-        raise TypeError(f"space must be an InputSpace, got {type(space).__name__}")
-    if int(n_steps) != n_steps or n_steps < 1:
-        raise ValueError(f"n_steps must be a positive integer, got {n_steps!r}")
-    vp = params if params is not None else VehicleParams()
-    p = vp.as_array()
-    n_r = max(space.n_rx, space.n_ry)
-    states = np.zeros((n_steps + 1, 6))
-    states[0] = [0.0, v0, 0.0, road.x[0], road.y[0], road.psi[0]] if state0 is None else state0
-    u = np.zeros((n_steps + 1, 2))
-    if u0 is None:
-        u[0, 1] = 0.0 if fixed_phi is None else fixed_phi
-    else:
-        u[0] = u0
-    if not (np.all(np.isfinite(states[0])) and np.all(np.isfinite(u[0]))):
-        raise ValueError("state0 and u0 must be finite")
-    s_arr = np.zeros(n_steps + 1)
-    d_arr = np.zeros(n_steps + 1)
-    s_arr[0], d_arr[0] = road.project(states[0, 3], states[0, 4], 0.0)
-    tab = road.table
-    z = np.empty(2 * max(n_r, 1))
-    cols = {"v_xi": states[:, 0], "v_eta": states[:, 1], "omega": states[:, 2], "delta": u[:, 0], "phi": u[:, 1]}
-    k_end = n_steps
-    for k in range(n_steps):
-        parts = []
-        for name, n in zip(_HIST, space.counts[:5]):
-            if n:
-                idx = np.arange(k - n + 1, k + 1)
-                parts.append(cols[name][np.maximum(idx, 0)])   # before the start: the initial value
-        if n_r:
-            st = states[k]
-            _view(tab, road.ds, s_arr[k], st[3], st[4], st[5], n_r, HORIZON, z)
-            if space.n_rx:
-                parts.append(z[:n_r].copy())
-            if space.n_ry:
-                parts.append(z[n_r:2 * n_r].copy())
-        zeta = np.concatenate(parts)
-        out = policy(zeta)
-        if fixed_phi is None:
-            delta, phi = np.asarray(out, dtype=np.float64).reshape(2)
-        else:
-            delta, phi = float(np.asarray(out).reshape(-1)[0]), fixed_phi
-        if not (np.isfinite(delta) and np.isfinite(phi)):
-            raise ValueError(f"the policy returned a non-finite control at step {k}: {(delta, phi)}")
-        u[k + 1, 0] = np.clip(delta, -vp.delta_max, vp.delta_max)
-        u[k + 1, 1] = np.clip(phi, vp.phi_min, vp.phi_max)
-        # as in the recorded runs, u(k) acts from k to k+1; the answer u(k+1) acts on the next step
-        states[k + 1] = _integrate_batch(u[k][None, None, :], states[k][None, :], p, DT)[0, 1]
-        s_arr[k + 1], d_arr[k + 1] = _project(tab, road.ds, states[k + 1, 3], states[k + 1, 4], s_arr[k], 30.0)
-        if stop_offroad is not None and abs(d_arr[k + 1]) > stop_offroad:
-            k_end = k + 1
-            break
-        if s_arr[k + 1] >= road.drive_length:
-            k_end = k + 1
-            break
-    sl = slice(0, k_end + 1)
-    out = {"t": np.arange(k_end + 1) * DT}
-    for i, name in enumerate(("v_xi", "v_eta", "omega", "x", "y", "theta")):
-        out[name] = states[sl, i].copy()
-    out.update(delta=u[sl, 0].copy(), phi=u[sl, 1].copy(), s=s_arr[sl].copy(), d_xi=d_arr[sl].copy())
-    return out
+    radii = np.asarray(radii, dtype=np.float64).reshape(-1)
+    speeds = np.asarray(speeds_mph, dtype=np.float64).reshape(-1)
+    if radii.size == 0 or speeds.size == 0 or np.any(radii <= 0) or np.any(speeds <= 0):
+        raise ValueError("radii and speeds_mph must be non-empty and positive")
+    if not (lost > 0 and min_speed > 0):
+        raise ValueError("lost and min_speed must be positive")
+    curves = [s_curve(float(r), sweep_deg) for r in radii]
+    R, V = radii.size, speeds.size
+    road_list = [curves[i] for i in range(R) for _ in range(V)]
+    v0 = np.tile(speeds * MPH, R)
+    n_steps = int(np.ceil(max(c.drive_length for c in curves) / min_speed / DT))
+    run = drive(controller, road_list, n_steps, v0=v0, params=params, stop_offroad=lost)
+    mx = np.nanmax(np.abs(run["d_xi"]), axis=1)
+    return {"radii": radii, "speeds_mph": speeds, "max_dxi": mx.reshape(R, V),
+            "finished": run["finished"].reshape(R, V)}

@@ -14,14 +14,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from .control import drive_policy
+from .control import Controller, drive_policy, stability_profile
 from .features import InputSpace, Normalizer, input_vectors, offroad_keep_mask
 from .roads import OFFROAD_DXI, Road
 
 __all__ = ["HCSModel"]
 
 
-class HCSModel:
+class HCSModel(Controller):
     """A learned HCS model Gamma: zeta(k) -> u(k+1) = (delta, phi).
 
     Parameters
@@ -64,8 +64,12 @@ class HCSModel:
             Ys.append(Y[ok])
         return np.concatenate(Xs), np.concatenate(Ys)
 
-    def fit(self, runs, roads):
-        """Fit on one or more runs (each with the road it was driven on)."""
+    def prepare(self, runs, roads):
+        """Fit the normalisation and split: normalised (Z_train, T_train, Z_test, T_test).
+
+        ``fit`` trains on exactly these arrays; they are returned for analyses of the
+        training itself (e.g. the convergence curves of Figs 4-16 and 4-17).
+        """
         X, Y = self.training_data(runs, roads)
         if len(X) < 4:
             raise ValueError("too few patterns left after excision to train and test")
@@ -75,10 +79,15 @@ class HCSModel:
         perm = np.random.default_rng(self.random_state).permutation(len(Z))
         n_test = int(round(self.test_fraction * len(Z)))
         te, tr = perm[:n_test], perm[n_test:]
-        self.network.fit(Z[tr], T[tr], Z[te], T[te])
-        self.train_rms_ = float(np.sqrt(np.mean((self._predict_norm(Z[tr]) - T[tr]) ** 2)))
-        self.test_rms_ = float(np.sqrt(np.mean((self._predict_norm(Z[te]) - T[te]) ** 2)))
         self.n_patterns_ = len(Z)
+        return Z[tr], T[tr], Z[te], T[te]
+
+    def fit(self, runs, roads):
+        """Fit on one or more runs (each with the road it was driven on)."""
+        Ztr, Ttr, Zte, Tte = self.prepare(runs, roads)
+        self.network.fit(Ztr, Ttr, Zte, Tte)
+        self.train_rms_ = float(np.sqrt(np.mean((self._predict_norm(Ztr) - Ttr) ** 2)))
+        self.test_rms_ = float(np.sqrt(np.mean((self._predict_norm(Zte) - Tte) ** 2)))
         return self
 
     def _predict_norm(self, Z):
@@ -97,12 +106,25 @@ class HCSModel:
                              f"got shape {X.shape}; was the model fitted on another input space?")
         return self.out_norm_.inverse_transform(self._predict_norm(self.in_norm_.transform(X)))
 
-    def policy(self, zeta):
-        """The model as a closed-loop policy for :func:`hcs_lib.control.drive_policy`."""
-        return self.predict(zeta)[0]
+    def act(self, zeta, k):
+        """The controller interface of :mod:`hcs_lib.control`: u(k+1) for each row of zeta(k)."""
+        return self.predict(zeta)
 
     def drive(self, road: Road, n_steps: int, **kw) -> dict:
-        """Drive ``road`` in closed loop (controls clipped to eqs 2-18/2-19); see ``drive_policy``."""
+        """Drive one car over ``road`` in closed loop (1-D arrays); see :func:`hcs_lib.control.drive`.
+
+        For many cars at once pass the model to :func:`hcs_lib.control.drive` (it is a controller).
+
+        The network's outputs are mapped back to physical units and clipped to eqs
+        2-18/2-19 (|delta| <= delta_max, phi_min <= phi <= phi_max); the pedal-increment
+        constraint of the human interface (eqs 2-20/2-21) does not bind a continuous model.
+        """
         if not hasattr(self, "in_norm_"):
             raise RuntimeError("this HCSModel is not fitted; call fit(runs, roads) first")
-        return drive_policy(self.policy, road, self.space, n_steps, **kw)
+        return drive_policy(self, road, self.space, n_steps, **kw)
+
+    def stability_profile(self, radii, speeds_mph, **kw) -> dict:
+        """max |d_xi| through the s-curve of Fig. 4-11 over radii x initial speeds (one batch)."""
+        if not hasattr(self, "in_norm_"):
+            raise RuntimeError("this HCSModel is not fitted; call fit(runs, roads) first")
+        return stability_profile(self, radii, speeds_mph, **kw)

@@ -57,3 +57,18 @@ TABLE_3_2 = {
     "D": {"Ck": (4.6, 0.6), "Fk": (10.2, 4.0), "Cq": (9.4, 2.7), "Fq": (16.7, 2.2)},
     "E": {"Ck": (42.0, 5.9), "Fk": (60.5, 3.1), "Cq": (72.6, 16.3), "Fq": (90.3, 8.3)},
 }
+
+#: Table 4-1: per run, the input space n_x = n_u and n_r of its models and n_h, the hidden
+#: units of its final Cq model.
+TABLE_4_1 = {"Larry": {"run": "X^(1,2)", "n_x": 3, "n_r": 10, "n_h": 12, "figure": "4-1"},
+             "Moe": {"run": "X^(3,1)", "n_x": 3, "n_r": 10, "n_h": 14, "figure": "4-2"},
+             "Groucho": {"run": "X^(4,1)", "n_x": 6, "n_r": 10, "n_h": 19, "figure": "4-3"},
+             "Harpo": {"run": "X^(5,2)", "n_x": 5, "n_r": 10, "n_h": 9, "figure": "4-4"}}
+#: Section 4.3.2 / Fig. 4-17: Groucho's Cq needs about this many hidden units and epochs to reach
+#: the test RMS of his linear Ck model; Fig. 4-16: linear Ck is near its final RMS after this share
+#: of one epoch.
+CH4_CQ_UNITS, CH4_CQ_EPOCHS, CH4_CK_EPOCH_SHARE = 12, 11_000, 1 / 3
+#: Eq 4-6: eigenvalue ratios of Groucho's input vectors, |s2/s1| and the bound on |s_i/s1|, i >= 3.
+CH4_EIG_RATIOS = (0.44, 0.05)
+#: Section 4.1.4: Harpo's Cq model loses the road within this many seconds on road #5.
+CH4_HARPO_CQ_LOST_S = 5.0

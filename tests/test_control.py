@@ -44,3 +44,50 @@ def test_bad_policy_and_inputs():
         control.drive_policy("not callable", road, space, 5)
     with pytest.raises(ValueError):
         control.drive_policy(lambda z: (0.0, 0.0), road, space, 0)
+
+
+def _pursuit(gain):
+    space = features.InputSpace(n_rx=4)
+    return control.PolicyController(lambda Z: np.column_stack([gain * Z[:, 0], np.full(len(Z), 200.0)]),
+                                    space, vectorised=True)
+
+
+def test_batch_of_cars_equals_each_car_driven_alone():
+    rds = [roads.s_curve(100.0), roads.s_curve(180.0), roads.make_road(1, 1500.0)]
+    v0 = np.array([12.0, 25.0, 18.0])
+    gains = (0.04, 0.06, 0.05)
+    batch = control.drive([_pursuit(g) for g in gains], rds, 4000, v0=v0, stop_offroad=8.0)
+    for c in range(3):
+        alone = control.drive_policy(_pursuit(gains[c]), rds[c], None, 4000, v0=v0[c], stop_offroad=8.0)
+        n = batch["n_samples"][c]
+        assert n == len(alone["t"])
+        for name in ("x", "y", "theta", "delta", "phi", "d_xi", "s"):
+            np.testing.assert_array_equal(batch[name][c, :n], alone[name])
+        assert np.all(np.isnan(batch["x"][c, n:]))
+    # one vectorised controller for all cars gives the same runs as one controller per car
+    same = control.drive(_pursuit(0.05), rds, 4000, v0=v0, stop_offroad=8.0)
+    each = control.drive([_pursuit(0.05)] * 3, rds, 4000, v0=v0, stop_offroad=8.0)
+    np.testing.assert_array_equal(same["x"], each["x"])
+    assert batch["finished"][0] == (batch["s"][0, batch["n_samples"][0] - 1] >= rds[0].drive_length)
+
+
+def test_stability_profile_grid_and_limits():
+    prof = control.stability_profile(_pursuit(0.05), [90.0, 250.0], [20.0, 60.0, 100.0])
+    assert prof["max_dxi"].shape == (2, 3)
+    assert np.all(prof["max_dxi"] > 0)
+    # a gentle pursuit at 20 mi/h keeps the wide curve; the same gain at 100 mi/h in the tight one does not
+    assert prof["max_dxi"][1, 0] < 2.0 and prof["finished"][1, 0]
+    assert prof["max_dxi"][0, 2] > prof["max_dxi"][1, 0]
+    with pytest.raises(ValueError):
+        control.stability_profile(_pursuit(0.05), [], [20.0])
+
+
+def test_controller_interface_is_checked():
+    road = roads.make_road(1, 2000.0)
+    with pytest.raises(TypeError, match="PolicyController"):
+        control.drive(lambda z: (0.0, 0.0), road, 10)
+    with pytest.raises(ValueError, match="different numbers of cars"):
+        control.drive([_pursuit(0.05)] * 2, [road] * 3, 10)
+    bad = control.PolicyController(lambda Z: np.zeros((len(Z), 3)), features.InputSpace(n_rx=2), vectorised=True)
+    with pytest.raises(ValueError, match=r"\(delta, phi\)"):
+        control.drive(bad, road, 10)

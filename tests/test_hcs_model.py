@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from hcs_lib import control, features, nn, roads, subjects
+from hcs_lib import control, features, nn, roads, sim, subjects
 from hcs_lib.hcs_model import HCSModel
 
 
@@ -10,15 +10,9 @@ def test_replaying_recorded_controls_reproduces_the_run():
     road = roads.make_road(1, 2000.0)
     run = subjects.drive_subject("Moe", road, seed=4)
     n = 1500
-    k = {"i": 0}
-
-    def replay(z):
-        k["i"] += 1
-        return run["delta"][k["i"]], run["phi"][k["i"]]
-
+    replay = control.ReplayController(run["delta"], run["phi"])
     s0 = [run[c][0] for c in ("v_xi", "v_eta", "omega", "x", "y", "theta")]
-    out = control.drive_policy(replay, road, features.InputSpace(n_delta=1), n, state0=s0,
-                               u0=(run["delta"][0], run["phi"][0]))
+    out = control.drive_policy(replay, road, replay.space, n, state0=s0, u0=(run["delta"][0], run["phi"][0]))
     for c in ("x", "y", "v_eta", "omega", "d_xi"):
         np.testing.assert_allclose(out[c], run[c][:n + 1], atol=1e-9)
     np.testing.assert_array_equal(out["phi"], run["phi"][:n + 1])
@@ -55,8 +49,17 @@ def test_normalisation_is_shared_and_invertible():
     np.testing.assert_allclose(model.in_norm_.inverse_transform(Z), X, atol=1e-12)
     direct = model.out_norm_.inverse_transform(model.network.predict(Z).reshape(len(Z), -1))
     np.testing.assert_allclose(model.predict(X), direct)
-    # the policy used in the loop is the same map
-    np.testing.assert_allclose(model.policy(X[5]), direct[5])
+    # the controller used in the loop is the same map
+    np.testing.assert_allclose(model.act(X[5:7], 0), direct[5:7])
+    # and in the loop it sees what training saw: re-deriving the input vectors of its own
+    # closed-loop run (as training does from a recorded run) gives back its answers
+    out = model.drive(road, 300, v0=15.0)
+    Xd, Yd, _ = features.input_vectors(out, road, space)
+    pred = model.predict(Xd)
+    vp = sim.VehicleParams()
+    ok = (np.abs(pred[:, 0]) < vp.delta_max) & (pred[:, 1] > vp.phi_min) & (pred[:, 1] < vp.phi_max)
+    assert ok.sum() > 100
+    np.testing.assert_allclose(pred[ok], Yd[ok], rtol=1e-9, atol=1e-9)
 
 
 def test_model_refuses_inputs_of_another_space():

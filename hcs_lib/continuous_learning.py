@@ -1,0 +1,373 @@
+"""Chapter 4's experiments: continuous HCS models (Cq, Ck, and a modern MLP) learned from driving data.
+
+The four runs of the text are X^(1,2) (Larry, road #2), X^(3,1) (Moe, #1),
+X^(4,1) (Groucho, #1) and X^(5,2) (Harpo, #2), here driven by the virtual subjects.
+Every model is an :class:`~hcs_lib.hcs_model.HCSModel`: training data prepared as in
+section 4.1.3, outputs delta(k+1) and phi(k+1).
+
+* Input selection (section 4.2.1, eqs 4-1..4-3): linear Ck models with input space
+  {x^k, u^k, z^10}, k = 1..20, each driven over validation road #4; the k with the
+  smallest max |d_xi| is selected.  As in the thesis, the selected space (its Table
+  4-1) is then used for both the Cq and the Ck model of the run.
+* Cq (section 4.1.3): eight candidate units, at most 500 epochs per candidate and
+  per output phase; units are added while the test RMS falls.
+* Ck (section 4.2.2): one candidate, at most 5 epochs per phase, eta_Q = 0,
+  eta_P = 1e-6 (eq 4-4).  The Ck models of Figs 4-6..4-9 are linear (no hidden unit).
+* Beyond the thesis: an MLP trained by Adam on the same data and input space.
+
+Fitted models are cached (pickled inside the checksummed cache); driving them is
+cheap and done afresh.
+"""
+from __future__ import annotations
+
+import pickle
+import time
+
+import numpy as np
+
+from .cache import cached
+from .config import quick_or_full
+from .control import drive, stability_profile
+from .data import MPS_TO_MPH, load_run
+from .features import InputSpace, Normalizer
+from .hcs_model import HCSModel
+from .mlp import MLPRegressor
+from .ndekf import output_epochs
+from .nn import CascadeNetwork, rms
+from .roads import make_road
+from .sim import DT
+
+__all__ = ["RUNS", "N_R", "KS", "RADII", "SPEEDS_MPH", "CQ", "CK", "MLP", "LOST", "space_k", "fit_model",
+           "selection_sweep", "selected_k", "drive_test_road", "profile", "ck_first_epoch", "cq_curve",
+           "switching_pca", "curve_speeds", "worst_point", "phi_statistics", "PHI_STAT_NAMES", "switch_neighbours", "plot_controls",
+           "plot_profiles"]
+
+#: The four runs of Chapter 4: subject -> road of the run.
+RUNS = {"Larry": 2, "Moe": 1, "Groucho": 1, "Harpo": 2}
+#: Road-view points of every model (eq 4-1).
+N_R = 10
+#: History lengths k of the input-selection sweep (eq 4-1).
+KS = quick_or_full((1, 2, 3, 5), tuple(range(1, 21)))
+#: Stability-profile grid (Figs 4-12..4-15): radii (m) and initial speeds (mi/h).
+RADII = quick_or_full(np.array([90.0, 170.0, 250.0]), np.arange(90.0, 251.0, 10.0))
+SPEEDS_MPH = quick_or_full(np.array([20.0, 60.0, 100.0]), np.arange(20.0, 101.0, 5.0))
+#: A run is over once the car is this far (m) from the median: it has lost the road.
+LOST = 20.0
+#: Cq (section 4.1.3).  ``patience`` (our choice: the thesis gives only the 500-epoch cap)
+#: ends a phase after that many epochs without 1 % (outputs) / 3 % (candidates) gain.
+CQ = dict(trainer="quickprop", n_candidates=8, qp_max_epochs=quick_or_full(60, 500),
+          patience=quick_or_full(10, 100), max_hidden=quick_or_full(3, 25))
+#: Ck (section 4.2.2, eq 4-4): one candidate, 5 + 5 epochs per unit, eta_Q = 0, eta_P = 1e-6.
+CK = dict(trainer="ndekf", n_candidates=1, epochs_per_unit=10, eta_q=0.0, eta_p=1e-6)
+#: The modern baseline: two tanh layers of 64, Adam, early stopping on the test half.
+MLP = dict(hidden=(64, 64), lr=1e-3, batch_size=64, max_epochs=quick_or_full(8, 200),
+           patience=quick_or_full(3, 20))
+_SEED = 0
+
+
+def space_k(k: int, n_r: int = N_R) -> InputSpace:
+    """{x^k, u^k, z^n_r} of eq 4-1."""
+    return InputSpace.short(int(k), int(k), int(n_r))
+
+
+def _network(kind: str, seed: int):
+    if kind == "Cq":
+        return CascadeNetwork(random_state=seed, **CQ)
+    if kind == "Ck":
+        return CascadeNetwork(max_hidden=0, random_state=seed, **CK)
+    if kind == "Ck+1":
+        return CascadeNetwork(max_hidden=1, random_state=seed, **CK)
+    if kind == "MLP":
+        return MLPRegressor(random_state=seed, **MLP)
+    raise ValueError(f"kind must be 'Cq', 'Ck', 'Ck+1' or 'MLP', got {kind!r}")
+
+
+def _check_subject(subject):
+    if subject not in RUNS:
+        raise ValueError(f"subject must be one of {sorted(RUNS)} (the runs of Chapter 4), got {subject!r}")
+
+
+def fit_model(subject: str, kind: str, k: int, seed: int = _SEED) -> HCSModel:
+    """The ``kind`` model ("Cq", "Ck" linear, "Ck+1" with one hidden unit, "MLP") of ``subject``'s run.
+
+    Input space {x^k, u^k, z^10}; trained on the run of :data:`RUNS` (cached).
+    "Ck+1" always uses its hidden unit, whatever the test error says (Fig. 4-10).
+    """
+    _check_subject(subject)
+    _network(kind, seed)    # validates kind
+    if int(k) != k or k < 1:
+        raise ValueError(f"k must be a positive integer, got {k!r}")
+    road = RUNS[subject]
+    params = {"subject": subject, "road": road, "kind": kind, "k": int(k), "n_r": N_R, "seed": int(seed),
+              "cq": CQ, "ck": CK, "mlp": {a: list(b) if isinstance(b, tuple) else b for a, b in MLP.items()}}
+
+    def compute():
+        model = HCSModel(space_k(k), _network(kind, seed), random_state=seed)
+        t0 = time.perf_counter()
+        model.fit([load_run(subject, road)], [make_road(road)])
+        model.fit_seconds_ = time.perf_counter() - t0
+        if kind == "Ck+1":   # keep the unit, and score the network that has it
+            model.network.best_stage_ = 1
+            Ztr, Ttr, Zte, Tte = model.prepare([load_run(subject, road)], [make_road(road)])
+            model.train_rms_ = rms(model._predict_norm(Ztr), Ttr)
+            model.test_rms_ = rms(model._predict_norm(Zte), Tte)
+        return {"model": np.frombuffer(pickle.dumps(model), dtype=np.uint8)}
+
+    return pickle.loads(cached("ch04_model", params, compute, deps=__name__)["model"].tobytes())
+
+
+def _drive_one(model, road, v0=0.0):
+    n = int(np.ceil(road.drive_length / 5.0 / DT))     # enough for the road at 5 m/s
+    return drive(model, road, n, v0=v0, stop_offroad=LOST)
+
+
+def drive_test_road(model, road: int = 5, v0: float = 0.0) -> dict:
+    """One closed-loop run of ``model`` over road #``road`` from rest (the subjects also start at rest).
+
+    Returns the run's 1-D arrays plus ``lost_at`` (s; NaN when the car kept the road).
+    """
+    out = _drive_one(model, make_road(road), v0)
+    n = int(out["n_samples"][0])
+    res = {name: out[name][0, :n] for name in out if name not in ("t", "n_samples", "finished")}
+    res["t"] = out["t"][:n]
+    res["finished"] = bool(out["finished"][0])
+    off = np.flatnonzero(np.abs(res["d_xi"]) > LOST)
+    res["lost_at"] = float(res["t"][off[0]]) if off.size else float("nan")
+    return res
+
+
+def selection_sweep(subject: str, seed: int = _SEED) -> dict:
+    """Eqs 4-1..4-3: for each k in :data:`KS` a linear Ck model, its test RMS and max |d_xi| over road #4."""
+    _check_subject(subject)
+    params = {"subject": subject, "ks": list(KS), "seed": seed, "lost": LOST}
+
+    def compute():
+        t0 = time.perf_counter()
+        mx, te, ln = [], [], []
+        road4 = make_road(4)
+        for k in KS:
+            m = fit_model(subject, "Ck", k, seed)
+            out = _drive_one(m, road4)
+            mx.append(np.nanmax(np.abs(out["d_xi"])))
+            te.append(m.test_rms_)
+            ln.append(float(np.nanmax(out["s"])))
+        return {"k": np.array(KS), "max_dxi": np.array(mx), "test_rms": np.array(te), "s_reached": np.array(ln),
+                "seconds": time.perf_counter() - t0}
+
+    return cached("ch04_sweep", params, compute, deps=__name__)
+
+
+def selected_k(subject: str, seed: int = _SEED) -> int:
+    """The k of eq 4-3: smallest max |d_xi| over road #4 (ties: the smaller k)."""
+    sw = selection_sweep(subject, seed)
+    return int(sw["k"][int(np.argmin(sw["max_dxi"]))])
+
+
+def profile(model) -> dict:
+    """The stability profile of ``model`` over :data:`RADII` x :data:`SPEEDS_MPH` (one batch)."""
+    return stability_profile(model, RADII, SPEEDS_MPH, lost=LOST)
+
+
+def ck_first_epoch(subject: str, k: int, n_points: int = quick_or_full(20, 60), seed: int = _SEED) -> dict:
+    """Fig. 4-16: RMS over the training and test sets after each of the first n patterns of linear Ck.
+
+    Linear outputs under NDEKF with eta_Q = 0 form a recursive least-squares filter, so
+    the weights after n patterns are those of one pass of the same kernel over the first
+    n patterns of the epoch's order: each point is such a pass from the initial weights.
+    """
+    model = HCSModel(space_k(k), _network("Ck", seed), random_state=seed)
+    run = load_run(subject, RUNS[subject])
+    Ztr, Ttr, Zte, Tte = model.prepare([run], [make_road(RUNS[subject])])
+    Btr = np.column_stack([np.ones(len(Ztr)), Ztr])
+    Bte = np.column_stack([np.ones(len(Zte)), Zte])
+    order = np.random.default_rng(seed).permutation(len(Btr))
+    ns = np.unique(np.geomspace(2, len(Btr), n_points).astype(int))
+    tr, te = [], []
+    for n in ns:
+        W = np.zeros((Ttr.shape[1], Btr.shape[1]))
+        sub = order[:n]
+        output_epochs(Btr[sub], Ttr[sub], W, np.arange(n, dtype=np.int64)[None], CK["eta_q"], CK["eta_p"])
+        tr.append(rms(Btr @ W.T, Ttr))
+        te.append(rms(Bte @ W.T, Tte))
+    return {"n": ns, "train_rms": np.array(tr), "test_rms": np.array(te), "n_train": len(Btr)}
+
+
+def cq_curve(model) -> dict:
+    """Fig. 4-17 from a fitted Cq model: output-phase training RMS against cumulative epochs.
+
+    Returns ``epoch`` and ``rms`` (one point per output-phase epoch), ``unit_at`` (the
+    cumulative epoch at which each hidden unit was installed), ``stage_test_rms`` and
+    ``stage_epoch`` (test RMS at the end of each output phase).
+    """
+    h = model.network.history_
+    phases = list(h["unit_epochs"])      # output 0, candidate 1, output 1, candidate 2, ...
+    ep, vals, unit_at, stage_epoch = [], [], [], []
+    pos, j = 0, 0
+    for i, n in enumerate(phases):
+        if i % 2 == 0:   # an output phase: its epochs are in epoch_rms
+            ep += list(pos + np.arange(1, n + 1))
+            vals += h["epoch_rms"][j:j + n]
+            j += n
+            stage_epoch.append(pos + n)
+        else:
+            unit_at.append(pos + n)
+        pos += n
+    return {"epoch": np.array(ep), "rms": np.array(vals), "unit_at": np.array(unit_at),
+            "stage_epoch": np.array(stage_epoch), "stage_test_rms": np.array(h["val_rms"]),
+            "best_stage": model.network.best_stage_}
+
+
+def switching_pca(subject: str, k: int) -> dict:
+    """Eqs 4-5..4-9: principal components of the (normalised) input vectors and the pedal switches.
+
+    Returns ``c`` (n, 2) the first two PC coefficients of every pattern, ``brake`` (phi(k) < 0),
+    ``switch`` (phi changes sign between k and k+1, eqs 4-8/4-9), and ``ratios``
+    |sigma_i / sigma_1| of the eigenvalues (eq 4-6).
+    """
+    _check_subject(subject)
+    space = space_k(k)
+    model = HCSModel(space, _network("Ck", 0))
+    X, Y = model.training_data([load_run(subject, RUNS[subject])], [make_road(RUNS[subject])])
+    Z = Normalizer().fit_transform(X)
+    Zc = Z - Z.mean(axis=0)
+    evals, evecs = np.linalg.eigh(np.cov(Zc, rowvar=False))
+    order = np.argsort(evals)[::-1]
+    evals, evecs = evals[order], evecs[:, order]
+    phi_k = X[:, space.labels().index("phi(k)")]
+    phi_next = Y[:, 1]
+    brake = phi_k < 0
+    switch = (brake & (phi_next > 0)) | (~brake & (phi_k > 0) & (phi_next < 0))
+    return {"c": Zc @ evecs[:, :2], "brake": brake, "switch": switch, "ratios": np.abs(evals / evals[0]),
+            "Z": Z, "phi_next": phi_next}
+
+
+def switch_neighbours(pca: dict, n_neighbours: int = 10, max_switches: int = 400, seed: int = 0) -> dict:
+    """How alike are the inputs of a switch and of a non-switch (Fig. 4-20, measured)?
+
+    For (up to ``max_switches``) switching patterns, the ``n_neighbours`` nearest other
+    patterns in the full normalised input space: the share of them that are not
+    switches, and the mean |phi(k+1)| gap between a switch and its neighbours.
+    """
+    Z, sw, y = pca["Z"], pca["switch"], pca["phi_next"]
+    idx = np.flatnonzero(sw)
+    if idx.size == 0:
+        return {"n_switch": 0, "share_nonswitch": float("nan"), "phi_gap": float("nan")}
+    idx = np.random.default_rng(seed).permutation(idx)[:max_switches]
+    share, gap = [], []
+    for i in idx:
+        d = np.sum((Z - Z[i]) ** 2, axis=1)
+        d[i] = np.inf
+        nn_ = np.argpartition(d, n_neighbours)[:n_neighbours]
+        share.append(np.mean(~sw[nn_]))
+        gap.append(np.mean(np.abs(y[nn_] - y[i])))
+    return {"n_switch": int(sw.sum()), "share_nonswitch": float(np.mean(share)), "phi_gap": float(np.mean(gap))}
+
+
+def curve_speeds(run, road: int = 5, radius: float = 150.0):
+    """Mean speed (mi/h) of a run over road #``road`` in curves tighter than ``radius`` m, and on straights."""
+    get = (lambda c: np.asarray(run[c])) if isinstance(run, dict) else (lambda c: np.asarray(getattr(run, c)))
+    rd = make_road(road)
+    try:
+        s = get("s")
+    except (KeyError, AttributeError):
+        s = rd.track(get("x"), get("y"))[0]
+    kap = np.abs(rd.curvature(np.clip(s, 0.0, rd.length)))
+    v = np.hypot(get("v_xi"), get("v_eta")) * MPS_TO_MPH
+    return float(np.mean(v[kap > 1.0 / radius])), float(np.mean(v[kap == 0.0]))
+
+
+def worst_point(run, subject_run, road: int = 5, before: float = 50.0, window: float = 150.0) -> dict:
+    """Where a run over road #``road`` strays furthest, and how fast it came, beside its subject.
+
+    Returns ``max_dxi`` (m), ``s`` (arc length of that point, m), ``radius`` (the tightest
+    radius within ``window`` m before it), ``v`` and ``v_subject`` (mi/h, ``before`` m ahead
+    of the point, for the run and for the subject's own run over the same road).
+    """
+    rd = make_road(road)
+    d = np.asarray(run["d_xi"])
+    i = int(np.nanargmax(np.abs(d)))
+    s_run = np.asarray(run["s"])
+    s_pt = float(s_run[i])
+    ss = np.arange(max(s_pt - window, 0.0), max(s_pt, 1.0), 1.0)
+    kmax = float(np.abs(rd.curvature(np.clip(ss, 0.0, rd.length))).max())
+    v_run = np.hypot(run["v_xi"], run["v_eta"]) * MPS_TO_MPH
+    s_subj = rd.track(subject_run.x, subject_run.y)[0]
+    v_subj = subject_run.speed * MPS_TO_MPH
+    target = max(s_pt - before, 0.0)
+    return {"max_dxi": float(np.abs(d[i])), "s": s_pt, "radius": 1.0 / kmax if kmax > 0 else float("inf"),
+            "v": float(v_run[np.nanargmin(np.abs(s_run - target))]),
+            "v_subject": float(v_subj[np.argmin(np.abs(s_subj - target))])}
+
+
+#: The pedal statistics of :func:`phi_statistics`.
+PHI_STAT_NAMES = ("v mean (mi/h)", "phi std (kN)", "braking (% of time)", "gas/brake switches per min",
+                  "mean |dphi| per step (N)")
+
+
+def phi_statistics(run) -> np.ndarray:
+    """Claim (4) in numbers: speed and how a run uses the pedal (see :data:`PHI_STAT_NAMES`)."""
+    get = (lambda c: np.asarray(run[c])) if isinstance(run, dict) else (lambda c: np.asarray(getattr(run, c)))
+    phi = get("phi")
+    phi = phi[np.isfinite(phi)]
+    v = np.hypot(get("v_xi"), get("v_eta"))
+    v = v[np.isfinite(v)]
+    minutes = len(phi) * DT / 60.0
+    sgn = np.sign(phi[phi != 0])
+    switches = int(np.sum(sgn[1:] != sgn[:-1]))
+    return np.array([v.mean() * MPS_TO_MPH, phi.std() / 1000.0, 100.0 * np.mean(phi < 0), switches / minutes,
+                     np.mean(np.abs(np.diff(phi)))])
+
+
+
+# ------------------------------------------------------------------ figures
+def plot_controls(runs: dict, title: str = "", t_max: float | None = None):
+    """Side-by-side panels (v, d_xi, delta, phi against time) of several runs: ``{label: run}``."""
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(4, len(runs), figsize=(3.7 * len(runs), 6.0), sharex="col", sharey="row",
+                             squeeze=False)
+    for j, (label, run) in enumerate(runs.items()):
+        get = (lambda c: np.asarray(run[c])) if isinstance(run, dict) else (lambda c: np.asarray(getattr(run, c)))
+        t = get("t")
+        sel = slice(None) if t_max is None else t <= t_max
+        panels = [(np.hypot(get("v_xi"), get("v_eta")) * MPS_TO_MPH, "v (mi/h)"), (get("d_xi"), r"$d_\xi$ (m)"),
+                  (get("delta"), r"$\delta$ (rad)"), (get("phi") / 1000.0, r"$\phi$ (kN)")]
+        for i, (y, lab) in enumerate(panels):
+            ax = axes[i, j]
+            ax.plot(t[sel], y[sel], lw=0.5, color="k" if j == 0 else "C3")
+            if j == 0:
+                ax.set_ylabel(lab)
+        axes[1, j].axhspan(-5, 5, color="0.9", zorder=0)
+        axes[1, j].set_ylim(-LOST, LOST)
+        axes[0, j].set_title(label)
+        axes[-1, j].set_xlabel("time (s)")
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
+def plot_profiles(profiles: dict, title: str = ""):
+    """Stability profiles ``{label: profile}`` as images of max |d_xi| (lighter is better, as in the thesis).
+
+    The contour marks |d_xi| = 5 m, the edge of the road.
+    """
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(profiles), figsize=(3.6 * len(profiles) + 0.8, 3.5), squeeze=False,
+                             layout="constrained")
+    im = None
+    for ax, (label, p) in zip(axes[0], profiles.items()):
+        r, v, m = p["radii"], p["speeds_mph"], np.minimum(p["max_dxi"], LOST)
+        ext = [v[0] - (v[1] - v[0]) / 2, v[-1] + (v[1] - v[0]) / 2, r[0] - (r[1] - r[0]) / 2, r[-1] + (r[1] - r[0]) / 2]
+        im = ax.imshow(m, origin="lower", aspect="auto", extent=ext, cmap="magma_r", vmin=0, vmax=LOST)
+        if m.min() < 5.0 < m.max():
+            ax.contour(v, r, m, levels=[5.0], colors="c", linewidths=1.0)
+        ax.set_title(label)
+        ax.set_xlabel(r"$v_{init}$ (mi/h)")
+        ax.set_ylabel("r (m)")
+        ax.grid(False)
+    fig.colorbar(im, ax=axes[0].tolist(), label=r"max $|d_\xi|$ (m)", shrink=0.9)
+    if title:
+        fig.suptitle(title)
+    return fig

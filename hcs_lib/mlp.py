@@ -1,0 +1,123 @@
+"""A modern baseline: a multilayer perceptron trained by Adam in PyTorch (behavioural cloning).
+
+:class:`MLPRegressor` has the estimator interface of :mod:`hcs_lib.nn`
+(``fit(X, y, X_val, y_val)``, ``predict``), so an :class:`~hcs_lib.hcs_model.HCSModel`
+can hold it in place of a cascade network.  Training: tanh hidden layers, mean
+squared error, Adam with mini-batches, early stopping on the validation RMS (the
+best epoch's weights are kept).  After ``fit`` the weights are copied to NumPy, so
+prediction inside the driving loop costs a few matrix products and no PyTorch call.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .nn import _check_fit_data, _check_xy, rms
+
+__all__ = ["MLPRegressor"]
+
+
+class MLPRegressor:
+    """Fully connected tanh network with linear outputs, trained by Adam.
+
+    Parameters
+    ----------
+    hidden : tuple of int
+        Units per hidden layer.
+    lr : float
+        Adam learning rate.
+    batch_size : int
+    max_epochs : int
+    patience : int
+        Epochs without a lower validation RMS that end training.
+    random_state : int
+        Seeds the weights and the mini-batch order (torch runs single-threaded, so a
+        seed gives the same network).
+
+    Attributes
+    ----------
+    weights_ : list of (W, b) NumPy arrays, one per layer
+    history_ : dict with ``train_rms`` and ``val_rms`` per epoch
+    best_epoch_ : int
+    """
+
+    def __init__(self, hidden=(64, 64), lr: float = 1e-3, batch_size: int = 64, max_epochs: int = 200,
+                 patience: int = 20, random_state: int = 0):
+        hidden = tuple(int(h) for h in hidden)
+        if not hidden or any(h < 1 for h in hidden):
+            raise ValueError(f"hidden must be a non-empty tuple of positive layer sizes, got {hidden!r}")
+        for name, v in (("batch_size", batch_size), ("max_epochs", max_epochs), ("patience", patience)):
+            if int(v) != v or v < 1:
+                raise ValueError(f"{name} must be a positive integer, got {v!r}")
+        if not lr > 0:
+            raise ValueError(f"lr must be positive, got {lr!r}")
+        self.hidden = hidden
+        self.lr = float(lr)
+        self.batch_size = int(batch_size)
+        self.max_epochs = int(max_epochs)
+        self.patience = int(patience)
+        self.random_state = int(random_state)
+
+    def fit(self, X, y, X_val=None, y_val=None):
+        import torch
+
+        X, Y, X_val, Y_val = _check_fit_data(X, y, X_val, y_val)
+        self._y1d = np.ndim(y) == 1
+        if X_val is None:
+            X_val, Y_val = X, Y
+        torch.set_num_threads(1)
+        torch.manual_seed(self.random_state)
+        sizes = (X.shape[1], *self.hidden, Y.shape[1])
+        layers = []
+        for a, b in zip(sizes[:-1], sizes[1:]):
+            layers += [torch.nn.Linear(a, b), torch.nn.Tanh()]
+        net = torch.nn.Sequential(*layers[:-1]).double()
+        opt = torch.optim.Adam(net.parameters(), lr=self.lr)
+        lossf = torch.nn.MSELoss()
+        Xt, Yt = torch.from_numpy(X), torch.from_numpy(Y)
+        Xv, Yv = torch.from_numpy(X_val), torch.from_numpy(Y_val)
+        gen = torch.Generator().manual_seed(self.random_state)
+        hist = {"train_rms": [], "val_rms": []}
+        best, best_state, since = np.inf, None, 0
+        for epoch in range(self.max_epochs):
+            perm = torch.randperm(len(Xt), generator=gen)
+            for i in range(0, len(Xt), self.batch_size):
+                idx = perm[i:i + self.batch_size]
+                opt.zero_grad()
+                lossf(net(Xt[idx]), Yt[idx]).backward()
+                opt.step()
+            with torch.no_grad():
+                tr = float(torch.sqrt(lossf(net(Xt), Yt)))
+                va = float(torch.sqrt(lossf(net(Xv), Yv)))
+            if not np.isfinite(tr):
+                raise FloatingPointError("training diverged (non-finite error); lower lr")
+            hist["train_rms"].append(tr)
+            hist["val_rms"].append(va)
+            if va < best:
+                best, since, self.best_epoch_ = va, 0, epoch + 1
+                best_state = [p.detach().numpy().copy() for p in net.parameters()]
+            else:
+                since += 1
+                if since >= self.patience:
+                    break
+        self.weights_ = [(best_state[i], best_state[i + 1]) for i in range(0, len(best_state), 2)]
+        self.history_ = hist
+        self.n_weights_ = int(sum(w.size + b.size for w, b in self.weights_))
+        return self
+
+    def predict(self, X):
+        if not hasattr(self, "weights_"):
+            raise RuntimeError("this MLPRegressor is not fitted; call fit(X, y) first")
+        X, _ = _check_xy(X, None)
+        if X.shape[1] != self.weights_[0][0].shape[1]:
+            raise ValueError(f"X must have {self.weights_[0][0].shape[1]} features, got {X.shape[1]}")
+        h = X
+        for i, (W, b) in enumerate(self.weights_):
+            h = h @ W.T + b
+            if i < len(self.weights_) - 1:
+                h = np.tanh(h)
+        return h[:, 0] if self._y1d else h
+
+    def score(self, X, y):
+        """RMS error on (X, y) (lower is better)."""
+        X, Y = _check_xy(X, y)
+        return rms(self.predict(X).reshape(len(X), -1), Y)

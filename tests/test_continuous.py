@@ -1,0 +1,77 @@
+"""Chapter 4 pieces: the MLP baseline, the RLS view of linear Ck, convergence bookkeeping, pedal statistics."""
+import numpy as np
+import pytest
+
+from hcs_lib import continuous_learning as CL
+from hcs_lib import nn
+from hcs_lib.mlp import MLPRegressor
+from hcs_lib.ndekf import output_epochs
+
+
+def test_linear_ck_is_least_squares():
+    """One pass of linear NDEKF with eta_Q = 0, eta_P = 1e-6 (eq 4-4) is recursive least squares:
+    it lands on numpy.linalg.lstsq's solution (up to the 1e-6 ridge of P_0 = I / eta_P)."""
+    rng = np.random.default_rng(3)
+    X = rng.uniform(-1, 1, size=(3000, 12))
+    X[:, 6:] = X[:, :6] + 0.05 * rng.normal(size=(3000, 6))     # strongly correlated inputs, as in Ch. 4
+    Y = X @ rng.normal(size=(12, 2)) + 0.3 + 0.01 * rng.normal(size=(3000, 2))
+    Z = np.column_stack([np.ones(len(X)), X])
+    W = np.zeros((2, Z.shape[1]))
+    output_epochs(Z, Y, W, rng.permutation(len(Z))[None].astype(np.int64), 0.0, 1e-6)
+    ref = np.linalg.lstsq(Z, Y, rcond=None)[0].T
+    np.testing.assert_allclose(W, ref, atol=2e-4)
+    # and the network of Chapter 4 (five epochs) fits the same map
+    net = nn.CascadeNetwork(max_hidden=0, random_state=0, **CL.CK).fit(X, Y)
+    np.testing.assert_allclose(net.predict(X), Z @ ref.T, atol=1e-3)
+
+
+def test_mlp_regressor_learns_and_validates():
+    rng = np.random.default_rng(0)
+    X = rng.uniform(-1, 1, size=(600, 2))
+    y = np.sin(2 * X[:, 0]) * X[:, 1]
+    m = MLPRegressor(hidden=(16,), lr=1e-2, max_epochs=150, patience=30, random_state=1).fit(X[:400], y[:400], X[400:], y[400:])
+    assert m.predict(X).shape == (600,)
+    assert m.score(X[400:], y[400:]) < 0.25 * y.std()
+    again = MLPRegressor(hidden=(16,), lr=1e-2, max_epochs=150, patience=30, random_state=1).fit(X[:400], y[:400], X[400:], y[400:])
+    np.testing.assert_array_equal(m.predict(X), again.predict(X))   # deterministic by seed
+    with pytest.raises(ValueError, match="features"):
+        m.predict(np.zeros((3, 3)))
+    with pytest.raises(RuntimeError):
+        MLPRegressor().predict(X)
+    with pytest.raises(ValueError):
+        MLPRegressor(hidden=())
+
+
+def test_cq_curve_bookkeeping():
+    rng = np.random.default_rng(1)
+    X = rng.uniform(-1, 1, size=(300, 3))
+    Y = np.column_stack([np.sin(3 * X[:, 0]), X[:, 1] * X[:, 2]])
+    net = nn.CascadeNetwork(trainer="quickprop", max_hidden=3, qp_max_epochs=40, random_state=0).fit(X, Y, X, Y)
+
+    class M:
+        network = net
+    c = CL.cq_curve(M)
+    h = net.history_["unit_epochs"]
+    assert len(c["epoch"]) == sum(h[0::2]) == len(c["rms"])
+    assert len(c["unit_at"]) == 3 and np.all(np.diff(c["unit_at"]) > 0)
+    assert c["stage_epoch"][-1] == sum(h) == c["epoch"][-1]
+    np.testing.assert_allclose(c["stage_test_rms"], net.history_["val_rms"])
+
+
+def test_phi_statistics_counts_switches():
+    t = np.arange(3000) * 0.02                       # one minute
+    phi = np.where((t // 6) % 2 == 0, 500.0, -800.0)  # gas 6 s, brake 6 s: nine switches
+    run = {"phi": phi, "v_xi": np.zeros_like(t), "v_eta": np.full_like(t, 20.0)}
+    st = CL.phi_statistics(run)
+    assert st[3] == pytest.approx(9.0 / (3000 * 0.02 / 60))
+    assert st[2] == pytest.approx(100 * np.mean(phi < 0))
+    assert st[0] == pytest.approx(20.0 * 3600 / 1609.344)
+
+
+def test_chapter_four_inputs_are_checked():
+    with pytest.raises(ValueError, match="runs of Chapter 4"):
+        CL.fit_model("Zeppo", "Ck", 3)
+    with pytest.raises(ValueError, match="kind"):
+        CL.fit_model("Larry", "Fq", 3)
+    with pytest.raises(ValueError, match="positive integer"):
+        CL.fit_model("Larry", "Ck", 0)
