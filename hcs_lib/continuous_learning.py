@@ -221,7 +221,8 @@ def switching_pca(subject: str, k: int) -> dict:
     """Eqs 4-5..4-9: principal components of the (normalised) input vectors and the pedal switches.
 
     Returns ``c`` (n, 2) the first two PC coefficients of every pattern, ``brake`` (phi(k) < 0),
-    ``switch`` (phi changes sign between k and k+1, eqs 4-8/4-9), and ``ratios``
+    ``switch`` (brake to gas, eq 4-8, or gas to brake, eq 4-9, with "gas" meaning phi(k) >= 0 as
+    in the panels of Fig. 4-19; eq 4-9 as printed says phi(k) > 0), and ``ratios``
     |sigma_i / sigma_1| of the eigenvalues (eq 4-6).
     """
     _check_subject(subject)
@@ -236,7 +237,7 @@ def switching_pca(subject: str, k: int) -> dict:
     phi_k = X[:, space.labels().index("phi(k)")]
     phi_next = Y[:, 1]
     brake = phi_k < 0
-    switch = (brake & (phi_next > 0)) | (~brake & (phi_k > 0) & (phi_next < 0))
+    switch = (brake & (phi_next > 0)) | (~brake & (phi_next < 0))
     return {"c": Zc @ evecs[:, :2], "brake": brake, "switch": switch, "ratios": np.abs(evals / evals[0]),
             "Z": Z, "phi_next": phi_next}
 
