@@ -25,8 +25,9 @@ import numpy as np
 from .features import InputSpace
 from .roads import HORIZON, Road, _project, _view, s_curve
 from .sim import DT, VehicleParams, _rk4_step
+from . import subjects as _subjects
 
-__all__ = ["Controller", "PolicyController", "ReplayController", "drive", "drive_policy",
+__all__ = ["Controller", "PolicyController", "ReplayController", "SubjectController", "drive", "drive_policy",
            "stability_profile", "MPH"]
 
 #: One mile per hour in m/s (the thesis quotes initial speeds in mi/h).
@@ -39,14 +40,24 @@ class Controller:
     """Base class of closed-loop controllers: ``act(zeta, k) -> (n, 2)`` for the rows of ``zeta``.
 
     Subclasses set ``space`` (an :class:`~hcs_lib.features.InputSpace`) and implement
-    :meth:`act`.  :meth:`reset` is called once before a drive with the number of cars
-    the controller will drive (stateful controllers clear their state there).
+    :meth:`act`.  :meth:`reset` is called once before a drive with the roads of the cars
+    the controller will drive (stateful controllers clear their state there).  A
+    controller that perceives more than an input vector (a virtual subject looks along
+    the road) sets ``sees_world = True`` and is called ``act(zeta, k, world)``, with
+    ``world`` a dict of its cars' indices (``cars``), states (``state``), arc lengths
+    (``s``) and road tables (``tables``, ``lengths``, ``ds``, ``road_index``).
+    :meth:`initial_controls` may give the controls acting over the first step.
     """
 
     space: InputSpace
+    sees_world: bool = False
 
-    def reset(self, n_cars: int) -> None:
-        """Prepare to drive ``n_cars`` cars (default: nothing to do)."""
+    def reset(self, roads: list) -> None:
+        """Prepare to drive ``len(roads)`` cars, car i on ``roads[i]`` (default: nothing to do)."""
+
+    def initial_controls(self):
+        """(n_cars, 2) controls over the first step, or None for the drive's default."""
+        return None
 
     def act(self, zeta: np.ndarray, k: int) -> np.ndarray:   # pragma: no cover - interface
         raise NotImplementedError
@@ -102,6 +113,71 @@ class ReplayController(Controller):
 
     def act(self, zeta, k):
         return np.repeat(self.u[min(k + 1, len(self.u) - 1)][None], len(zeta), axis=0)
+
+
+class SubjectController(Controller):
+    """A virtual subject (:mod:`hcs_lib.subjects`) as a controller: one car per seed.
+
+    Driven by :func:`drive` from rest it reproduces
+    :func:`hcs_lib.subjects.drive_subject` with the same seed exactly (the same compiled
+    decisions, called one step at a time), so subjects can share a batch with models.
+
+    Parameters
+    ----------
+    subject : str or SubjectParams
+    seeds : int or sequence of int
+        The noise seed of each car (one int: one car).
+    practice : float
+    fixed_phi : float, optional
+        Hold the pedal at this force (steering-only driving).
+    max_time : float, optional
+        The run's time limit, which also sizes its noise (default: as ``drive_subject``).
+    params : VehicleParams, optional
+    """
+
+    sees_world = True
+
+    def __init__(self, subject, seeds, practice: float = 1.0, fixed_phi: float | None = None,
+                 max_time: float | None = None, params: VehicleParams | None = None):
+        self.sp = _subjects.resolve(subject, practice)
+        self.seeds = [int(x) for x in np.atleast_1d(seeds)]
+        self.vp = params if params is not None else VehicleParams()
+        if fixed_phi is not None and not (np.isfinite(fixed_phi) and self.vp.phi_min <= fixed_phi <= self.vp.phi_max):
+            raise ValueError(f"fixed_phi must lie in [{self.vp.phi_min}, {self.vp.phi_max}] N, got {fixed_phi!r}")
+        if max_time is not None and not (np.isfinite(max_time) and max_time > 0):
+            raise ValueError(f"max_time must be a positive number of seconds, got {max_time!r}")
+        n_tau = int(round(self.sp.tau / DT))
+        if n_tau < 1:
+            raise ValueError(f"a subject's delay tau must be at least one step ({DT} s) to act as a controller")
+        self.fixed_phi = fixed_phi
+        self.max_time = max_time
+        self.space = InputSpace(n_delta=1)   # it perceives the world, not an input vector
+
+    def reset(self, roads):
+        n = len(roads)
+        if len(self.seeds) not in (1, n):
+            raise ValueError(f"give one seed per car: {len(self.seeds)} seeds for {n} cars")
+        seeds = self.seeds * n if len(self.seeds) == 1 and n > 1 else self.seeds
+        steps = [int(np.ceil((self.max_time or _subjects.default_max_time(r)) / DT)) for r in roads]
+        self.noise = np.zeros((n, max(steps), 2))
+        self.unif = np.zeros((n, max(steps), 2))
+        for c, (seed, m) in enumerate(zip(seeds, steps)):
+            self.noise[c, :m], self.unif[c, :m] = _subjects._noise(seed, m)
+        self.max_steps = max(steps)
+        self.mem = np.zeros((n, 4))
+        self.buf = np.zeros((n, int(round(self.sp.tau / DT)) + 1))
+        self.phi0 = 0.0 if self.fixed_phi is None else float(self.fixed_phi)
+        _subjects._decide_init(self.sp.as_array(), self.vp.as_array(), DT, self.noise, self.phi0, self.mem)
+
+    def initial_controls(self):
+        return self.mem[:, :2].copy()
+
+    def act(self, zeta, k, world):
+        out = np.empty((len(world["cars"]), 2))
+        _subjects._decide(world["tables"], world["lengths"], world["ds"], world["road_index"], world["state"],
+                          world["s"], world["cars"], k, self.sp.as_array(), self.vp.as_array(), DT, self.noise,
+                          self.unif, self.mem, self.buf, self.fixed_phi is not None, self.phi0, out)
+        return out
 
 
 # ------------------------------------------------------------------ kernels
@@ -267,8 +343,14 @@ def drive(controllers, roads, n_steps: int, v0=15.0, fixed_phi: float | None = N
         groups = [(c, np.array([i])) for i, c in enumerate(ctrls)]
     groups = [(c, cars, np.array(c.space.counts, dtype=np.int64), np.empty((len(cars), c.space.n_in)))
               for c, cars in groups]
-    for c in ctrls:
-        c.reset(N if len(ctrls) == 1 else 1)
+    car_roads = [uniq[ridx[c]] for c in range(N)]
+    for i, c in enumerate(ctrls):
+        c.reset(car_roads if len(ctrls) == 1 else [car_roads[i]])
+    if u0 is None:
+        for ctrl, cars, _, _ in groups:
+            init = ctrl.initial_controls()
+            if init is not None:
+                u[cars, 0] = np.broadcast_to(np.asarray(init, dtype=np.float64), (len(cars), 2))
     active = np.ones(N, dtype=np.bool_)
     k_end = np.full(N, n_steps, dtype=np.int64)
     lo = np.array([-vp.delta_max, vp.phi_min])
@@ -279,7 +361,13 @@ def drive(controllers, roads, n_steps: int, v0=15.0, fixed_phi: float | None = N
     for k in range(n_steps):
         for ctrl, cars, counts, buf in cur:
             _observe(tabs, lens, ds, ridx, states, u, s_arr, k, cars, counts, HORIZON, buf)
-            out = np.asarray(ctrl.act(buf, k), dtype=np.float64).reshape(len(cars), -1)
+            if ctrl.sees_world:
+                world = {"cars": cars if len(ctrls) == 1 else np.zeros(1, dtype=np.int64), "state": states[cars, k],
+                         "s": s_arr[cars, k], "tables": tabs, "lengths": lens, "ds": ds, "road_index": ridx[cars]}
+                raw = ctrl.act(buf, k, world)
+            else:
+                raw = ctrl.act(buf, k)
+            out = np.asarray(raw, dtype=np.float64).reshape(len(cars), -1)
             if fixed_phi is None:
                 if out.shape[1] != 2:
                     raise ValueError(f"the controller must return (delta, phi) per car, got shape {out.shape}")

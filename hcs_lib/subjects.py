@@ -262,12 +262,135 @@ def _pedal_choice(phi, want, sp, u_switch, u_pick, dt, pmin, pmax, cand, w):
 
 
 @nb.njit(cache=True)
-def _drive(tab, ds, s_end, sp, vp, dt, state0, phi0, noise, unif, max_steps, hold_phi):
-    """Closed-loop run of one virtual subject; returns arrays up to the step it finished."""
+def _percept(tab, ds, sp, st, s):
+    """The steering percept k_far theta_far + k_near theta_near (two-point control) at state ``st``."""
+    v = st[1]
+    dfar = v * sp[_P_T_FAR]
+    if dfar < 15.0:
+        dfar = 15.0
+    elif dfar > HORIZON:
+        dfar = HORIZON
+    cut = sp[_P_CORNER_CUT]
+    th_far = _aim_angle(tab, ds, s + dfar, st[3], st[4], st[5], cut)
+    th_near = _aim_angle(tab, ds, s + sp[_P_D_NEAR], st[3], st[4], st[5], cut)
+    return sp[_P_K_FAR] * th_far + sp[_P_K_NEAR] * th_near
+
+
+@nb.njit(cache=True)
+def _wanted_force(tab, ds, sp, vp, st, s, ou_v):
+    """The force the driver wants: braking envelope over the curvature ahead, traction budget."""
     m = vp[4]
     cD = vp[2]
     g = vp[9]
     mu = vp[3]
+    pmin = vp[14]
+    pmax = vp[15]
+    v = st[1]
+    a0 = sp[_P_A0]
+    asl = sp[_P_A_SLOPE]
+    bp = sp[_P_B_PLAN]
+    vt = sp[_P_V_DES]
+    for j in range(21):
+        dd = 5.0 * j
+        i_s = int((s + dd) / ds)
+        if i_s > tab.shape[0] - 1:
+            i_s = tab.shape[0] - 1
+        vc = _curve_speed(tab[i_s, 3], a0, asl)
+        env = np.sqrt(vc * vc + 2.0 * bp * dd)
+        if env < vt:
+            vt = env
+    vc = _curve_speed(sp[_P_KAPPA_UNSEEN], a0, asl)
+    env = np.sqrt(vc * vc + 2.0 * bp * HORIZON)
+    if env < vt:
+        vt = env
+    vt = vt * (1.0 + ou_v)
+    want = m * sp[_P_K_V] * (vt - v) + m * cD * v * v
+    alat = v * st[2]
+    lim = (sp[_P_TRACTION] * mu * g) ** 2 - alat * alat
+    budget = m * np.sqrt(lim) if lim > 0.0 else 0.0
+    if want > budget:
+        want = budget
+    if want > pmax:
+        want = pmax
+    elif want < pmin:
+        want = pmin
+    return want
+
+
+@nb.njit(cache=True, inline="always")
+def _steer(delta, target, ou_s, lag, dmax):
+    """First-order neuromuscular lag toward the delayed percept plus noise, clipped to eq 2-18."""
+    delta = delta + lag * (target + ou_s - delta)
+    if delta > dmax:
+        delta = dmax
+    elif delta < -dmax:
+        delta = -dmax
+    return delta
+
+
+@nb.njit(cache=True)
+def _decide(tabs, lens, ds, ridx, states, s_arr, cars, k, sp, vp, dt, noise, unif, mem, buf, hold_phi, phi0, out):
+    """One step of :func:`_drive`'s decisions for a batch of cars, in the controller convention.
+
+    At step k each car c (row r of ``states``/``s_arr``, the cars' states and arc lengths at k)
+    answers u(k+1): phi(k+1) from the pedal decision on state k, and delta(k+1) from the
+    percept n_tau samples back (kept in ``buf[c]``).  ``mem[c]`` = (delta, phi, ou_v, ou_s).
+    The arithmetic is :func:`_drive`'s, so the batch reproduces it exactly.
+    """
+    dmax = vp[13]
+    pmin = vp[14]
+    pmax = vp[15]
+    n_tau = buf.shape[1] - 1
+    av = np.exp(-dt / sp[_P_T_V])
+    bv = np.sqrt(1.0 - av * av)
+    ast = np.exp(-dt / sp[_P_T_STEER])
+    bst = np.sqrt(1.0 - ast * ast)
+    lag = dt / sp[_P_T_NM]
+    cand = np.empty(3)
+    w = np.empty(3)
+    for r in range(cars.shape[0]):
+        c = cars[r]
+        q = ridx[r]
+        tab = tabs[q, :lens[q]]
+        st = states[r]
+        s = s_arr[r]
+        ou_v = av * mem[c, 2] + bv * sp[_P_SIG_V] * noise[c, k, 1]
+        want = _wanted_force(tab, ds[q], sp, vp, st, s, ou_v)
+        if hold_phi:
+            phi_next = phi0
+        else:
+            phi_next = _pedal_choice(mem[c, 1], want, sp, unif[c, k, 0], unif[c, k, 1], dt, pmin, pmax, cand, w)
+        for j in range(n_tau):
+            buf[c, j] = buf[c, j + 1]
+        buf[c, n_tau] = _percept(tab, ds[q], sp, st, s)
+        kn = min(k + 1, noise.shape[1] - 1)
+        ou_s = ast * mem[c, 3] + bst * sp[_P_SIG_STEER] * noise[c, kn, 0]
+        delta = _steer(mem[c, 0], buf[c, 1], ou_s, lag, dmax)
+        mem[c, 0] = delta
+        mem[c, 1] = phi_next
+        mem[c, 2] = ou_v
+        mem[c, 3] = ou_s
+        out[r, 0] = delta
+        out[r, 1] = phi_next
+
+
+@nb.njit(cache=True)
+def _decide_init(sp, vp, dt, noise, phi0, mem):
+    """delta(0) and the noise states before the first step, as at t = 0 of :func:`_drive`."""
+    ast = np.exp(-dt / sp[_P_T_STEER])
+    bst = np.sqrt(1.0 - ast * ast)
+    lag = dt / sp[_P_T_NM]
+    for c in range(mem.shape[0]):
+        ou_s = ast * 0.0 + bst * sp[_P_SIG_STEER] * noise[c, 0, 0]
+        mem[c, 0] = _steer(0.0, 0.0, ou_s, lag, vp[13])
+        mem[c, 1] = phi0
+        mem[c, 2] = 0.0
+        mem[c, 3] = ou_s
+
+
+@nb.njit(cache=True)
+def _drive(tab, ds, s_end, sp, vp, dt, state0, phi0, noise, unif, max_steps, hold_phi):
+    """Closed-loop run of one virtual subject; returns arrays up to the step it finished."""
     dmax = vp[13]
     pmin = vp[14]
     pmax = vp[15]
@@ -302,60 +425,15 @@ def _drive(tab, ds, s_end, sp, vp, dt, state0, phi0, noise, unif, max_steps, hol
         st = states[t]
         ss[t] = s
         dxi[t] = d
-        x = st[3]
-        y = st[4]
-        th = st[5]
-        v = st[1]
         # ---- steering: two-point control on the delayed percept
-        dfar = v * sp[_P_T_FAR]
-        if dfar < 15.0:
-            dfar = 15.0
-        elif dfar > HORIZON:
-            dfar = HORIZON
-        cut = sp[_P_CORNER_CUT]
-        th_far = _aim_angle(tab, ds, s + dfar, x, y, th, cut)
-        th_near = _aim_angle(tab, ds, s + sp[_P_D_NEAR], x, y, th, cut)
         for j in range(n_tau):
             buf[j] = buf[j + 1]
-        buf[n_tau] = sp[_P_K_FAR] * th_far + sp[_P_K_NEAR] * th_near
+        buf[n_tau] = _percept(tab, ds, sp, st, s)
         ou_s = ast * ou_s + bst * sp[_P_SIG_STEER] * noise[t, 0]
-        delta = delta + lag * (buf[0] + ou_s - delta)
-        if delta > dmax:
-            delta = dmax
-        elif delta < -dmax:
-            delta = -dmax
-        # ---- speed choice: braking envelope over the previewed curvature
-        a0 = sp[_P_A0]
-        asl = sp[_P_A_SLOPE]
-        bp = sp[_P_B_PLAN]
-        vt = sp[_P_V_DES]
-        for j in range(21):
-            dd = 5.0 * j
-            i_s = int((s + dd) / ds)
-            if i_s > tab.shape[0] - 1:
-                i_s = tab.shape[0] - 1
-            vc = _curve_speed(tab[i_s, 3], a0, asl)
-            env = np.sqrt(vc * vc + 2.0 * bp * dd)
-            if env < vt:
-                vt = env
-        vc = _curve_speed(sp[_P_KAPPA_UNSEEN], a0, asl)
-        env = np.sqrt(vc * vc + 2.0 * bp * HORIZON)
-        if env < vt:
-            vt = env
+        delta = _steer(delta, buf[0], ou_s, lag, dmax)
+        # ---- speed choice and pedal action (eqs 2-20/2-21), unless the pedal is held fixed
         ou_v = av * ou_v + bv * sp[_P_SIG_V] * noise[t, 1]
-        vt = vt * (1.0 + ou_v)
-        # ---- wanted force, with a traction budget while cornering
-        want = m * sp[_P_K_V] * (vt - v) + m * cD * v * v
-        alat = v * st[2]
-        lim = (sp[_P_TRACTION] * mu * g) ** 2 - alat * alat
-        budget = m * np.sqrt(lim) if lim > 0.0 else 0.0
-        if want > budget:
-            want = budget
-        if want > pmax:
-            want = pmax
-        elif want < pmin:
-            want = pmin
-        # ---- pedal action (eqs 2-20/2-21), unless the pedal is held fixed
+        want = _wanted_force(tab, ds, sp, vp, st, s, ou_v)
         if hold_phi:
             phi_next = phi0
         else:
@@ -373,6 +451,30 @@ def _drive(tab, ds, s_end, sp, vp, dt, state0, phi0, noise, unif, max_steps, hol
     deltas[t] = delta
     phis[t] = phi
     return states[: t + 1], deltas[: t + 1], phis[: t + 1], ss[: t + 1], dxi[: t + 1], t
+
+
+def _noise(seed: int, max_steps: int):
+    """The subject's noise for a run of at most ``max_steps`` steps: Gaussian (steer, speed), uniform (pedal)."""
+    rng = np.random.Generator(np.random.PCG64(int(seed)))
+    return rng.standard_normal((max_steps, 2)), rng.random((max_steps, 2))
+
+
+def resolve(subject, practice: float = 1.0) -> "SubjectParams":
+    """The parameters of ``subject`` (a name of :data:`SUBJECT_NAMES` or a SubjectParams) at ``practice``."""
+    if isinstance(subject, str):
+        if subject not in SUBJECTS:
+            raise ValueError(f"unknown subject {subject!r}; choose one of {SUBJECT_NAMES}")
+        sp = SUBJECTS[subject]
+    elif isinstance(subject, SubjectParams):
+        sp = subject
+    else:
+        raise TypeError(f"subject must be a name or SubjectParams, got {type(subject).__name__}")
+    return sp.at_practice(practice)
+
+
+def default_max_time(road: Road) -> float:
+    """The time limit of a subject's run over ``road``: the whole road at 8 m/s, plus a minute."""
+    return road.drive_length / 8.0 + 60.0
 
 
 def drive_subject(subject, road: Road, seed: int, params: VehicleParams | None = None,
@@ -404,30 +506,20 @@ def drive_subject(subject, road: Road, seed: int, params: VehicleParams | None =
     dict with arrays ``t, v_xi, v_eta, omega, x, y, theta, delta, phi, s, d_xi``
     (50 Hz, SI units) and ``finished`` (bool).
     """
-    if isinstance(subject, str):
-        if subject not in SUBJECTS:
-            raise ValueError(f"unknown subject {subject!r}; choose one of {SUBJECT_NAMES}")
-        sp = SUBJECTS[subject]
-    elif isinstance(subject, SubjectParams):
-        sp = subject
-    else:
-        raise TypeError(f"subject must be a name or SubjectParams, got {type(subject).__name__}")
+    sp = resolve(subject, practice)
     if not isinstance(road, Road):
         raise TypeError(f"road must be a hcs_lib.roads.Road, got {type(road).__name__}")
-    sp = sp.at_practice(practice)
     vp = params if params is not None else VehicleParams()
     if not (np.isfinite(v0) and 0 <= v0 <= vp.top_speed):
         raise ValueError(f"v0 must be in [0, {vp.top_speed:.1f}] m/s, got {v0!r}")
     if max_time is None:
-        max_time = road.drive_length / 8.0 + 60.0
+        max_time = default_max_time(road)
     if not (np.isfinite(max_time) and max_time > 0):
         raise ValueError(f"max_time must be a positive number of seconds, got {max_time!r}")
     if fixed_phi is not None and not (np.isfinite(fixed_phi) and vp.phi_min <= fixed_phi <= vp.phi_max):
         raise ValueError(f"fixed_phi must lie in [{vp.phi_min}, {vp.phi_max}] N, got {fixed_phi!r}")
     max_steps = int(np.ceil(max_time / DT))
-    rng = np.random.Generator(np.random.PCG64(int(seed)))
-    noise = rng.standard_normal((max_steps, 2))
-    unif = rng.random((max_steps, 2))
+    noise, unif = _noise(seed, max_steps)
     state0 = np.array([0.0, v0, 0.0, road.x[0], road.y[0], road.psi[0]])
     states, deltas, phis, s, dxi, t = _drive(road.table, road.ds, road.drive_length, sp.as_array(),
                                              vp.as_array(), DT, state0,

@@ -91,3 +91,29 @@ def test_controller_interface_is_checked():
     bad = control.PolicyController(lambda Z: np.zeros((len(Z), 3)), features.InputSpace(n_rx=2), vectorised=True)
     with pytest.raises(ValueError, match=r"\(delta, phi\)"):
         control.drive(bad, road, 10)
+
+
+def test_virtual_subject_as_controller_reproduces_drive_subject():
+    from hcs_lib import subjects
+    rds = [roads.make_road(1, 2000.0), roads.make_road(4, 2000.0)]
+    n = int(np.ceil(subjects.default_max_time(rds[0]) / sim.DT))
+    # one car
+    ref = subjects.drive_subject("Groucho", rds[0], seed=7)
+    out = control.drive_policy(control.SubjectController("Groucho", 7), rds[0], None, n, v0=0.0)
+    for c in ("x", "y", "theta", "v_eta", "phi", "s", "d_xi"):
+        np.testing.assert_array_equal(out[c], ref[c])
+    # the last sample's delta is the next decision (drive_subject repeats the previous one)
+    np.testing.assert_array_equal(out["delta"][:-1], ref["delta"][:-1])
+    # a batch: two seeds on two roads, steering only with a held pedal, at half practice
+    ctrl = control.SubjectController("Zeppo", [3, 4], practice=0.5, fixed_phi=250.0)
+    batch = control.drive(ctrl, rds, n, v0=0.0)
+    for i, seed in enumerate((3, 4)):
+        ref = subjects.drive_subject("Zeppo", rds[i], seed=seed, practice=0.5, fixed_phi=250.0)
+        m = batch["n_samples"][i]
+        assert m == len(ref["t"])
+        np.testing.assert_array_equal(batch["x"][i, :m], ref["x"])
+        np.testing.assert_array_equal(batch["phi"][i, :m], ref["phi"])
+    with pytest.raises(ValueError, match="one seed per car"):
+        control.drive(control.SubjectController("Zeppo", [1, 2]), rds * 2, 10, v0=0.0)
+    with pytest.raises(ValueError, match="unknown subject"):
+        control.SubjectController("Chico", 1)
