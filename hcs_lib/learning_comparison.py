@@ -24,6 +24,7 @@ import numpy as np
 
 from .cache import cached
 from .config import QUICK, quick_or_full
+from .mlp import MLPRegressor
 from .nn import CascadeNetwork, FixedNetwork, equivalent_fixed_size, rms
 from .problems import PROBLEMS
 
@@ -52,77 +53,22 @@ def _data(problem, noise, trial):
 
 
 def torch_mlp(d, n_hidden, select, optimizer="adam", seed=0, max_epochs=1000, patience=50):
-    """A PyTorch MLP (two tanh layers of ``n_hidden``), float64, early-stopped on the selection set.
+    """A PyTorch MLP (two tanh layers of ``n_hidden``), early-stopped on the selection set.
 
-    Adam: learning rate 3e-3, mini-batches of 64, at most ``max_epochs`` epochs, stopping after
-    ``patience`` epochs without improvement.  L-BFGS: full batch, strong-Wolfe line search,
-    20 iterations per step, the same patience in steps of 20 iterations.
+    :class:`hcs_lib.mlp.MLPRegressor` on inputs and targets standardised on the training
+    set, as any practitioner would.  Adam: learning rate 3e-3, mini-batches of 64, at
+    most ``max_epochs`` epochs, stopping after ``patience`` epochs without improvement.
+    L-BFGS: full batch, strong-Wolfe line search, 20 iterations per step, the same
+    patience in steps of 20 iterations.  Returns (test RMS, epochs, weights).
     """
-    import torch
-
-    torch.set_num_threads(1)
-    torch.manual_seed(seed)
     (X, Y), (Xv, Yv) = d["train"], d[select]
-    # standardise inputs and targets on the training set, as any practitioner would
     mx, sx = X.mean(axis=0), X.std(axis=0) + 1e-12
     my, sy = Y.mean(axis=0), Y.std(axis=0) + 1e-12
-    Xt, Yt, Xvt, Yvt = (torch.tensor(a, dtype=torch.float64)
-                        for a in ((X - mx) / sx, (Y - my) / sy, (Xv - mx) / sx, (Yv - my) / sy))
-    model = torch.nn.Sequential(torch.nn.Linear(X.shape[1], n_hidden), torch.nn.Tanh(),
-                                torch.nn.Linear(n_hidden, n_hidden), torch.nn.Tanh(),
-                                torch.nn.Linear(n_hidden, Y.shape[1])).double()
-    lossf = torch.nn.MSELoss()
-
-    class Stopper:
-        """Keeps the parameters of the best selection-set RMS; says when patience has run out."""
-
-        def __init__(self, patience):
-            self.best, self.state, self.since, self.patience = np.inf, None, 0, patience
-
-        def check(self):
-            with torch.no_grad():
-                v = float(torch.sqrt(lossf(model(Xvt), Yvt)))
-            if v < self.best:
-                self.best, self.state, self.since = v, [q.detach().clone() for q in model.parameters()], 0
-            else:
-                self.since += 1
-            return self.since >= self.patience
-
-    stopper = Stopper(patience if optimizer == "adam" else max(1, patience // 10))
-    if optimizer == "adam":
-        opt = torch.optim.Adam(model.parameters(), lr=3e-3)
-        gen = torch.Generator().manual_seed(seed)
-        for ep in range(max_epochs):
-            perm = torch.randperm(len(Xt), generator=gen)
-            for i in range(0, len(Xt), 64):
-                idx = perm[i:i + 64]
-                opt.zero_grad()
-                lossf(model(Xt[idx]), Yt[idx]).backward()
-                opt.step()
-            if stopper.check():
-                break
-        epochs = ep + 1
-    else:
-        opt = torch.optim.LBFGS(model.parameters(), lr=1.0, max_iter=20, history_size=50,
-                                line_search_fn="strong_wolfe")
-
-        def closure():
-            opt.zero_grad()
-            loss = lossf(model(Xt), Yt)
-            loss.backward()
-            return loss
-
-        for ep in range(max_epochs // 10):
-            opt.step(closure)
-            if stopper.check():
-                break
-        epochs = (ep + 1) * 20
-    with torch.no_grad():
-        for p, b in zip(model.parameters(), stopper.state):
-            p.copy_(b)
-        pred = model(torch.tensor((d["test"][0] - mx) / sx, dtype=torch.float64)).numpy() * sy + my
-    n_w = sum(p.numel() for p in model.parameters())
-    return rms(pred, d["test"][1]), epochs, n_w
+    m = MLPRegressor(hidden=(n_hidden, n_hidden), optimizer=optimizer, lr=3e-3, batch_size=64,
+                     max_epochs=max_epochs, patience=patience, random_state=seed)
+    m.fit((X - mx) / sx, (Y - my) / sy, (Xv - mx) / sx, (Yv - my) / sy)
+    pred = m.predict((d["test"][0] - mx) / sx).reshape(len(d["test"][0]), -1) * sy + my
+    return rms(pred, d["test"][1]), m.epochs_, m.n_weights_
 
 
 def _trial(problem, method, trial, noise, max_hidden=None):

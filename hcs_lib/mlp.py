@@ -1,11 +1,13 @@
-"""A modern baseline: a multilayer perceptron trained by Adam in PyTorch (behavioural cloning).
+"""The modern baseline: a multilayer perceptron trained in PyTorch by Adam or L-BFGS.
 
 :class:`MLPRegressor` has the estimator interface of :mod:`hcs_lib.nn`
 (``fit(X, y, X_val, y_val)``, ``predict``), so an :class:`~hcs_lib.hcs_model.HCSModel`
-can hold it in place of a cascade network.  Training: tanh hidden layers, mean
-squared error, Adam with mini-batches, early stopping on the validation RMS (the
-best epoch's weights are kept).  After ``fit`` the weights are copied to NumPy, so
-prediction inside the driving loop costs a few matrix products and no PyTorch call.
+can hold it in place of a cascade network (behavioural cloning, Chapter 4) and
+Chapter 3 sets it beside the cascades.  Training: tanh hidden layers, mean squared
+error, float64; Adam with mini-batches, or full-batch L-BFGS with a strong-Wolfe line
+search; early stopping on the validation RMS (the best check's weights are kept).
+After ``fit`` the weights are copied to NumPy, so prediction inside the driving loop
+costs a few matrix products and no PyTorch call.
 """
 from __future__ import annotations
 
@@ -17,18 +19,22 @@ __all__ = ["MLPRegressor"]
 
 
 class MLPRegressor:
-    """Fully connected tanh network with linear outputs, trained by Adam.
+    """Fully connected tanh network with linear outputs, trained by Adam or L-BFGS.
 
     Parameters
     ----------
     hidden : tuple of int
         Units per hidden layer.
+    optimizer : {"adam", "lbfgs"}
     lr : float
-        Adam learning rate.
+        Learning rate (Adam; L-BFGS uses 1 with its line search).
     batch_size : int
+        Adam's mini-batch size.
     max_epochs : int
+        Adam: epochs at most.  L-BFGS: ``max_epochs // 10`` steps of 20 iterations each.
     patience : int
-        Epochs without a lower validation RMS that end training.
+        Checks without a lower validation RMS that end training: one check per epoch
+        (Adam), or per L-BFGS step with patience ``max(1, patience // 10)``.
     random_state : int
         Seeds the weights and the mini-batch order (torch runs single-threaded, so a
         seed gives the same network).
@@ -37,11 +43,12 @@ class MLPRegressor:
     ----------
     weights_ : list of (W, b) NumPy arrays, one per layer
     history_ : dict with ``train_rms`` and ``val_rms`` per epoch
-    best_epoch_ : int
+    best_epoch_ : int, the check whose weights are kept
+    epochs_ : int, epochs run (L-BFGS: iterations)
     """
 
-    def __init__(self, hidden=(64, 64), lr: float = 1e-3, batch_size: int = 64, max_epochs: int = 200,
-                 patience: int = 20, random_state: int = 0):
+    def __init__(self, hidden=(64, 64), optimizer: str = "adam", lr: float = 1e-3, batch_size: int = 64,
+                 max_epochs: int = 200, patience: int = 20, random_state: int = 0):
         hidden = tuple(int(h) for h in hidden)
         if not hidden or any(h < 1 for h in hidden):
             raise ValueError(f"hidden must be a non-empty tuple of positive layer sizes, got {hidden!r}")
@@ -50,7 +57,10 @@ class MLPRegressor:
                 raise ValueError(f"{name} must be a positive integer, got {v!r}")
         if not lr > 0:
             raise ValueError(f"lr must be positive, got {lr!r}")
+        if optimizer not in ("adam", "lbfgs"):
+            raise ValueError(f"optimizer must be 'adam' or 'lbfgs', got {optimizer!r}")
         self.hidden = hidden
+        self.optimizer = optimizer
         self.lr = float(lr)
         self.batch_size = int(batch_size)
         self.max_epochs = int(max_epochs)
@@ -71,20 +81,14 @@ class MLPRegressor:
         for a, b in zip(sizes[:-1], sizes[1:]):
             layers += [torch.nn.Linear(a, b), torch.nn.Tanh()]
         net = torch.nn.Sequential(*layers[:-1]).double()
-        opt = torch.optim.Adam(net.parameters(), lr=self.lr)
         lossf = torch.nn.MSELoss()
         Xt, Yt = torch.from_numpy(X), torch.from_numpy(Y)
         Xv, Yv = torch.from_numpy(X_val), torch.from_numpy(Y_val)
-        gen = torch.Generator().manual_seed(self.random_state)
         hist = {"train_rms": [], "val_rms": []}
-        best, best_state, since = np.inf, None, 0
-        for epoch in range(self.max_epochs):
-            perm = torch.randperm(len(Xt), generator=gen)
-            for i in range(0, len(Xt), self.batch_size):
-                idx = perm[i:i + self.batch_size]
-                opt.zero_grad()
-                lossf(net(Xt[idx]), Yt[idx]).backward()
-                opt.step()
+        best = {"val": np.inf, "state": None, "since": 0}
+
+        def check(patience):
+            """Record the errors; keep the best weights; True once patience has run out."""
             with torch.no_grad():
                 tr = float(torch.sqrt(lossf(net(Xt), Yt)))
                 va = float(torch.sqrt(lossf(net(Xv), Yv)))
@@ -92,13 +96,42 @@ class MLPRegressor:
                 raise FloatingPointError("training diverged (non-finite error); lower lr")
             hist["train_rms"].append(tr)
             hist["val_rms"].append(va)
-            if va < best:
-                best, since, self.best_epoch_ = va, 0, epoch + 1
-                best_state = [p.detach().numpy().copy() for p in net.parameters()]
+            if va < best["val"]:
+                best.update(val=va, since=0, state=[p.detach().numpy().copy() for p in net.parameters()])
+                self.best_epoch_ = len(hist["val_rms"])
             else:
-                since += 1
-                if since >= self.patience:
+                best["since"] += 1
+            return best["since"] >= patience
+
+        if self.optimizer == "adam":
+            opt = torch.optim.Adam(net.parameters(), lr=self.lr)
+            gen = torch.Generator().manual_seed(self.random_state)
+            for _ in range(self.max_epochs):
+                perm = torch.randperm(len(Xt), generator=gen)
+                for i in range(0, len(Xt), self.batch_size):
+                    idx = perm[i:i + self.batch_size]
+                    opt.zero_grad()
+                    lossf(net(Xt[idx]), Yt[idx]).backward()
+                    opt.step()
+                if check(self.patience):
                     break
+            self.epochs_ = len(hist["val_rms"])
+        else:
+            opt = torch.optim.LBFGS(net.parameters(), lr=1.0, max_iter=20, history_size=50,
+                                    line_search_fn="strong_wolfe")
+
+            def closure():
+                opt.zero_grad()
+                loss = lossf(net(Xt), Yt)
+                loss.backward()
+                return loss
+
+            for _ in range(max(1, self.max_epochs // 10)):
+                opt.step(closure)
+                if check(max(1, self.patience // 10)):
+                    break
+            self.epochs_ = 20 * len(hist["val_rms"])
+        best_state = best["state"]
         self.weights_ = [(best_state[i], best_state[i + 1]) for i in range(0, len(best_state), 2)]
         self.history_ = hist
         self.n_weights_ = int(sum(w.size + b.size for w, b in self.weights_))

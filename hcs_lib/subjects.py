@@ -329,6 +329,14 @@ def _steer(delta, target, ou_s, lag, dmax):
 
 
 @nb.njit(cache=True)
+def _filters(sp, dt):
+    """Per-step coefficients: OU decay and gain of the speed and steering noise, and the lag."""
+    av = np.exp(-dt / sp[_P_T_V])
+    ast = np.exp(-dt / sp[_P_T_STEER])
+    return av, np.sqrt(1.0 - av * av), ast, np.sqrt(1.0 - ast * ast), dt / sp[_P_T_NM]
+
+
+@nb.njit(cache=True)
 def _decide(tabs, lens, ds, ridx, states, s_arr, cars, k, sp, vp, dt, noise, unif, mem, buf, hold_phi, phi0, out):
     """One step of :func:`_drive`'s decisions for a batch of cars, in the controller convention.
 
@@ -341,11 +349,7 @@ def _decide(tabs, lens, ds, ridx, states, s_arr, cars, k, sp, vp, dt, noise, uni
     pmin = vp[14]
     pmax = vp[15]
     n_tau = buf.shape[1] - 1
-    av = np.exp(-dt / sp[_P_T_V])
-    bv = np.sqrt(1.0 - av * av)
-    ast = np.exp(-dt / sp[_P_T_STEER])
-    bst = np.sqrt(1.0 - ast * ast)
-    lag = dt / sp[_P_T_NM]
+    av, bv, ast, bst, lag = _filters(sp, dt)
     cand = np.empty(3)
     w = np.empty(3)
     for r in range(cars.shape[0]):
@@ -377,9 +381,7 @@ def _decide(tabs, lens, ds, ridx, states, s_arr, cars, k, sp, vp, dt, noise, uni
 @nb.njit(cache=True)
 def _decide_init(sp, vp, dt, noise, phi0, mem):
     """delta(0) and the noise states before the first step, as at t = 0 of :func:`_drive`."""
-    ast = np.exp(-dt / sp[_P_T_STEER])
-    bst = np.sqrt(1.0 - ast * ast)
-    lag = dt / sp[_P_T_NM]
+    av, bv, ast, bst, lag = _filters(sp, dt)
     for c in range(mem.shape[0]):
         ou_s = ast * 0.0 + bst * sp[_P_SIG_STEER] * noise[c, 0, 0]
         mem[c, 0] = _steer(0.0, 0.0, ou_s, lag, vp[13])
@@ -413,11 +415,7 @@ def _drive(tab, ds, s_end, sp, vp, dt, state0, phi0, noise, unif, max_steps, hol
     phi = phi0
     ou_v = 0.0
     ou_s = 0.0
-    av = np.exp(-dt / sp[_P_T_V])
-    bv = np.sqrt(1.0 - av * av)
-    ast = np.exp(-dt / sp[_P_T_STEER])
-    bst = np.sqrt(1.0 - ast * ast)
-    lag = dt / sp[_P_T_NM]
+    av, bv, ast, bst, lag = _filters(sp, dt)
     cand = np.empty(3)
     w = np.empty(3)
     t = 0

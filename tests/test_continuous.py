@@ -40,6 +40,11 @@ def test_mlp_regressor_learns_and_validates():
         MLPRegressor().predict(X)
     with pytest.raises(ValueError):
         MLPRegressor(hidden=())
+    with pytest.raises(ValueError, match="optimizer"):
+        MLPRegressor(optimizer="sgd")
+    lb = MLPRegressor(hidden=(16,), optimizer="lbfgs", max_epochs=100, patience=30, random_state=1)
+    lb.fit(X[:400], y[:400], X[400:], y[400:])
+    assert lb.score(X[400:], y[400:]) < 0.25 * y.std() and lb.epochs_ % 20 == 0
 
 
 def test_cq_curve_bookkeeping():
