@@ -34,12 +34,12 @@ from .hcs_model import HCSModel
 from .mlp import MLPRegressor
 from .ndekf import output_epochs
 from .nn import CascadeNetwork, rms
-from .roads import make_road
+from .roads import OFFROAD_DXI, make_road
 from .sim import DT
 
 __all__ = ["RUNS", "N_R", "KS", "RADII", "SPEEDS_MPH", "CQ", "CK", "MLP", "LOST", "space_k", "fit_model",
            "selection_sweep", "selected_k", "drive_test_road", "profile", "ck_first_epoch", "cq_curve",
-           "switching_pca", "curve_speeds", "worst_point", "phi_statistics", "PHI_STAT_NAMES", "switch_neighbours", "plot_controls",
+           "SEEDS", "repeated_trainings", "switching_pca", "curve_speeds", "worst_point", "phi_statistics", "PHI_STAT_NAMES", "switch_neighbours", "plot_controls",
            "plot_profiles"]
 
 #: The four runs of Chapter 4: subject -> road of the run.
@@ -161,6 +161,48 @@ def selected_k(subject: str, seed: int = _SEED) -> int:
     """The k of eq 4-3: smallest max |d_xi| over road #4 (ties: the smaller k)."""
     sw = selection_sweep(subject, seed)
     return int(sw["k"][int(np.argmin(sw["max_dxi"]))])
+
+
+#: Seeds of the repeated trainings (claim 1, "more reliably"): each seed draws a new
+#: training/test split and new initial weights.
+SEEDS = quick_or_full((0, 1), (0, 1, 2, 3, 4))
+
+
+def repeated_trainings(subject: str, k: int, kinds=("Cq", "Ck", "Ck+1"), seeds=SEEDS) -> dict:
+    """Claim 1's reliability: the ``kinds`` models of ``subject``'s run refitted for each seed.
+
+    Each seed is a new learning trial (a new random half for training and new initial
+    weights).  Returns, per kind, arrays over the seeds: ``test_rms``, ``n_hidden``,
+    ``epochs`` (all phases), ``share`` (fraction of the stability profile's cells kept
+    within 5 m) and ``fit_seconds``; plus ``seeds`` (cached).
+    """
+    _check_subject(subject)
+    for kind in kinds:
+        _network(kind, 0)
+    seeds = [int(x) for x in seeds]
+    if len(seeds) < 2 or len(set(seeds)) != len(seeds):
+        raise ValueError(f"seeds must hold at least two distinct integers, got {seeds!r}")
+    params = {"subject": subject, "k": int(k), "kinds": list(kinds), "seeds": seeds,
+              "radii": RADII.tolist(), "speeds": SPEEDS_MPH.tolist(), "lost": LOST}
+
+    def compute():
+        out = {"seeds": np.array(seeds)}
+        for kind in kinds:
+            rows = []
+            for seed in seeds:
+                m = fit_model(subject, kind, k, seed)
+                net = m.network
+                share = float(np.mean(profile(m)["max_dxi"] <= OFFROAD_DXI))
+                rows.append((m.test_rms_, getattr(net, "n_hidden_", 0), sum(net.history_["unit_epochs"]), share,
+                             m.fit_seconds_))
+            for name, col in zip(("test_rms", "n_hidden", "epochs", "share", "fit_seconds"), np.array(rows).T):
+                out[f"{kind}__{name}"] = col
+        return out
+
+    res = cached("ch04_repeats", params, compute, deps=__name__)
+    return {"seeds": res["seeds"],
+            **{kind: {name: res[f"{kind}__{name}"] for name in ("test_rms", "n_hidden", "epochs", "share", "fit_seconds")}
+               for kind in kinds}}
 
 
 def profile(model) -> dict:

@@ -407,9 +407,17 @@ def drive_policy(policy, road: Road, space: InputSpace, n_steps: int, v0: float 
 
     The single-car form of :func:`drive` (see there for the parameters); ``policy`` gets
     one raw input vector of ``space`` per step (or, with ``fixed_phi``, returns delta only).
+    ``policy`` may also be a :class:`Controller`, which brings its own input space: pass
+    ``space=None`` (or the controller's own space).
     Returns a dict of arrays ``t, v_xi, v_eta, omega, x, y, theta, delta, phi, s, d_xi``.
     """
-    ctrl = policy if isinstance(policy, Controller) else PolicyController(policy, space)
+    if isinstance(policy, Controller):
+        if space is not None and space != policy.space:
+            raise ValueError(f"this controller reads the input space {policy.space}, not {space}: "
+                             "pass space=None for a Controller")
+        ctrl = policy
+    else:
+        ctrl = PolicyController(policy, space)
     out = drive(ctrl, road, n_steps, v0=v0, fixed_phi=fixed_phi, params=params, stop_offroad=stop_offroad,
                 state0=state0, u0=u0)
     n = int(out["n_samples"][0])

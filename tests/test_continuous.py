@@ -80,3 +80,21 @@ def test_chapter_four_inputs_are_checked():
         CL.fit_model("Larry", "Fq", 3)
     with pytest.raises(ValueError, match="positive integer"):
         CL.fit_model("Larry", "Ck", 0)
+    with pytest.raises(ValueError, match="two distinct"):
+        CL.repeated_trainings("Larry", 1, seeds=(3, 3))
+    with pytest.raises(ValueError, match="kind"):
+        CL.repeated_trainings("Larry", 1, kinds=("Ck", "Fk"))
+
+
+def test_repeated_trainings_are_the_seeded_fits():
+    """Each seed's row is that seed's own model: its test RMS, its units and its profile share."""
+    res = CL.repeated_trainings("Moe", 1, kinds=("Ck",), seeds=(0, 7))
+    assert list(res["seeds"]) == [0, 7]
+    for i, seed in enumerate((0, 7)):
+        m = CL.fit_model("Moe", "Ck", 1, seed)
+        assert res["Ck"]["test_rms"][i] == m.test_rms_
+        assert res["Ck"]["n_hidden"][i] == 0
+        share = np.mean(CL.profile(m)["max_dxi"] <= 5.0)
+        assert res["Ck"]["share"][i] == pytest.approx(share)
+    # a new seed is a new split: the two fits differ
+    assert res["Ck"]["test_rms"][0] != res["Ck"]["test_rms"][1]

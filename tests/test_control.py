@@ -44,6 +44,10 @@ def test_bad_policy_and_inputs():
         control.drive_policy("not callable", road, space, 5)
     with pytest.raises(ValueError):
         control.drive_policy(lambda z: (0.0, 0.0), road, space, 0)
+    ctrl = control.PolicyController(lambda z: (0.0, 0.0), space)
+    with pytest.raises(ValueError, match="space=None"):
+        control.drive_policy(ctrl, road, features.InputSpace(n_rx=3), 5)
+    assert control.drive_policy(ctrl, road, space, 5)["t"].size == 6
 
 
 def _pursuit(gain):
