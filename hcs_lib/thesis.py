@@ -30,6 +30,15 @@ TABLE_A1 = {
               (56.1, 5.7, 0.204, 0.058, 1.01, 0.34, 4.50)],
 }
 
+#: Table 6-1: the "RMS" error the thesis prints for each of its three models, and
+#: Table 6-2: the dominant pole |z| of the system (6-1) and of models #1..#3.
+CH6_TABLE_6_1_ERROR = 6.16e-3
+CH6_POLES = (0.992, 1.008, 0.992, 0.976)
+#: Section 6.2.2 (Fig. 6-2): training RMS (rad) of Gamma_1 (road view) and Gamma_2 (own past steering).
+CH6_GAMMA_RMS = (9.70e-3, 0.71e-3)
+#: Eq 6-6: Gamma_2's coefficients on delta(k), delta(k-1), delta(k-2).
+CH6_GAMMA2_COEF = (0.9997, 0.6647, -0.6655)
+
 #: Chapter 7's headline counts: (correct, total) as the thesis reports them.
 CH7_COUNTS = {
     "sigma (Tables 7-1..7-3)": (36, 36),
@@ -48,6 +57,13 @@ CH7_COUNTS = {
 CH7_DELTA_SIGMA = {"preprocessed (7-6)": 0.345, "G, kappa = 1": 0.276, "G, kappa1 = 2 kappa2 = 16": 0.016}
 #: Groucho's mean speed on his first and fourth practice runs (section 7.1.6), mi/h.
 CH7_DRIFT_SPEEDS = (65.9, 71.9)
+#: The smallest and largest sigma_s of Tables 7-7..7-9 (spectral similarity).
+CH7_SIGMA_S_RANGE = (0.481, 0.731)
+#: The worked example of the one-sided measure (eqs 7-28..7-33): P11, P12, P21, P22,
+#: sigma~(lambda1, O2), sigma~(lambda2, O1).
+CH7_ONE_SIDED_EXAMPLE = (0.543, 0.466, 0.643, 0.722, 1.185, 0.644)
+#: Fig. 7-7: Delta_sigma levels off with n_s and declines from this n_s to the next.
+CH7_PEAK_STATES = 9
 
 #: Table 3-2: test RMS x 1e-3, mean (std); None where the thesis has no entry (Fq on A and C).
 TABLE_3_2 = {
