@@ -127,6 +127,13 @@ def _job(args):
     return run_trial(*args)
 
 
+def _one_blas_thread():
+    # Worker processes share the machine's cores: a BLAS pool of its own in each of them
+    # oversubscribes the cores and slows every trial by 2-4x (measured on 2 cores).
+    from threadpoolctl import threadpool_limits
+    threadpool_limits(1)
+
+
 def run_trials(jobs, n_jobs: int = 2):
     """Run (problem, method, trial, noise, max_hidden) jobs, ``n_jobs`` processes at a time; cached."""
     jobs = [tuple(j) for j in jobs]
@@ -134,7 +141,7 @@ def run_trials(jobs, n_jobs: int = 2):
         raise ValueError("each job is (problem, method, trial, noise, max_hidden)")
     if n_jobs <= 1 or os.environ.get("HCS_SERIAL"):
         return [_job(j) for j in jobs]
-    with ProcessPoolExecutor(max_workers=n_jobs) as ex:
+    with ProcessPoolExecutor(max_workers=n_jobs, initializer=_one_blas_thread) as ex:
         return list(ex.map(_job, jobs, chunksize=1))
 
 
