@@ -38,7 +38,7 @@ from .roads import OFFROAD_DXI, make_road
 from .sim import DT
 
 __all__ = ["RUNS", "N_R", "KS", "RADII", "SPEEDS_MPH", "CQ", "CK", "MLP", "LOST", "space_k", "fit_model",
-           "selection_sweep", "selected_k", "drive_test_road", "profile", "ck_first_epoch", "cq_curve",
+           "selection_sweep", "selected_k", "drive_test_road", "profile", "kept_share", "ck_first_epoch", "cq_curve",
            "SEEDS", "repeated_trainings", "switching_pca", "curve_speeds", "worst_point", "phi_statistics", "PHI_STAT_NAMES", "switch_neighbours", "plot_controls",
            "plot_profiles"]
 
@@ -166,6 +166,7 @@ def selected_k(subject: str, seed: int = _SEED) -> int:
 #: Seeds of the repeated trainings (claim 1, "more reliably"): each seed draws a new
 #: training/test split and new initial weights.
 SEEDS = quick_or_full((0, 1), (0, 1, 2, 3, 4))
+_REPEAT_FIELDS = ("test_rms", "n_hidden", "epochs", "share", "fit_seconds")
 
 
 def repeated_trainings(subject: str, k: int, kinds=("Cq", "Ck", "Ck+1"), seeds=SEEDS) -> dict:
@@ -192,22 +193,25 @@ def repeated_trainings(subject: str, k: int, kinds=("Cq", "Ck", "Ck+1"), seeds=S
             for seed in seeds:
                 m = fit_model(subject, kind, k, seed)
                 net = m.network
-                share = float(np.mean(profile(m)["max_dxi"] <= OFFROAD_DXI))
-                rows.append((m.test_rms_, getattr(net, "n_hidden_", 0), sum(net.history_["unit_epochs"]), share,
-                             m.fit_seconds_))
-            for name, col in zip(("test_rms", "n_hidden", "epochs", "share", "fit_seconds"), np.array(rows).T):
+                rows.append((m.test_rms_, getattr(net, "n_hidden_", 0), sum(net.history_["unit_epochs"]),
+                             kept_share(profile(m)), m.fit_seconds_))
+            for name, col in zip(_REPEAT_FIELDS, np.array(rows).T):
                 out[f"{kind}__{name}"] = col
         return out
 
     res = cached("ch04_repeats", params, compute, deps=__name__)
     return {"seeds": res["seeds"],
-            **{kind: {name: res[f"{kind}__{name}"] for name in ("test_rms", "n_hidden", "epochs", "share", "fit_seconds")}
-               for kind in kinds}}
+            **{kind: {name: res[f"{kind}__{name}"] for name in _REPEAT_FIELDS} for kind in kinds}}
 
 
 def profile(model) -> dict:
     """The stability profile of ``model`` over :data:`RADII` x :data:`SPEEDS_MPH` (one batch)."""
     return stability_profile(model, RADII, SPEEDS_MPH, lost=LOST)
+
+
+def kept_share(prof: dict) -> float:
+    """Fraction of a stability profile's cells in which the car stays within 5 m of the median."""
+    return float(np.mean(prof["max_dxi"] <= OFFROAD_DXI))
 
 
 def ck_first_epoch(subject: str, k: int, n_points: int = quick_or_full(20, 60), seed: int = _SEED) -> dict:
