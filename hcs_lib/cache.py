@@ -4,19 +4,21 @@ A result is a dict of NumPy arrays, stored as one ``.npz`` file whose name is a
 hash of (kind, parameters, hash of the library's source).  A changed library
 therefore never serves stale data and an unchanged one never recomputes.  A
 computation may name the module it lives in (``deps``): the key then hashes that
-module and every ``hcs_lib`` module it imports, directly or not, so that editing
-an unrelated module (a plot helper, the table of thesis numbers) does not throw
-away hours of results.  Each
-file carries a checksum of its contents and is written atomically (temporary
+module and every ``hcs_lib`` module it imports, directly or not (each import read
+with :mod:`ast` and resolved against its own module's package, as Python resolves
+it), so that editing an unrelated module (a plot helper, the table of thesis
+numbers) does not throw away hours of results.  Each file records what it holds
+(kind, parameters, deps: :func:`read_meta`) and carries a checksum of its contents and is written atomically (temporary
 file, then rename); a corrupt, partial or tampered file is detected, deleted and
 rebuilt, never loaded.
 """
 from __future__ import annotations
 
+import ast
 import hashlib
+import importlib.util
 import json
 import os
-import re
 import tempfile
 import warnings
 import zipfile
@@ -27,9 +29,10 @@ import numpy as np
 
 from . import config
 
-__all__ = ["library_hash", "module_closure", "cached", "cache_path"]
+__all__ = ["library_hash", "module_closure", "cached", "cache_path", "read_meta"]
 
 _CHECK = "__checksum__"
+_META = "__meta__"   # JSON of kind, parameters and deps: what the file holds, for readers and checks
 
 
 @lru_cache(maxsize=1)
@@ -44,39 +47,56 @@ def library_hash() -> str:
 
 
 _ROOT = Path(__file__).resolve().parent
-_IMPORT = re.compile(r"^\s*(?:from\s+(\.[\w.]*|hcs_lib[\w.]*)\s+import\s+([\w, ()]+)|import\s+(hcs_lib[\w.]*))",
-                     re.MULTILINE)
+_TOP = _ROOT.name
 
 
 def _module_file(name: str) -> Path:
-    rel = name.split(".")[1:] if name.startswith("hcs_lib") else name.split(".")
-    p = _ROOT.joinpath(*rel)
+    """The source file of module ``name`` of this package (it need not exist)."""
+    parts = name.split(".")
+    if parts[0] != _TOP:
+        raise ValueError(f"{name!r} is not a module of {_TOP}")
+    p = _ROOT.joinpath(*parts[1:])
     return p / "__init__.py" if p.is_dir() else p.with_suffix(".py")
+
+
+def _is_module(name: str) -> bool:
+    return name.split(".")[0] == _TOP and _module_file(name).exists()
+
+
+def _direct_imports(name: str) -> set:
+    """Every module of this package that module ``name`` imports anywhere in its source.
+
+    Each import is resolved against ``name``'s own package (its parent, or itself for a
+    package's ``__init__``), as Python does; ``from X import a`` counts ``X.a`` when that is
+    a module.  Importing ``a.b.c`` runs ``a`` and ``a.b`` first, so parent packages count.
+    """
+    f = _module_file(name)
+    package = name if f.name == "__init__.py" else name.rpartition(".")[0]
+    found = set()
+    for node in ast.walk(ast.parse(f.read_text(), filename=str(f))):
+        if isinstance(node, ast.Import):
+            targets = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = importlib.util.resolve_name("." * node.level + (node.module or ""), package)
+            targets = [base] + [f"{base}.{a.name}" for a in node.names if a.name != "*"]
+        else:
+            continue
+        for t in targets:
+            parts = t.split(".")
+            found.update(".".join(parts[:i]) for i in range(1, len(parts) + 1))
+    return {m for m in found if _is_module(m) and m != name}
 
 
 def module_closure(name: str) -> list:
     """``name`` (e.g. ``"hcs_lib.nn"``) and every hcs_lib module it imports, transitively, sorted."""
+    if not _is_module(name):
+        raise ValueError(f"deps must name an {_TOP} module, got {name!r}")
     seen, todo = set(), [name]
     while todo:
         mod = todo.pop()
-        if mod in seen:
-            continue
-        f = _module_file(mod)
-        if not f.exists():
-            continue
-        seen.add(mod)
-        for rel, names, absolute in _IMPORT.findall(f.read_text()):
-            if absolute:
-                todo.append(absolute)
-                continue
-            if rel.startswith("hcs_lib"):
-                base = rel
-            else:
-                base = "hcs_lib" + ("." + rel.lstrip(".") if rel.strip(".") else "")
-            todo.append(base)
-            if base == "hcs_lib":   # "from . import a, b": the names are modules
-                todo += ["hcs_lib." + n.split()[0] for n in names.replace("(", " ").replace(")", " ").split(",")
-                         if n.strip()]
+        if mod not in seen:
+            seen.add(mod)
+            todo.extend(_direct_imports(mod) - seen)
     return sorted(seen)
 
 
@@ -104,7 +124,7 @@ def cache_path(kind: str, params: dict, deps: str | None = None) -> Path:
     """The file a result of ``kind`` with ``params`` is cached in (``deps``: see :func:`cached`)."""
     if not kind.isidentifier():
         raise ValueError(f"cache kind must be an identifier-like name, got {kind!r}")
-    if deps is not None and not _module_file(deps).exists():
+    if deps is not None and not (isinstance(deps, str) and _is_module(deps)):
         raise ValueError(f"deps must name an hcs_lib module, got {deps!r}")
     src = library_hash() if deps is None else _closure_hash(deps)
     try:
@@ -126,13 +146,21 @@ def _read(path: Path) -> dict | None:
     if stored is None or str(stored) != _checksum(arrays):
         warnings.warn(f"cache file {path.name} failed its checksum; rebuilding it", stacklevel=3)
         return None
+    arrays.pop(_META, None)
     return arrays
 
 
-def _write(path: Path, arrays: dict) -> None:
+def read_meta(path) -> dict:
+    """The kind, parameters and deps a cache file was computed for (its ``__meta__`` entry)."""
+    with np.load(path, allow_pickle=False) as z:
+        return json.loads(str(z[_META]))
+
+
+def _write(path: Path, arrays: dict, meta: dict) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     payload = dict(arrays)
-    payload[_CHECK] = np.array(_checksum(arrays))
+    payload[_META] = np.array(json.dumps(meta, sort_keys=True))
+    payload[_CHECK] = np.array(_checksum(payload))
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.stem, suffix=".tmp")
     try:
         with os.fdopen(fd, "wb") as fh:
@@ -163,5 +191,7 @@ def cached(kind: str, params: dict, compute, deps: str | None = None):
     arrays = {k: np.asarray(v) for k, v in result.items()}
     if any(a.dtype == object for a in arrays.values()):
         raise TypeError("a cached computation must return plain (non-object) arrays")
-    _write(path, arrays)
+    if _CHECK in arrays or _META in arrays:
+        raise ValueError(f"{_CHECK!r} and {_META!r} are reserved names in a cached result")
+    _write(path, arrays, {"kind": kind, "params": params, "deps": deps})
     return arrays

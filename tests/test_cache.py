@@ -1,0 +1,91 @@
+"""The cache's dependency closure, checked against an independent reading of the source."""
+import ast
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hcs_lib import cache
+
+ROOT = Path(cache.__file__).resolve().parent
+
+
+def _modules():
+    """Every module of hcs_lib, by dotted name -> file, found by walking the tree."""
+    out = {}
+    for f in ROOT.rglob("*.py"):
+        parts = ("hcs_lib",) + f.relative_to(ROOT).with_suffix("").parts
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        out[".".join(parts)] = f
+    return out
+
+
+MODULES = _modules()
+
+
+def _imports(name):
+    """hcs_lib modules that ``name`` names in an import statement, resolved by hand."""
+    f = MODULES[name]
+    pkg = name.split(".") if f.name == "__init__.py" else name.split(".")[:-1]
+    out = set()
+    for node in ast.walk(ast.parse(f.read_text())):
+        if isinstance(node, ast.Import):
+            cands = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = pkg[:len(pkg) - node.level + 1] if node.level else []
+            base = ".".join(base + (node.module.split(".") if node.module else []))
+            cands = [base] + [base + "." + a.name for a in node.names]
+        else:
+            continue
+        out |= {c for c in cands if c in MODULES and c != name}
+    return out
+
+
+def _transitive(name):
+    seen, todo = set(), [name]
+    while todo:
+        m = todo.pop()
+        if m not in seen:
+            seen.add(m)
+            todo += _imports(m)
+    return seen
+
+
+@pytest.mark.parametrize("name", sorted(MODULES))
+def test_closure_contains_every_module_imported_directly_or_not(name):
+    assert _transitive(name) <= set(cache.module_closure(name))
+
+
+def test_closure_follows_imports_from_a_subpackage(tmp_path, monkeypatch):
+    # a package laid out in subpackages: relative imports resolve against their own package
+    root = tmp_path / "hcs_lib"
+    (root / "plant").mkdir(parents=True)
+    (root / "learning").mkdir()
+    for p in (root, root / "plant", root / "learning"):
+        (p / "__init__.py").write_text("")
+    (root / "plant" / "sim.py").write_text("import numpy as np\n")
+    (root / "plant" / "roads.py").write_text("from .sim import DT\n")
+    (root / "learning" / "net.py").write_text("def f():\n    from ..plant import roads\n")
+    (root / "top.py").write_text("from .learning.net import f\nfrom .plant import sim as s\n")
+    monkeypatch.setattr(cache, "_ROOT", root)
+    got = cache.module_closure("hcs_lib.top")
+    assert got == sorted(["hcs_lib", "hcs_lib.top", "hcs_lib.learning", "hcs_lib.learning.net",
+                          "hcs_lib.plant", "hcs_lib.plant.roads", "hcs_lib.plant.sim"])
+    assert "hcs_lib.plant.sim" in cache.module_closure("hcs_lib.plant.roads")
+
+
+def test_closure_rejects_what_is_not_a_module():
+    for bad in ("hcs_lib.nothing", "numpy", "os.path"):
+        with pytest.raises(ValueError, match="module"):
+            cache.module_closure(bad)
+
+
+def test_cache_file_records_what_it_holds(tmp_path, monkeypatch):
+    monkeypatch.setattr(cache.config, "CACHE_DIR", tmp_path)
+    params = {"n": 3, "who": "Larry"}
+    cache.cached("thing", params, lambda: {"a": np.arange(3)})
+    meta = cache.read_meta(cache.cache_path("thing", params))
+    assert meta == {"kind": "thing", "params": params, "deps": None}
+    with pytest.raises(ValueError, match="reserved"):
+        cache.cached("other", {}, lambda: {"__meta__": np.zeros(1)})
