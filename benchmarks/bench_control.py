@@ -14,11 +14,11 @@ import time
 
 import numpy as np
 
-from hcs_lib import control, features, roads
-from hcs_lib.roads import HORIZON, _project, _view
-from hcs_lib.sim import DT, VehicleParams, _integrate_batch
+from hcs_lib.plant import control, input_space, roads
+from hcs_lib.plant.roads import HORIZON, _project, _view
+from hcs_lib.plant.sim import DT, VehicleParams, _integrate_batch
 
-SPACE = features.InputSpace.short(3, 3, 10)
+SPACE = input_space.InputSpace.short(3, 3, 10)
 rng = np.random.default_rng(0)
 # a stable hand-made linear policy: steer toward the view, hold the speed near 25 m/s
 W = np.zeros((SPACE.n_in, 2))

@@ -14,7 +14,7 @@ import warnings
 import numpy as np
 from hmmlearn.hmm import CategoricalHMM
 
-from hcs_lib.hmm import DiscreteHMM
+from hcs_lib.validation.hmm import DiscreteHMM
 
 N_SEQ, T, L, NS, N_IT = 18, 3750, 128, 8, 100
 

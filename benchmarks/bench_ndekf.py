@@ -9,7 +9,7 @@ import time
 
 import numpy as np
 
-from hcs_lib import ndekf as K
+from hcs_lib.learning import ndekf as K
 
 
 def main(nz=50, N=2000, epochs=5):

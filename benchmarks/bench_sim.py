@@ -11,7 +11,7 @@ import time
 
 import numpy as np
 
-from hcs_lib import roads, sim, subjects
+from hcs_lib.plant import roads, sim, subjects
 
 P = sim.VehicleParams()
 

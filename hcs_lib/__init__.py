@@ -1,28 +1,43 @@
-"""hcs_lib: the library behind hcs-book.
+"""hcs_lib: the library behind hcs-book, in subpackages by the thesis's parts.
 
-Modules, one per thesis concept:
+- :mod:`hcs_lib.plant`        the system being controlled and its drivers (Chapter 2, Appendix A)
 
-- :mod:`hcs_lib.sim`         the dynamic driving simulator (eqs 2-1..2-21) and the pedal actions
-- :mod:`hcs_lib.roads`       random roads (eq 2-22), the s-curve, geometry and the road view
-- :mod:`hcs_lib.features`    the model input space {x^nx, u^nu, z^nr} (eqs 2-25..2-29)
-- :mod:`hcs_lib.subjects`    the six virtual subjects standing in for the human drivers
-- :mod:`hcs_lib.data`        runs X^(i,j): generation, file format, loading
-- :mod:`hcs_lib.control`     the controller interface: any driver in the loop, N cars per call, stability profiles
-- :mod:`hcs_lib.nn`          cascade and fixed networks (Ck, Cq, Fk, Fq)
-- :mod:`hcs_lib.ndekf`       node-decoupled extended Kalman filtering
-- :mod:`hcs_lib.quickprop`   quickprop
-- :mod:`hcs_lib.problems`    the five learning problems of section 3.4.1
-- :mod:`hcs_lib.hcs_model`   HCS models: an input space plus a learned map (Chapter 4)
-- :mod:`hcs_lib.mlp`         a PyTorch MLP trained by Adam, the modern baseline
-- :mod:`hcs_lib.hmm`         discrete hidden Markov models (Appendix B)
-- :mod:`hcs_lib.vq`          the LBG vector quantiser
-- :mod:`hcs_lib.spectral`    normalisation, framing, Fourier and Walsh power spectra
-- :mod:`hcs_lib.similarity`  the stochastic similarity measure and its rivals (Chapter 6)
-- :mod:`hcs_lib.classification`        Chapter 7's classification experiments
-- :mod:`hcs_lib.learning_comparison`   Chapter 3's comparison experiments
-- :mod:`hcs_lib.continuous_learning`   Chapter 4's continuous HCS models and their tests in the loop
-- :mod:`hcs_lib.datasets`    real data shipped with the book (Japanese Vowels)
-- :mod:`hcs_lib.thesis`      the thesis's printed numbers, for comparison
-- :mod:`hcs_lib.cache`, :mod:`hcs_lib.config`, :mod:`hcs_lib.plotting`   plumbing
+  - :mod:`~hcs_lib.plant.sim`          the dynamic driving simulator (eqs 2-1..2-21) and the pedal actions
+  - :mod:`~hcs_lib.plant.roads`        random roads (eq 2-22), the s-curve, geometry and the road view
+  - :mod:`~hcs_lib.plant.input_space`  the model input space {x^nx, u^nu, z^nr} (eqs 2-25..2-29)
+  - :mod:`~hcs_lib.plant.subjects`     the six virtual subjects standing in for the human drivers
+  - :mod:`~hcs_lib.plant.runs`         runs X^(i,j): the file format and the Table A-1 statistics
+  - :mod:`~hcs_lib.plant.control`      the controller interface: any driver in the loop, N cars a call
+
+- :mod:`hcs_lib.learning`     learning human control strategies (Chapters 3 and 4)
+
+  - :mod:`~hcs_lib.learning.ndekf`      node-decoupled extended Kalman filtering
+  - :mod:`~hcs_lib.learning.quickprop`  quickprop
+  - :mod:`~hcs_lib.learning.networks`   cascade and fixed networks (Ck, Cq, Fk, Fq)
+  - :mod:`~hcs_lib.learning.mlp`        a PyTorch MLP trained by Adam or L-BFGS, the modern baseline
+  - :mod:`~hcs_lib.learning.problems`   the five learning problems of section 3.4.1
+  - :mod:`~hcs_lib.learning.hcs_model`  HCS models: an input space plus a learned map
+
+- :mod:`hcs_lib.validation`   validating models by stochastic similarity (Chapter 6, Appendix B)
+
+  - :mod:`~hcs_lib.validation.hmm`         discrete hidden Markov models
+  - :mod:`~hcs_lib.validation.vq`          the LBG vector quantiser
+  - :mod:`~hcs_lib.validation.spectral`    normalisation, framing, Fourier and Walsh power spectra
+  - :mod:`~hcs_lib.validation.similarity`  the similarity measure sigma and its rivals
+
+- :mod:`hcs_lib.experiments`  one driver per chapter; the only layer that reads the quick-mode flag
+
+  - :mod:`~hcs_lib.experiments.data`  the book's roads and the virtual subjects' runs over them (cached)
+  - :mod:`~hcs_lib.experiments.ch03`  Chapter 3's learning comparison (Table 3-2, noisy runs)
+  - :mod:`~hcs_lib.experiments.ch04`  Chapter 4's continuous HCS models and their tests in the loop
+  - :mod:`~hcs_lib.experiments.ch07`  Chapter 7's classification of drivers
+
+- at the top: :mod:`~hcs_lib.thesis` (the thesis's printed numbers), :mod:`~hcs_lib.datasets`
+  (real data shipped with the book), :mod:`~hcs_lib.plotting`, and the plumbing
+  :mod:`~hcs_lib._cache` and :mod:`~hcs_lib._config`.
+
+The ``__init__`` of ``plant``, ``learning`` and ``validation`` only documents the part:
+import the module you need (``from hcs_lib.plant import roads``).  ``hcs_lib.experiments``
+re-exports what every chapter uses (``QUICK``, ``quick_or_full``, ``book_road``, ``load_run``).
 """
 __version__ = "0.1.0"

@@ -72,7 +72,7 @@ class Table:
 
 def plot_run(run, title: str = "", color: str = "C0"):
     """The four panels of Figs A-1..A-18: v (mi/h), d_xi (m), delta (rad), phi (N) against time."""
-    from .data import MPS_TO_MPH
+    from .plant.runs import MPS_TO_MPH
 
     fig, axes = plt.subplots(4, 1, figsize=(7.5, 6.2), sharex=True)
     t = run.t

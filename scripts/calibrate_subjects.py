@@ -23,8 +23,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from hcs_lib import roads, subjects
-from hcs_lib.data import run_statistics
+from hcs_lib.plant import roads, subjects
+from hcs_lib.plant.runs import run_statistics
 from hcs_lib.thesis import TABLE_A1
 
 SEARCH = {  # name: (low, high)

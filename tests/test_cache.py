@@ -5,9 +5,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hcs_lib import cache
+from hcs_lib import _cache
 
-ROOT = Path(cache.__file__).resolve().parent
+ROOT = Path(_cache.__file__).resolve().parent
 
 
 def _modules():
@@ -54,7 +54,7 @@ def _transitive(name):
 
 @pytest.mark.parametrize("name", sorted(MODULES))
 def test_closure_contains_every_module_imported_directly_or_not(name):
-    assert _transitive(name) <= set(cache.module_closure(name))
+    assert _transitive(name) <= set(_cache.module_closure(name))
 
 
 def test_closure_follows_imports_from_a_subpackage(tmp_path, monkeypatch):
@@ -68,24 +68,24 @@ def test_closure_follows_imports_from_a_subpackage(tmp_path, monkeypatch):
     (root / "plant" / "roads.py").write_text("from .sim import DT\n")
     (root / "learning" / "net.py").write_text("def f():\n    from ..plant import roads\n")
     (root / "top.py").write_text("from .learning.net import f\nfrom .plant import sim as s\n")
-    monkeypatch.setattr(cache, "_ROOT", root)
-    got = cache.module_closure("hcs_lib.top")
+    monkeypatch.setattr(_cache, "_ROOT", root)
+    got = _cache.module_closure("hcs_lib.top")
     assert got == sorted(["hcs_lib", "hcs_lib.top", "hcs_lib.learning", "hcs_lib.learning.net",
                           "hcs_lib.plant", "hcs_lib.plant.roads", "hcs_lib.plant.sim"])
-    assert "hcs_lib.plant.sim" in cache.module_closure("hcs_lib.plant.roads")
+    assert "hcs_lib.plant.sim" in _cache.module_closure("hcs_lib.plant.roads")
 
 
 def test_closure_rejects_what_is_not_a_module():
     for bad in ("hcs_lib.nothing", "numpy", "os.path"):
         with pytest.raises(ValueError, match="module"):
-            cache.module_closure(bad)
+            _cache.module_closure(bad)
 
 
 def test_cache_file_records_what_it_holds(tmp_path, monkeypatch):
-    monkeypatch.setattr(cache.config, "CACHE_DIR", tmp_path)
+    monkeypatch.setattr(_cache._config, "CACHE_DIR", tmp_path)
     params = {"n": 3, "who": "Larry"}
-    cache.cached("thing", params, lambda: {"a": np.arange(3)})
-    meta = cache.read_meta(cache.cache_path("thing", params))
+    _cache.cached("thing", params, lambda: {"a": np.arange(3)})
+    meta = _cache.read_meta(_cache.cache_path("thing", params))
     assert meta == {"kind": "thing", "params": params, "deps": None}
     with pytest.raises(ValueError, match="reserved"):
-        cache.cached("other", {}, lambda: {"__meta__": np.zeros(1)})
+        _cache.cached("other", {}, lambda: {"__meta__": np.zeros(1)})

@@ -2,13 +2,15 @@
 import numpy as np
 import pytest
 
-from hcs_lib import classification as C, config, roads, subjects
-from hcs_lib.roads import Road, Segment
+from hcs_lib import _config
+from hcs_lib.experiments import ch07 as C
+from hcs_lib.plant import roads, subjects
+from hcs_lib.plant.roads import Road, Segment
 
 
 @pytest.fixture(autouse=True)
 def tmp_cache(tmp_path, monkeypatch):
-    monkeypatch.setattr(config, "CACHE_DIR", tmp_path / "cache")
+    monkeypatch.setattr(_config, "CACHE_DIR", tmp_path / "cache")
 
 
 def test_row_index_order_matches_thesis_tables():

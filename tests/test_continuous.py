@@ -2,10 +2,10 @@
 import numpy as np
 import pytest
 
-from hcs_lib import continuous_learning as CL
-from hcs_lib import nn
-from hcs_lib.mlp import MLPRegressor
-from hcs_lib.ndekf import output_epochs
+from hcs_lib.experiments import ch04 as CL
+from hcs_lib.learning import networks
+from hcs_lib.learning.mlp import MLPRegressor
+from hcs_lib.learning.ndekf import output_epochs
 
 
 def test_linear_ck_is_least_squares():
@@ -21,7 +21,7 @@ def test_linear_ck_is_least_squares():
     ref = np.linalg.lstsq(Z, Y, rcond=None)[0].T
     np.testing.assert_allclose(W, ref, atol=2e-4)
     # and the network of Chapter 4 (five epochs) fits the same map
-    net = nn.CascadeNetwork(max_hidden=0, random_state=0, **CL.CK).fit(X, Y)
+    net = networks.CascadeNetwork(max_hidden=0, random_state=0, **CL.CK).fit(X, Y)
     np.testing.assert_allclose(net.predict(X), Z @ ref.T, atol=1e-3)
 
 
@@ -51,7 +51,7 @@ def test_cq_curve_bookkeeping():
     rng = np.random.default_rng(1)
     X = rng.uniform(-1, 1, size=(300, 3))
     Y = np.column_stack([np.sin(3 * X[:, 0]), X[:, 1] * X[:, 2]])
-    net = nn.CascadeNetwork(trainer="quickprop", max_hidden=3, qp_max_epochs=40, random_state=0).fit(X, Y, X, Y)
+    net = networks.CascadeNetwork(trainer="quickprop", max_hidden=3, qp_max_epochs=40, random_state=0).fit(X, Y, X, Y)
 
     class M:
         network = net

@@ -1,13 +1,13 @@
-"""Closed-loop driving of a static policy (hcs_lib.control)."""
+"""Closed-loop driving of a static policy (hcs_lib.plant.control)."""
 import numpy as np
 import pytest
 
-from hcs_lib import control, features, roads, sim
+from hcs_lib.plant import control, input_space, roads, sim
 
 
 def test_closed_loop_matches_open_loop_replay_and_follows_road():
     road = roads.make_road(2, 2000.0)
-    space = features.InputSpace(n_rx=4)
+    space = input_space.InputSpace(n_rx=4)
     # steer toward the first two view points (a crude pure-pursuit policy)
     policy = lambda z: 0.05 * z[0] + 0.02 * z[1]  # noqa: E731
     out = control.drive_policy(policy, road, space, 1500, v0=15.0, fixed_phi=250.0)
@@ -22,7 +22,7 @@ def test_closed_loop_matches_open_loop_replay_and_follows_road():
 
 def test_history_inputs_are_the_policys_own_past_controls():
     road = roads.make_road(1, 2000.0)
-    space = features.InputSpace(n_delta=3)
+    space = input_space.InputSpace(n_delta=3)
     seen = []
 
     def policy(z):
@@ -37,7 +37,7 @@ def test_history_inputs_are_the_policys_own_past_controls():
 
 def test_bad_policy_and_inputs():
     road = roads.make_road(1, 2000.0)
-    space = features.InputSpace(n_rx=2)
+    space = input_space.InputSpace(n_rx=2)
     with pytest.raises(ValueError, match="non-finite"):
         control.drive_policy(lambda z: (np.nan, 0.0), road, space, 5)
     with pytest.raises(TypeError):
@@ -46,12 +46,12 @@ def test_bad_policy_and_inputs():
         control.drive_policy(lambda z: (0.0, 0.0), road, space, 0)
     ctrl = control.PolicyController(lambda z: (0.0, 0.0), space)
     with pytest.raises(ValueError, match="space=None"):
-        control.drive_policy(ctrl, road, features.InputSpace(n_rx=3), 5)
+        control.drive_policy(ctrl, road, input_space.InputSpace(n_rx=3), 5)
     assert control.drive_policy(ctrl, road, space, 5)["t"].size == 6
 
 
 def _pursuit(gain):
-    space = features.InputSpace(n_rx=4)
+    space = input_space.InputSpace(n_rx=4)
     return control.PolicyController(lambda Z: np.column_stack([gain * Z[:, 0], np.full(len(Z), 200.0)]),
                                     space, vectorised=True)
 
@@ -92,13 +92,13 @@ def test_controller_interface_is_checked():
         control.drive(lambda z: (0.0, 0.0), road, 10)
     with pytest.raises(ValueError, match="different numbers of cars"):
         control.drive([_pursuit(0.05)] * 2, [road] * 3, 10)
-    bad = control.PolicyController(lambda Z: np.zeros((len(Z), 3)), features.InputSpace(n_rx=2), vectorised=True)
+    bad = control.PolicyController(lambda Z: np.zeros((len(Z), 3)), input_space.InputSpace(n_rx=2), vectorised=True)
     with pytest.raises(ValueError, match=r"\(delta, phi\)"):
         control.drive(bad, road, 10)
 
 
 def test_virtual_subject_as_controller_reproduces_drive_subject():
-    from hcs_lib import subjects
+    from hcs_lib.plant import subjects
     rds = [roads.make_road(1, 2000.0), roads.make_road(4, 2000.0)]
     n = int(np.ceil(subjects.default_max_time(rds[0]) / sim.DT))
     # one car

@@ -2,8 +2,9 @@
 import numpy as np
 import pytest
 
-from hcs_lib import control, features, nn, roads, sim, subjects
-from hcs_lib.hcs_model import HCSModel
+from hcs_lib.learning import networks
+from hcs_lib.learning.hcs_model import HCSModel
+from hcs_lib.plant import control, input_space, roads, sim, subjects
 
 
 def test_replaying_recorded_controls_reproduces_the_run():
@@ -20,7 +21,7 @@ def test_replaying_recorded_controls_reproduces_the_run():
 
 def _linear_driver_run(road, n=6000, seed=0):
     """A known, stable linear controller of {delta^1, r_x^4} (steering) with a held pedal, plus noise."""
-    space = features.InputSpace(n_delta=1, n_rx=4)
+    space = input_space.InputSpace(n_delta=1, n_rx=4)
     w = np.array([0.5, 0.01, 0.002, 0.0, 0.0])
     rng = np.random.default_rng(seed)
     out = control.drive_policy(lambda z: z @ w + 1e-3 * rng.normal(), road, space, n, v0=15.0, fixed_phi=300.0)
@@ -30,9 +31,9 @@ def _linear_driver_run(road, n=6000, seed=0):
 def test_linear_ck_recovers_a_known_linear_controller():
     road = roads.make_road(3, 3000.0)
     space, w, run = _linear_driver_run(road)
-    model = HCSModel(space, nn.CascadeNetwork(trainer="ndekf", max_hidden=0, epochs_per_unit=10),
+    model = HCSModel(space, networks.CascadeNetwork(trainer="ndekf", max_hidden=0, epochs_per_unit=10),
                      random_state=0).fit([run], [road])
-    X, Y, _ = features.input_vectors(run, road, space)
+    X, Y, _ = input_space.input_vectors(run, road, space)
     assert np.abs(run["d_xi"]).max() < 5          # the generating controller keeps the road
     pred = model.predict(X[:2000])[:, 0]
     np.testing.assert_allclose(pred, X[:2000] @ w, atol=5e-4)
@@ -42,7 +43,7 @@ def test_linear_ck_recovers_a_known_linear_controller():
 def test_normalisation_is_shared_and_invertible():
     road = roads.make_road(3, 3000.0)
     space, w, run = _linear_driver_run(road, n=2000)
-    model = HCSModel(space, nn.CascadeNetwork(max_hidden=1), random_state=1).fit([run], [road])
+    model = HCSModel(space, networks.CascadeNetwork(max_hidden=1), random_state=1).fit([run], [road])
     X, Y = model.training_data([run], [road])
     Z = model.in_norm_.transform(X)
     np.testing.assert_allclose(np.abs(Z).max(axis=0), 1.0)
@@ -54,7 +55,7 @@ def test_normalisation_is_shared_and_invertible():
     # and in the loop it sees what training saw: re-deriving the input vectors of its own
     # closed-loop run (as training does from a recorded run) gives back its answers
     out = model.drive(road, 300, v0=15.0)
-    Xd, Yd, _ = features.input_vectors(out, road, space)
+    Xd, Yd, _ = input_space.input_vectors(out, road, space)
     pred = model.predict(Xd)
     vp = sim.VehicleParams()
     ok = (np.abs(pred[:, 0]) < vp.delta_max) & (pred[:, 1] > vp.phi_min) & (pred[:, 1] < vp.phi_max)
@@ -65,13 +66,13 @@ def test_normalisation_is_shared_and_invertible():
 def test_model_refuses_inputs_of_another_space():
     road = roads.make_road(3, 3000.0)
     space, w, run = _linear_driver_run(road, n=1500)
-    model = HCSModel(space, nn.CascadeNetwork(max_hidden=0), random_state=1).fit([run], [road])
+    model = HCSModel(space, networks.CascadeNetwork(max_hidden=0), random_state=1).fit([run], [road])
     with pytest.raises(ValueError, match="input space"):
         model.predict(np.zeros((3, space.n_in + 1)))
     with pytest.raises(RuntimeError):
-        HCSModel(space, nn.CascadeNetwork()).predict(np.zeros((1, space.n_in)))
+        HCSModel(space, networks.CascadeNetwork()).predict(np.zeros((1, space.n_in)))
     with pytest.raises(TypeError):
-        HCSModel("x^3", nn.CascadeNetwork())
+        HCSModel("x^3", networks.CascadeNetwork())
 
 
 def test_excision_of_offroad_patterns():
@@ -81,10 +82,10 @@ def test_excision_of_offroad_patterns():
     d = run["d_xi"].copy()
     d[700:760] = 8.0                      # pretend the car left the road for 1.2 s
     run["d_xi"] = d
-    model = HCSModel(space, nn.CascadeNetwork(max_hidden=0))
+    model = HCSModel(space, networks.CascadeNetwork(max_hidden=0))
     X, _ = model.training_data([run], [road])
-    full, _, k = features.input_vectors(run, road, space)
-    keep = features.offroad_keep_mask(d)
+    full, _, k = input_space.input_vectors(run, road, space)
+    keep = input_space.offroad_keep_mask(d)
     assert len(X) == int(np.sum(keep[k] & keep[k + 1]))
     # samples 650..759 are cut (the second before, then 1.2 s off road); a pattern needs k and k+1
     assert len(full) - len(X) == 111

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from hmmlearn.hmm import CategoricalHMM
 
-from hcs_lib.hmm import DiscreteHMM, ZeroProbabilityError
+from hcs_lib.validation.hmm import DiscreteHMM, ZeroProbabilityError
 
 
 def data(seed=0, n_seq=6, L=12):
@@ -138,7 +138,7 @@ def test_same_seed_same_model():
 
 
 def test_stop_iteration_agrees_with_fit():
-    from hcs_lib.hmm import stop_iteration
+    from hcs_lib.validation.hmm import stop_iteration
     seqs = data(7)
     m = DiscreteHMM(3, 12, random_state=4, tol=1e-6, max_iter=3000).fit(seqs)
     full = DiscreteHMM(3, 12, random_state=4, tol=-np.inf, max_iter=m.n_iter_ + 50).fit(seqs)

@@ -2,9 +2,9 @@
 import numpy as np
 import pytest
 
-from hcs_lib import ndekf as K
-from hcs_lib import nn, problems
-from hcs_lib.quickprop import minimize
+from hcs_lib.learning import ndekf as K
+from hcs_lib.learning import networks, problems
+from hcs_lib.learning.quickprop import minimize
 
 
 def test_ndekf_linear_problem_converges_to_least_squares():
@@ -115,52 +115,52 @@ def test_quickprop_minimises_quadratic_and_rosenbrock():
 def test_installed_units_are_frozen_and_seeded(trainer):
     d = problems.problem_a(0)
     Xtr, ytr = d["train"][0][:300], d["train"][1][:300]
-    one = nn.CascadeNetwork(trainer=trainer, max_hidden=1, random_state=3, qp_max_epochs=60).fit(Xtr, ytr)
-    three = nn.CascadeNetwork(trainer=trainer, max_hidden=3, random_state=3, qp_max_epochs=60).fit(Xtr, ytr)
+    one = networks.CascadeNetwork(trainer=trainer, max_hidden=1, random_state=3, qp_max_epochs=60).fit(Xtr, ytr)
+    three = networks.CascadeNetwork(trainer=trainer, max_hidden=3, random_state=3, qp_max_epochs=60).fit(Xtr, ytr)
     # the first unit, and the network with it, do not change when more units are trained later
     np.testing.assert_array_equal(one.hidden_[0]["w"], three.hidden_[0]["w"])
     np.testing.assert_array_equal(one.predict(Xtr, stage=1), three.predict(Xtr, stage=1))
-    again = nn.CascadeNetwork(trainer=trainer, max_hidden=3, random_state=3, qp_max_epochs=60).fit(Xtr, ytr)
+    again = networks.CascadeNetwork(trainer=trainer, max_hidden=3, random_state=3, qp_max_epochs=60).fit(Xtr, ytr)
     np.testing.assert_array_equal(again.predict(Xtr), three.predict(Xtr))
     assert three.history_["train_rms"][-1] < three.history_["train_rms"][0]
 
 
 def test_n_weights_is_eq_3_1():
     d = problems.problem_c(0)
-    m = nn.CascadeNetwork(max_hidden=4, random_state=0).fit(d["train"][0][:200], d["train"][1][:200])
+    m = networks.CascadeNetwork(max_hidden=4, random_state=0).fit(d["train"][0][:200], d["train"][1][:200])
     actual = sum(u["w"].size for u in m.hidden_[:m.n_hidden_]) + m.stages_[m.n_hidden_].size
-    assert m.n_weights_ == actual == nn.cascade_weights(5 + 1, m.n_hidden_, 1)
-    f = nn.FixedNetwork(n_hidden=3, epochs=2, random_state=0).fit(d["train"][0][:50], d["train"][1][:50])
+    assert m.n_weights_ == actual == networks.cascade_weights(5 + 1, m.n_hidden_, 1)
+    f = networks.FixedNetwork(n_hidden=3, epochs=2, random_state=0).fit(d["train"][0][:50], d["train"][1][:50])
     assert f.n_weights_ == 3 * 6 + 3 * 4 + 1 * 4
 
 
 def test_cost_ratio_claim_of_fig_3_2():
     n_h = np.arange(21, 101)
     for n_in in (1, 50, 100, 200, 300, 350):
-        assert np.all(nn.cost_ratio(n_in, n_h) < 100)
-    assert nn.cost_ratio(1, 10) < nn.cost_ratio(500, 10)
+        assert np.all(networks.cost_ratio(n_in, n_h) < 100)
+    assert networks.cost_ratio(1, 10) < networks.cost_ratio(500, 10)
 
 
 def test_bad_inputs():
     X = np.zeros((10, 2))
     y = np.zeros(10)
     with pytest.raises(ValueError, match="NaN"):
-        nn.CascadeNetwork().fit(np.full((10, 2), np.nan), y)
+        networks.CascadeNetwork().fit(np.full((10, 2), np.nan), y)
     with pytest.raises(ValueError, match="n_samples"):
-        nn.CascadeNetwork().fit(X, np.zeros(9))
+        networks.CascadeNetwork().fit(X, np.zeros(9))
     with pytest.raises(ValueError, match="non-empty"):
-        nn.CascadeNetwork().fit(np.zeros((0, 2)), np.zeros(0))
+        networks.CascadeNetwork().fit(np.zeros((0, 2)), np.zeros(0))
     with pytest.raises(ValueError, match="n_samples"):
-        nn.CascadeNetwork().fit(X, np.zeros((10, 2, 1)))
+        networks.CascadeNetwork().fit(X, np.zeros((10, 2, 1)))
     with pytest.raises(ValueError):
-        nn.CascadeNetwork(trainer="adam")
+        networks.CascadeNetwork(trainer="adam")
     with pytest.raises(RuntimeError):
-        nn.CascadeNetwork().predict(X)
-    m = nn.CascadeNetwork(max_hidden=0).fit(X, y)
+        networks.CascadeNetwork().predict(X)
+    m = networks.CascadeNetwork(max_hidden=0).fit(X, y)
     with pytest.raises(ValueError, match="features"):
         m.predict(np.zeros((3, 3)))
     with pytest.raises(ValueError, match="both"):
-        nn.FixedNetwork().fit(X, y, X_val=X)
+        networks.FixedNetwork().fit(X, y, X_val=X)
 
 
 def test_problem_definitions():

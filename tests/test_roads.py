@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from hcs_lib import roads
-from hcs_lib.roads import Road, Segment
+from hcs_lib.plant import roads
+from hcs_lib.plant.roads import Road, Segment
 
 
 def test_tangent_and_position_continuity():

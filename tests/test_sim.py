@@ -1,9 +1,9 @@
-"""Physics, integrator, pedal constraint and input validation of hcs_lib.sim."""
+"""Physics, integrator, pedal constraint and input validation of hcs_lib.plant.sim."""
 import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from hcs_lib import sim
+from hcs_lib.plant import sim
 
 P = sim.VehicleParams()
 

@@ -2,9 +2,9 @@
 import numpy as np
 import pytest
 
-from hcs_lib import spectral, vq
-from hcs_lib.hmm import DiscreteHMM
-from hcs_lib.similarity import (GaussianBayes, similarity, sigma_from_p, spectral_features,
+from hcs_lib.validation import spectral, vq
+from hcs_lib.validation.hmm import DiscreteHMM
+from hcs_lib.validation.similarity import (GaussianBayes, similarity, sigma_from_p, spectral_features,
                                 spectral_similarity)
 
 

@@ -1,17 +1,19 @@
-"""Virtual subjects (determinism, calibration), runs (file format), features, cache."""
+"""Virtual subjects (determinism, calibration), runs (file format), input space, cache."""
 import json
 from dataclasses import replace
 
 import numpy as np
 import pytest
 
-from hcs_lib import cache, config, data, features, roads, subjects, thesis
-from hcs_lib.sim import DT, label_actions
+from hcs_lib import _cache, _config, thesis
+from hcs_lib.experiments import book_road, load_run
+from hcs_lib.plant import input_space, roads, runs, subjects
+from hcs_lib.plant.sim import DT, label_actions
 
 
 @pytest.fixture(autouse=True)
 def tmp_cache(tmp_path, monkeypatch):
-    monkeypatch.setattr(config, "CACHE_DIR", tmp_path / "cache")
+    monkeypatch.setattr(_config, "CACHE_DIR", tmp_path / "cache")
 
 
 SHORT = roads.make_road(3, 2000.0)
@@ -37,7 +39,7 @@ def test_subject_pedal_obeys_constraint(name):
 
 
 def test_subject_run_consistent_with_simulator():
-    from hcs_lib.sim import integrate
+    from hcs_lib.plant.sim import integrate
     run = subjects.drive_subject("Larry", SHORT, seed=3)
     u = np.column_stack([run["delta"][:-1], run["phi"][:-1]])
     s0 = [run[c][0] for c in ("v_xi", "v_eta", "omega", "x", "y", "theta")]
@@ -53,7 +55,7 @@ def full_stats():
         rows = []
         for j in (1, 2, 3):
             run = subjects.drive_subject(n, roads.make_road(j, 20000.0), subjects.run_seed(n, j))
-            rows.append(data.run_statistics(run))
+            rows.append(runs.run_statistics(run))
         out[n] = np.mean(rows, axis=0)
     return out
 
@@ -64,7 +66,7 @@ def test_table_a1_within_calibration_tolerance(full_stats, name):
     err = np.abs(full_stats[name] - target)
     tol = np.asarray(subjects.CALIBRATION_TOLERANCE)
     bad = [f"{s}: {a:.3f} vs {b:.3f}" for s, a, b, e, t in
-           zip(data.STAT_NAMES, full_stats[name], target, err, tol) if e > t]
+           zip(runs.STAT_NAMES, full_stats[name], target, err, tol) if e > t]
     assert not bad, f"{name} outside calibration tolerance: {bad}"
 
 
@@ -87,25 +89,25 @@ def test_drive_subject_bad_inputs():
 
 # ------------------------------------------------------------------ runs and files
 def test_load_run_is_deterministic_and_cached(tmp_path):
-    a = data.load_run("Moe", 2)
+    a = load_run("Moe", 2)
     files = list((tmp_path / "cache").glob("run-*.npz"))
     assert len(files) == 1
     mtime = files[0].stat().st_mtime_ns
-    b = data.load_run("Moe", 2)
+    b = load_run("Moe", 2)
     assert files[0].stat().st_mtime_ns == mtime          # served from the cache
     np.testing.assert_array_equal(a.phi, b.phi)
     assert a.meta["provenance"]["subject"] == "Moe"
     np.testing.assert_allclose(np.diff(a.t), DT)
-    assert len(a) == a.t.size and set(data.COLUMNS) <= set(a.columns)
+    assert len(a) == a.t.size and set(runs.COLUMNS) <= set(a.columns)
 
 
 def test_save_load_roundtrip(tmp_path):
-    run = data.load_run("Zeppo", 1)
+    run = load_run("Zeppo", 1)
     p = run.save(tmp_path / "z.npz")
-    back = data.Run.load(p)
-    for c in data.COLUMNS:
+    back = runs.Run.load(p)
+    for c in runs.COLUMNS:
         np.testing.assert_array_equal(getattr(back, c), getattr(run, c))
-    assert back.meta["units"] == data.UNITS
+    assert back.meta["units"] == runs.UNITS
     assert back.meta["provenance"]["seed"] == run.meta["provenance"]["seed"]
 
 
@@ -114,33 +116,33 @@ def _write(path, cols, meta):
 
 
 def test_load_rejects_bad_files(tmp_path):
-    run = data.load_run("Curly", 1)
+    run = load_run("Curly", 1)
     cols = dict(run.columns)
     meta = dict(run.meta)
     # missing column
     c2 = dict(cols); del c2["phi"]
     _write(tmp_path / "a.npz", c2, meta)
     with pytest.raises(ValueError, match="missing column"):
-        data.Run.load(tmp_path / "a.npz")
+        runs.Run.load(tmp_path / "a.npz")
     # wrong units
     m2 = json.loads(json.dumps(meta)); m2["units"]["v_eta"] = "mi/h"
     _write(tmp_path / "b.npz", cols, m2)
     with pytest.raises(ValueError, match="wrong units"):
-        data.Run.load(tmp_path / "b.npz")
+        runs.Run.load(tmp_path / "b.npz")
     # wrong rate metadata
     m3 = dict(meta); m3["sample_rate_hz"] = 60
     _write(tmp_path / "c.npz", cols, m3)
     with pytest.raises(ValueError, match="50 Hz"):
-        data.Run.load(tmp_path / "c.npz")
+        runs.Run.load(tmp_path / "c.npz")
     # time base not 50 Hz
     c4 = dict(cols); c4["t"] = cols["t"] * 1.2
     _write(tmp_path / "d.npz", c4, meta)
     with pytest.raises(ValueError, match="not 50 Hz"):
-        data.Run.load(tmp_path / "d.npz")
+        runs.Run.load(tmp_path / "d.npz")
     with pytest.raises(ValueError, match="unknown subject"):
-        data.load_run("Chico", 1)
+        load_run("Chico", 1)
     with pytest.raises(ValueError, match="road"):
-        data.load_run("Larry", 7)
+        load_run("Larry", 7)
 
 
 # ------------------------------------------------------------------ cache
@@ -151,15 +153,15 @@ def test_cache_rebuilds_corrupt_and_partial_files(tmp_path):
         calls.append(1)
         return {"a": np.arange(5.0)}
 
-    out = cache.cached("thing", {"n": 5}, compute)
-    path = cache.cache_path("thing", {"n": 5})
+    out = _cache.cached("thing", {"n": 5}, compute)
+    path = _cache.cache_path("thing", {"n": 5})
     assert path.exists() and len(calls) == 1
-    cache.cached("thing", {"n": 5}, compute)
+    _cache.cached("thing", {"n": 5}, compute)
     assert len(calls) == 1
     # truncated file
     path.write_bytes(path.read_bytes()[:40])
     with pytest.warns(UserWarning, match="rebuilding"):
-        again = cache.cached("thing", {"n": 5}, compute)
+        again = _cache.cached("thing", {"n": 5}, compute)
     assert len(calls) == 2
     np.testing.assert_array_equal(again["a"], out["a"])
     # a valid npz whose content was altered fails its checksum
@@ -168,25 +170,25 @@ def test_cache_rebuilds_corrupt_and_partial_files(tmp_path):
     payload["a"] = payload["a"] + 1
     np.savez(path, **payload)
     with pytest.warns(UserWarning, match="checksum"):
-        cache.cached("thing", {"n": 5}, compute)
+        _cache.cached("thing", {"n": 5}, compute)
     assert len(calls) == 3
     # other parameters, other file
-    assert cache.cache_path("thing", {"n": 6}) != path
+    assert _cache.cache_path("thing", {"n": 6}) != path
 
 
 def test_cache_key_includes_library_hash(monkeypatch):
-    p1 = cache.cache_path("thing", {"n": 1})
-    monkeypatch.setattr(cache, "library_hash", lambda: "different-source")
-    assert cache.cache_path("thing", {"n": 1}) != p1
+    p1 = _cache.cache_path("thing", {"n": 1})
+    monkeypatch.setattr(_cache, "library_hash", lambda: "different-source")
+    assert _cache.cache_path("thing", {"n": 1}) != p1
 
 
 # ------------------------------------------------------------------ features
 def test_input_vectors_layout():
-    run = data.load_run("Larry", 1)
-    road = roads.make_road(1)
-    space = features.InputSpace.short(3, 2, 5)
+    run = load_run("Larry", 1)
+    road = book_road(1)
+    space = input_space.InputSpace.short(3, 2, 5)
     assert space.n_in == 3 * 3 + 2 * 2 + 2 * 5
-    X, Y, k = features.input_vectors(run, road, space)
+    X, Y, k = input_space.input_vectors(run, road, space)
     assert X.shape == (len(run) - 3, space.n_in)
     i = 500
     kk = k[i]
@@ -203,39 +205,40 @@ def test_input_vectors_layout():
 def test_normalizer_and_excision():
     rng = np.random.default_rng(0)
     X = rng.normal(size=(200, 3)) * [1, 10, 100]
-    nz = features.Normalizer().fit(X)
+    nz = input_space.Normalizer().fit(X)
     Z = nz.transform(X)
     np.testing.assert_allclose(Z.min(axis=0), -1)
     np.testing.assert_allclose(Z.max(axis=0), 1)
     np.testing.assert_allclose(nz.inverse_transform(Z), X)
     d = np.zeros(500)
     d[300:320] = 6.0
-    keep = features.offroad_keep_mask(d)
+    keep = input_space.offroad_keep_mask(d)
     assert not keep[250:320].any()        # the second before and the interval itself
     assert keep[:250].all() and keep[320:].all()
     with pytest.raises(ValueError):
-        features.InputSpace()
+        input_space.InputSpace()
     with pytest.raises(RuntimeError):
-        features.Normalizer().transform(X)
+        input_space.Normalizer().transform(X)
 
 
 def test_cache_dependencies_follow_imports(tmp_path, monkeypatch):
-    closure = cache.module_closure("hcs_lib.learning_comparison")
-    assert {"hcs_lib.nn", "hcs_lib.ndekf", "hcs_lib.quickprop", "hcs_lib.problems"} <= set(closure)
-    assert "hcs_lib.thesis" not in closure and "hcs_lib.hmm" not in closure
-    p_dep = cache.cache_path("thing", {"n": 1}, deps="hcs_lib.learning_comparison")
+    closure = _cache.module_closure("hcs_lib.experiments.ch03")
+    assert {"hcs_lib.learning.networks", "hcs_lib.learning.ndekf", "hcs_lib.learning.quickprop",
+            "hcs_lib.learning.problems"} <= set(closure)
+    assert "hcs_lib.thesis" not in closure and "hcs_lib.validation.hmm" not in closure
+    p_dep = _cache.cache_path("thing", {"n": 1}, deps="hcs_lib.experiments.ch03")
     # an edit to a module outside the closure leaves the key alone; one inside changes it
-    real = cache._module_file
+    real = _cache._module_file
     fake = tmp_path / "thesis.py"
     fake.write_text(real("hcs_lib.thesis").read_text() + "\n# edited\n")
-    monkeypatch.setattr(cache, "_module_file", lambda m: fake if m == "hcs_lib.thesis" else real(m))
-    cache._closure_hash.cache_clear()
-    assert cache.cache_path("thing", {"n": 1}, deps="hcs_lib.learning_comparison") == p_dep
+    monkeypatch.setattr(_cache, "_module_file", lambda m: fake if m == "hcs_lib.thesis" else real(m))
+    _cache._closure_hash.cache_clear()
+    assert _cache.cache_path("thing", {"n": 1}, deps="hcs_lib.experiments.ch03") == p_dep
     fake_nn = tmp_path / "nn.py"
-    fake_nn.write_text(real("hcs_lib.nn").read_text() + "\n# edited\n")
-    monkeypatch.setattr(cache, "_module_file", lambda m: fake_nn if m == "hcs_lib.nn" else real(m))
-    cache._closure_hash.cache_clear()
-    assert cache.cache_path("thing", {"n": 1}, deps="hcs_lib.learning_comparison") != p_dep
-    cache._closure_hash.cache_clear()
+    fake_nn.write_text(real("hcs_lib.learning.networks").read_text() + "\n# edited\n")
+    monkeypatch.setattr(_cache, "_module_file", lambda m: fake_nn if m == "hcs_lib.learning.networks" else real(m))
+    _cache._closure_hash.cache_clear()
+    assert _cache.cache_path("thing", {"n": 1}, deps="hcs_lib.experiments.ch03") != p_dep
+    _cache._closure_hash.cache_clear()
     with pytest.raises(ValueError, match="deps"):
-        cache.cache_path("thing", {}, deps="hcs_lib.nothing")
+        _cache.cache_path("thing", {}, deps="hcs_lib.nothing")

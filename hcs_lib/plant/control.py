@@ -1,13 +1,13 @@
 """Controllers in the loop (Fig. 2-4(b)): one interface for everything that drives the simulator.
 
 At each 1/50 s step a *controller* sees the input vector zeta(k) of its
-:class:`~hcs_lib.features.InputSpace` (eq 2-26) — the car's recent states, its own
+:class:`~hcs_lib.plant.input_space.InputSpace` (eq 2-26) — the car's recent states, its own
 past controls and the road view of eq 2-24 — and returns the next controls
 u(k+1) = (delta, phi) (eq 2-23).  A controller is any object with a ``space``
 attribute and a vectorised ``act(zeta, k)``: ``zeta`` is an (n, n_in) array, one row
 per car it drives, and the answer an (n, 2) array.  :class:`PolicyController` wraps a
 plain function, :class:`ReplayController` replays a recorded run, and
-:class:`hcs_lib.hcs_model.HCSModel` (Chapter 4) is itself a controller.
+:class:`hcs_lib.learning.hcs_model.HCSModel` (Chapter 4) is itself a controller.
 
 :func:`drive` runs N cars at once — one vectorised controller for all of them or one
 controller per car, each car on its own road — with the per-car work (assembling
@@ -22,7 +22,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from .features import InputSpace
+from .input_space import InputSpace
 from .roads import HORIZON, Road, _project, _view, s_curve
 from .sim import DT, VehicleParams, _rk4_step
 from . import subjects as _subjects
@@ -39,7 +39,7 @@ _SIGNALS = ("v_xi", "v_eta", "omega", "x", "y", "theta")
 class Controller:
     """Base class of closed-loop controllers: ``act(zeta, k) -> (n, 2)`` for the rows of ``zeta``.
 
-    Subclasses set ``space`` (an :class:`~hcs_lib.features.InputSpace`) and implement
+    Subclasses set ``space`` (an :class:`~hcs_lib.plant.input_space.InputSpace`) and implement
     :meth:`act`.  :meth:`reset` is called once before a drive with the roads of the cars
     the controller will drive (stateful controllers clear their state there).  A
     controller that perceives more than an input vector (a virtual subject looks along
@@ -116,10 +116,10 @@ class ReplayController(Controller):
 
 
 class SubjectController(Controller):
-    """A virtual subject (:mod:`hcs_lib.subjects`) as a controller: one car per seed.
+    """A virtual subject (:mod:`hcs_lib.plant.subjects`) as a controller: one car per seed.
 
     Driven by :func:`drive` from rest it reproduces
-    :func:`hcs_lib.subjects.drive_subject` with the same seed exactly (the same compiled
+    :func:`hcs_lib.plant.subjects.drive_subject` with the same seed exactly (the same compiled
     decisions, called one step at a time), so subjects can share a batch with models.
 
     Parameters
@@ -287,7 +287,7 @@ def drive(controllers, roads, n_steps: int, v0=15.0, fixed_phi: float | None = N
                             "wrap a plain function in PolicyController(policy, space)")
     for r in rlist:
         if not isinstance(r, Road):
-            raise TypeError(f"roads must be hcs_lib.roads.Road objects, got {type(r).__name__}")
+            raise TypeError(f"roads must be hcs_lib.plant.roads.Road objects, got {type(r).__name__}")
     v0 = np.atleast_1d(np.asarray(v0, dtype=np.float64))
     sizes = {len(x) for x in (ctrls, rlist, v0) if len(x) > 1}
     if state0 is not None and np.ndim(state0) == 2:

@@ -149,7 +149,7 @@ class CascadeNetwork:
     eta_q, eta_p : float
         NDEKF process noise and initial covariance scale, P_0 = I / eta_p (eqs 3-6, 3-7, 3-35).
     activations : sequence of (name, frequency)
-        Candidate activation functions (names from ``hcs_lib.ndekf.ACTIVATIONS``).
+        Candidate activation functions (names from ``hcs_lib.learning.ndekf.ACTIVATIONS``).
     random_state : int, optional
     qp_max_epochs, patience : int
         Quickprop: maximum epochs per phase, and the epochs without ``threshold``

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import config
+from . import _config
 
 __all__ = ["library_hash", "module_closure", "cached", "cache_path", "read_meta"]
 
@@ -88,7 +88,7 @@ def _direct_imports(name: str) -> set:
 
 
 def module_closure(name: str) -> list:
-    """``name`` (e.g. ``"hcs_lib.nn"``) and every hcs_lib module it imports, transitively, sorted."""
+    """``name`` (e.g. ``"hcs_lib.learning.networks"``) and every hcs_lib module it imports, transitively, sorted."""
     if not _is_module(name):
         raise ValueError(f"deps must name an {_TOP} module, got {name!r}")
     seen, todo = set(), [name]
@@ -132,7 +132,7 @@ def cache_path(kind: str, params: dict, deps: str | None = None) -> Path:
     except TypeError as exc:
         raise ValueError(f"cache parameters must be JSON-serialisable: {exc}") from None
     key = hashlib.sha256(blob.encode()).hexdigest()[:32]
-    return Path(config.CACHE_DIR) / f"{kind}-{key}.npz"
+    return Path(_config.CACHE_DIR) / f"{kind}-{key}.npz"
 
 
 def _read(path: Path) -> dict | None:

@@ -1,7 +1,7 @@
 """Models of human control strategy (thesis Chapter 4): an input space plus a learned static map.
 
-An :class:`HCSModel` joins an :class:`~hcs_lib.features.InputSpace` {x^nx, u^nu, z^nr}
-(eq 2-28) with a regressor (a :class:`~hcs_lib.nn.CascadeNetwork`, a fixed network, or
+An :class:`HCSModel` joins an :class:`~hcs_lib.plant.input_space.InputSpace` {x^nx, u^nu, z^nr}
+(eq 2-28) with a regressor (a :class:`~hcs_lib.learning.networks.CascadeNetwork`, a fixed network, or
 anything with ``fit(X, y, X_val, y_val)`` and ``predict(X)``), keeps its own
 normalisation, and drives the simulator in closed loop.
 
@@ -14,9 +14,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .control import Controller, drive_policy, stability_profile
-from .features import InputSpace, Normalizer, input_vectors, offroad_keep_mask
-from .roads import OFFROAD_DXI, Road
+from ..plant.control import Controller, drive_policy, stability_profile
+from ..plant.input_space import InputSpace, Normalizer, input_vectors, offroad_keep_mask
+from ..plant.roads import OFFROAD_DXI, Road
 
 __all__ = ["HCSModel"]
 
@@ -55,7 +55,7 @@ class HCSModel(Controller):
         Xs, Ys = [], []
         for run, road in zip(runs, roads):
             if not isinstance(road, Road):
-                raise TypeError(f"roads must be hcs_lib.roads.Road objects, got {type(road).__name__}")
+                raise TypeError(f"roads must be hcs_lib.plant.roads.Road objects, got {type(road).__name__}")
             X, Y, k = input_vectors(run, road, self.space)
             d_xi = np.asarray(run["d_xi"] if isinstance(run, dict) else run.d_xi)
             keep = offroad_keep_mask(d_xi, OFFROAD_DXI, 1.0)
@@ -107,13 +107,13 @@ class HCSModel(Controller):
         return self.out_norm_.inverse_transform(self._predict_norm(self.in_norm_.transform(X)))
 
     def act(self, zeta, k):
-        """The controller interface of :mod:`hcs_lib.control`: u(k+1) for each row of zeta(k)."""
+        """The controller interface of :mod:`hcs_lib.plant.control`: u(k+1) for each row of zeta(k)."""
         return self.predict(zeta)
 
     def drive(self, road: Road, n_steps: int, **kw) -> dict:
-        """Drive one car over ``road`` in closed loop (1-D arrays); see :func:`hcs_lib.control.drive`.
+        """Drive one car over ``road`` in closed loop (1-D arrays); see :func:`hcs_lib.plant.control.drive`.
 
-        For many cars at once pass the model to :func:`hcs_lib.control.drive` (it is a controller).
+        For many cars at once pass the model to :func:`hcs_lib.plant.control.drive` (it is a controller).
 
         The network's outputs are mapped back to physical units and clipped to eqs
         2-18/2-19 (|delta| <= delta_max, phi_min <= phi <= phi_max); the pedal-increment

@@ -21,8 +21,6 @@ from dataclasses import dataclass, field
 import numba as nb
 import numpy as np
 
-from .config import quick_or_full
-
 __all__ = [
     "Road",
     "Segment",
@@ -42,8 +40,9 @@ ROAD_WIDTH = 10.0
 HORIZON = 100.0
 #: Off road when |d_xi| exceeds this (m): the car's centre past the road edge.
 OFFROAD_DXI = 5.0
-#: Length of roads #1..#5 (m); 20 km at full size.
-ROAD_LENGTH = quick_or_full(3000.0, 20000.0)
+#: Length of roads #1..#5 (m) when none is given: the thesis's 20 km.  (The book's experiments
+#: choose their own, shorter in quick mode: :data:`hcs_lib.experiments.ROAD_LENGTH`.)
+ROAD_LENGTH = 20000.0
 #: Fixed seeds of roads #1..#5.
 ROAD_SEEDS = {1: 101, 2: 202, 3: 303, 4: 404, 5: 505}
 
@@ -368,7 +367,7 @@ def make_road(k: int, length: float | None = None) -> Road:
     """Road #k of the thesis (k = 1..5): #1-#3 data collection, #4 cross-validation, #5 test.
 
     Each is generated from a fixed seed (``ROAD_SEEDS``) and is ``length`` metres
-    of drivable road (``ROAD_LENGTH`` by default: 20 km, 3 km in quick mode) plus
+    of drivable road (``ROAD_LENGTH`` by default: 20 km) plus
     the horizon.  Road #5 begins, by construction, with the s-curve of radii 117 m
     and 123 m noted under Fig. 4-15.
     """

@@ -17,7 +17,7 @@ def quick_or_full(quick, full):
     return quick if QUICK else full
 
 
-#: Where expensive results are cached (see :mod:`hcs_lib.cache`).
+#: Where expensive results are cached (see :mod:`hcs_lib._cache`).
 CACHE_DIR: Path = Path(
     os.environ.get("HCS_CACHE_DIR", Path(__file__).resolve().parent.parent / ".hcs_cache")
 )

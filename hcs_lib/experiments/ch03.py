@@ -22,11 +22,11 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from .cache import cached
-from .config import QUICK, quick_or_full
-from .mlp import MLPRegressor
-from .nn import CascadeNetwork, FixedNetwork, equivalent_fixed_size, rms
-from .problems import PROBLEMS
+from .._cache import cached
+from .._config import QUICK, quick_or_full
+from ..learning.mlp import MLPRegressor
+from ..learning.networks import CascadeNetwork, FixedNetwork, equivalent_fixed_size, rms
+from ..learning.problems import PROBLEMS
 
 __all__ = ["SETUP", "run_trial", "run_trials", "summary", "torch_mlp"]
 
@@ -55,7 +55,7 @@ def _data(problem, noise, trial):
 def torch_mlp(d, n_hidden, select, optimizer="adam", seed=0, max_epochs=1000, patience=50):
     """A PyTorch MLP (two tanh layers of ``n_hidden``), early-stopped on the selection set.
 
-    :class:`hcs_lib.mlp.MLPRegressor` on inputs and targets standardised on the training
+    :class:`hcs_lib.learning.mlp.MLPRegressor` on inputs and targets standardised on the training
     set, as any practitioner would.  Adam: learning rate 3e-3, mini-batches of 64, at
     most ``max_epochs`` epochs, stopping after ``patience`` epochs without improvement.
     L-BFGS: full batch, strong-Wolfe line search, 20 iterations per step, the same

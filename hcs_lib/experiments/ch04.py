@@ -2,7 +2,7 @@
 
 The four runs of the text are X^(1,2) (Larry, road #2), X^(3,1) (Moe, #1),
 X^(4,1) (Groucho, #1) and X^(5,2) (Harpo, #2), here driven by the virtual subjects.
-Every model is an :class:`~hcs_lib.hcs_model.HCSModel`: training data prepared as in
+Every model is an :class:`~hcs_lib.learning.hcs_model.HCSModel`: training data prepared as in
 section 4.1.3, outputs delta(k+1) and phi(k+1).
 
 * Input selection (section 4.2.1, eqs 4-1..4-3): linear Ck models with input space
@@ -25,17 +25,18 @@ import time
 
 import numpy as np
 
-from .cache import cached
-from .config import quick_or_full
-from .control import drive, stability_profile
-from .data import MPS_TO_MPH, load_run
-from .features import InputSpace, Normalizer
-from .hcs_model import HCSModel
-from .mlp import MLPRegressor
-from .ndekf import output_epochs
-from .nn import CascadeNetwork, rms
-from .roads import OFFROAD_DXI, make_road
-from .sim import DT
+from .._cache import cached
+from .._config import quick_or_full
+from ..plant.control import drive, stability_profile
+from ..plant.runs import MPS_TO_MPH
+from ..plant.input_space import InputSpace, Normalizer
+from ..learning.hcs_model import HCSModel
+from ..learning.mlp import MLPRegressor
+from ..learning.ndekf import output_epochs
+from ..learning.networks import CascadeNetwork, rms
+from ..plant.roads import OFFROAD_DXI
+from ..plant.sim import DT
+from .data import book_road, load_run
 
 __all__ = ["RUNS", "N_R", "KS", "RADII", "SPEEDS_MPH", "CQ", "CK", "MLP", "LOST", "space_k", "fit_model",
            "selection_sweep", "selected_k", "drive_test_road", "profile", "kept_share", "ck_first_epoch", "cq_curve",
@@ -104,11 +105,11 @@ def fit_model(subject: str, kind: str, k: int, seed: int = _SEED) -> HCSModel:
     def compute():
         model = HCSModel(space_k(k), _network(kind, seed), random_state=seed)
         t0 = time.perf_counter()
-        model.fit([load_run(subject, road)], [make_road(road)])
+        model.fit([load_run(subject, road)], [book_road(road)])
         model.fit_seconds_ = time.perf_counter() - t0
         if kind == "Ck+1":   # keep the unit, and score the network that has it
             model.network.best_stage_ = 1
-            Ztr, Ttr, Zte, Tte = model.prepare([load_run(subject, road)], [make_road(road)])
+            Ztr, Ttr, Zte, Tte = model.prepare([load_run(subject, road)], [book_road(road)])
             model.train_rms_ = rms(model._predict_norm(Ztr), Ttr)
             model.test_rms_ = rms(model._predict_norm(Zte), Tte)
         return {"model": np.frombuffer(pickle.dumps(model), dtype=np.uint8)}
@@ -126,7 +127,7 @@ def drive_test_road(model, road: int = 5, v0: float = 0.0) -> dict:
 
     Returns the run's 1-D arrays plus ``lost_at`` (s; NaN when the car kept the road).
     """
-    out = _drive_one(model, make_road(road), v0)
+    out = _drive_one(model, book_road(road), v0)
     n = int(out["n_samples"][0])
     res = {name: out[name][0, :n] for name in out if name not in ("t", "n_samples", "finished")}
     res["t"] = out["t"][:n]
@@ -144,7 +145,7 @@ def selection_sweep(subject: str, seed: int = _SEED) -> dict:
     def compute():
         t0 = time.perf_counter()
         mx, te, ln = [], [], []
-        road4 = make_road(4)
+        road4 = book_road(4)
         for k in KS:
             m = fit_model(subject, "Ck", k, seed)
             out = _drive_one(m, road4)
@@ -223,7 +224,7 @@ def ck_first_epoch(subject: str, k: int, n_points: int = quick_or_full(20, 60), 
     """
     model = HCSModel(space_k(k), _network("Ck", seed), random_state=seed)
     run = load_run(subject, RUNS[subject])
-    Ztr, Ttr, Zte, Tte = model.prepare([run], [make_road(RUNS[subject])])
+    Ztr, Ttr, Zte, Tte = model.prepare([run], [book_road(RUNS[subject])])
     Btr = np.column_stack([np.ones(len(Ztr)), Ztr])
     Bte = np.column_stack([np.ones(len(Zte)), Zte])
     order = np.random.default_rng(seed).permutation(len(Btr))
@@ -274,7 +275,7 @@ def switching_pca(subject: str, k: int) -> dict:
     _check_subject(subject)
     space = space_k(k)
     model = HCSModel(space, _network("Ck", 0))
-    X, Y = model.training_data([load_run(subject, RUNS[subject])], [make_road(RUNS[subject])])
+    X, Y = model.training_data([load_run(subject, RUNS[subject])], [book_road(RUNS[subject])])
     Z = Normalizer().fit_transform(X)
     Zc = Z - Z.mean(axis=0)
     evals, evecs = np.linalg.eigh(np.cov(Zc, rowvar=False))
@@ -313,7 +314,7 @@ def switch_neighbours(pca: dict, n_neighbours: int = 10, max_switches: int = 400
 def curve_speeds(run, road: int = 5, radius: float = 150.0):
     """Mean speed (mi/h) of a run over road #``road`` in curves tighter than ``radius`` m, and on straights."""
     get = (lambda c: np.asarray(run[c])) if isinstance(run, dict) else (lambda c: np.asarray(getattr(run, c)))
-    rd = make_road(road)
+    rd = book_road(road)
     try:
         s = get("s")
     except (KeyError, AttributeError):
@@ -330,7 +331,7 @@ def worst_point(run, subject_run, road: int = 5, before: float = 50.0, window: f
     radius within ``window`` m before it), ``v`` and ``v_subject`` (mi/h, ``before`` m ahead
     of the point, for the run and for the subject's own run over the same road).
     """
-    rd = make_road(road)
+    rd = book_road(road)
     d = np.asarray(run["d_xi"])
     i = int(np.nanargmax(np.abs(d)))
     s_run = np.asarray(run["s"])

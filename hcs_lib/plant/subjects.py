@@ -175,7 +175,7 @@ SUBJECTS: dict[str, SubjectParams] = {
 }
 
 #: How far each subject's Table A-1 statistics (mean of his runs on roads #1-#3) may lie from
-#: the median of his three rows in the thesis, in the order of ``hcs_lib.data.STAT_NAMES``:
+#: the median of his three rows in the thesis, in the order of ``hcs_lib.plant.runs.STAT_NAMES``:
 #: v mean (mi/h), v std (mi/h), omega std (rad/s), delta std (rad), phi mean (kN), phi std (kN),
 #: off road (percentage points).  The test suite enforces it.
 CALIBRATION_TOLERANCE = (4.0, 3.0, 0.05, 0.025, 0.4, 1.2, 2.5)
@@ -506,7 +506,7 @@ def drive_subject(subject, road: Road, seed: int, params: VehicleParams | None =
     """
     sp = resolve(subject, practice)
     if not isinstance(road, Road):
-        raise TypeError(f"road must be a hcs_lib.roads.Road, got {type(road).__name__}")
+        raise TypeError(f"road must be a hcs_lib.plant.roads.Road, got {type(road).__name__}")
     vp = params if params is not None else VehicleParams()
     if not (np.isfinite(v0) and 0 <= v0 <= vp.top_speed):
         raise ValueError(f"v0 must be in [0, {vp.top_speed:.1f}] m/s, got {v0!r}")

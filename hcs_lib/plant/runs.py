@@ -2,8 +2,8 @@
 
 A :class:`Run` holds one drive sampled at 50 Hz with the columns of
 :data:`COLUMNS` (SI units, radians) and metadata (units, sample rate,
-provenance).  :func:`load_run` generates the virtual subjects' runs
-deterministically and caches them; :meth:`Run.save` / :meth:`Run.load` read and
+provenance).  :func:`hcs_lib.experiments.load_run` generates the virtual
+subjects' runs deterministically and caches them; :meth:`Run.save` / :meth:`Run.load` read and
 write the documented ``.npz`` format so that a reader's own recorded runs load
 the same way.
 
@@ -20,12 +20,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .cache import cached
-from .roads import OFFROAD_DXI, ROAD_LENGTH, make_road
+from .roads import OFFROAD_DXI
 from .sim import DT
-from .subjects import SUBJECT_NAMES, SUBJECTS, SUBJECTS_VERSION, drive_subject, run_seed
 
-__all__ = ["Run", "COLUMNS", "UNITS", "load_run", "run_statistics", "STAT_NAMES", "MPS_TO_MPH"]
+__all__ = ["Run", "COLUMNS", "UNITS", "run_statistics", "STAT_NAMES", "MPS_TO_MPH"]
 
 COLUMNS = ("t", "v_xi", "v_eta", "omega", "delta", "phi", "d_xi", "x", "y", "theta")
 UNITS = {"t": "s", "v_xi": "m/s", "v_eta": "m/s", "omega": "rad/s", "delta": "rad", "phi": "N",
@@ -96,7 +94,7 @@ class Run:
         with np.load(path, allow_pickle=False) as z:
             files = set(z.files)
             if "meta" not in files:
-                raise ValueError(f"{path.name}: no 'meta' entry; see hcs_lib.data for the file format")
+                raise ValueError(f"{path.name}: no 'meta' entry; see hcs_lib.plant.runs for the file format")
             meta = json.loads(str(z["meta"]))
             missing = [c for c in COLUMNS if c not in files]
             if missing:
@@ -112,34 +110,6 @@ class Run:
         if float(meta.get("sample_rate_hz", -1)) != RATE:
             raise ValueError(f"{path.name}: sample_rate_hz is {meta.get('sample_rate_hz')!r}; runs must be 50 Hz")
         return cls(cols, meta)
-
-
-def load_run(subject: str, road: int, trial: int = 0) -> Run:
-    """Run X^(i,j) of virtual subject ``subject`` over road #``road`` (1..5).
-
-    Deterministic: the run's noise seed is :func:`hcs_lib.subjects.run_seed`
-    ``(subject, road, trial)``.  Generated once and cached on disk.
-    """
-    if subject not in SUBJECTS:
-        raise ValueError(f"unknown subject {subject!r}; choose one of {SUBJECT_NAMES}")
-    if road not in (1, 2, 3, 4, 5):
-        raise ValueError(f"road must be 1..5, got {road!r}")
-    if int(trial) != trial or trial < 0:
-        raise ValueError(f"trial must be a non-negative integer, got {trial!r}")
-    seed = run_seed(subject, road, trial)
-    params = {"subject": subject, "road": road, "trial": int(trial), "seed": seed,
-              "length": ROAD_LENGTH, "version": SUBJECTS_VERSION}
-
-    def compute():
-        out = drive_subject(subject, make_road(road), seed)
-        return {c: out[c] for c in COLUMNS} | {"finished": np.array(out["finished"])}
-
-    arrays = cached("run", params, compute, deps=__name__)
-    cols = {c: arrays[c] for c in COLUMNS}
-    prov = {"source": "virtual subject (hcs_lib.subjects)", "subject": subject, "road": road,
-            "trial": int(trial), "seed": seed, "subjects_version": SUBJECTS_VERSION,
-            "finished": bool(arrays["finished"])}
-    return Run(cols, {"provenance": prov})
 
 
 STAT_NAMES = ("v mean (mi/h)", "v std (mi/h)", "omega std (rad/s)", "delta std (rad)",

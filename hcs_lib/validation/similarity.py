@@ -162,7 +162,7 @@ def similarity(O1, O2, n_states: int = 8, n_symbols: int | None = None, rho: flo
     models : (DiscreteHMM, DiscreteHMM), optional
         Already trained lambda_1, lambda_2 (then no training happens).
     **hmm_kw
-        Passed to :class:`hcs_lib.hmm.DiscreteHMM` (``max_iter``, ``tol``, ...).
+        Passed to :class:`hcs_lib.validation.hmm.DiscreteHMM` (``max_iter``, ``tol``, ...).
     """
     S1, S2 = _as_set(O1, "O1"), _as_set(O2, "O2")
     o1, _ = check_sequences(S1, name="O1")

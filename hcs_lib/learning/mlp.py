@@ -1,7 +1,7 @@
 """The modern baseline: a multilayer perceptron trained in PyTorch by Adam or L-BFGS.
 
-:class:`MLPRegressor` has the estimator interface of :mod:`hcs_lib.nn`
-(``fit(X, y, X_val, y_val)``, ``predict``), so an :class:`~hcs_lib.hcs_model.HCSModel`
+:class:`MLPRegressor` has the estimator interface of :mod:`hcs_lib.learning.networks`
+(``fit(X, y, X_val, y_val)``, ``predict``), so an :class:`~hcs_lib.learning.hcs_model.HCSModel`
 can hold it in place of a cascade network (behavioural cloning, Chapter 4) and
 Chapter 3 sets it beside the cascades.  Training: tanh hidden layers, mean squared
 error, float64; Adam with mini-batches, or full-batch L-BFGS with a strong-Wolfe line
@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .nn import _check_fit_data, _check_xy, rms
+from .networks import _check_fit_data, _check_xy, rms
 
 __all__ = ["MLPRegressor"]
 

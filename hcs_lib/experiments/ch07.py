@@ -6,7 +6,7 @@ roads are *unlabelled* and are assigned to the class that scores highest.  Every
 table here has that shape: for road k, 12 rows (subject i, road j != k, in the
 thesis's order) by 6 columns (subject l's run on road k).
 
-Expensive tables go through :mod:`hcs_lib.cache`, keyed by their parameters and
+Expensive tables go through :mod:`hcs_lib._cache`, keyed by their parameters and
 by the trial (noise seed) of the runs.
 """
 from __future__ import annotations
@@ -14,14 +14,14 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from .cache import cached
-from .config import QUICK
-from .data import load_run, run_statistics
-from .roads import ROAD_LENGTH, make_road
-from .similarity import (GaussianBayes, SymbolEncoder, fit_hmms, spectral_features,
-                         spectral_similarity)
-from .spectral import feature_matrix, normalize, scale_vector
-from .subjects import SUBJECT_NAMES, SUBJECTS_VERSION
+from .._cache import cached
+from .._config import QUICK
+from ..plant.runs import run_statistics
+from ..validation.similarity import (GaussianBayes, SymbolEncoder, fit_hmms, spectral_features,
+                                     spectral_similarity)
+from ..validation.spectral import feature_matrix, normalize, scale_vector
+from ..plant.subjects import SUBJECT_NAMES, SUBJECTS_VERSION
+from .data import ROAD_LENGTH, book_road, load_run
 
 __all__ = ["SIGNALS", "TRANSFORMS", "run_signals", "row_index", "similarity_tables", "bayes_tables",
            "spectral_tables", "dtw_tables", "count_correct", "discrimination", "sigma_matrix",
@@ -251,7 +251,7 @@ def task_tables(trial: int = 0, seed: int = 0, kappa1: int = 16, kappa2: int = 8
         halves = {}   # (turn, subject, half) -> list of (t, D) arrays
         for (i, j), run in runs.items():
             X = run_signals(run)
-            left, right = maneuver_segments(run, make_road(j), min_len=kappa1)
+            left, right = maneuver_segments(run, book_road(j), min_len=kappa1)
             for turn, segs in enumerate((left, right)):
                 for n, (a, b) in enumerate(segs):
                     halves.setdefault((turn, i, n % 2), []).append(X[a:b])
@@ -285,13 +285,13 @@ def drift_tables(seed: int = 0, n_symbols: int = 64, n_states: int = 8, kappa1: 
     (6,) mean speeds (mi/h) of [G1, G2, G3, G4, Curly, Moe]; ``sigma`` (2, 3, 2): for rival
     Curly (0) and Moe (1), rows G1..G3, columns [G4, rival]; ``zeta`` the same for Bayes.
     """
-    from .subjects import drive_subject, run_seed
+    from ..plant.subjects import drive_subject, run_seed
 
     params = dict(seed=int(seed), n_symbols=n_symbols, n_states=n_states, kappa1=kappa1, kappa2=kappa2,
                   length=ROAD_LENGTH, subjects=SUBJECTS_VERSION, quick=QUICK)
 
     def compute():
-        road = make_road(1)
+        road = book_road(1)
         runs = [drive_subject("Groucho", road, run_seed("Groucho", 1, 20 + r), practice=r / 3) for r in range(4)]
         runs += [drive_subject(n, road, run_seed(n, 1, 20)) for n in ("Curly", "Moe")]
         X = [np.column_stack([r[c] for c in SIGNALS]) for r in runs]
@@ -328,7 +328,7 @@ def vowels_tables(seed: int = 0, n_symbols: int = 64, n_states: int = 8, n_jobs:
     likelihood under the speakers' models), ``pred_one_sided`` (sigma~ of eq 7-24) and
     ``pred_bayes`` (zeta per utterance), and ``y_test``.
     """
-    from .datasets import load_japanese_vowels
+    from ..datasets import load_japanese_vowels
 
     params = dict(seed=int(seed), n_symbols=n_symbols, n_states=n_states)
 
@@ -367,7 +367,7 @@ def vowels_tables(seed: int = 0, n_symbols: int = 64, n_states: int = 8, n_jobs:
 def protocol_table(values, k: int, caption: str = "", fmt: str = ".3f", larger_is_better: bool = True,
                    row_label: str = "O({i},{j},{k})", col_label: str = "O({l},{k},{k})"):
     """One road's (12, 6) table as a :class:`hcs_lib.plotting.Table`, each row's best cell in bold."""
-    from .plotting import Table
+    from ..plotting import Table
 
     values = np.asarray(values)
     rows, hl = [], set()

@@ -84,7 +84,7 @@ def input_vectors(run, road: Road, space: InputSpace):
     if not isinstance(space, InputSpace):
         raise TypeError(f"space must be an InputSpace, got {type(space).__name__}")
     if not isinstance(road, Road):
-        raise TypeError(f"road must be a hcs_lib.roads.Road, got {type(road).__name__}")
+        raise TypeError(f"road must be a hcs_lib.plant.roads.Road, got {type(road).__name__}")
     cols = {c: np.asarray(getattr(run, c) if not isinstance(run, dict) else run[c], dtype=np.float64)
             for c in _HIST + ("x", "y", "theta")}
     T = cols["v_xi"].size
