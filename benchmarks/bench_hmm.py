@@ -36,7 +36,7 @@ def make_sequences(seed=0):
 def ours(seqs, inits):
     models = []
     for s, (pi, A, B) in zip(seqs, inits):
-        m = DiscreteHMM(NS, L, max_iter=N_IT, tol=-np.inf).set_params(pi, A, B)
+        m = DiscreteHMM(NS, L, max_iter=N_IT, tol=-np.inf).set_probabilities(pi, A, B)
         models.append(m.fit([s], init=False))
     hist = np.array([m.history_ for m in models])
     for m in models:

@@ -2,8 +2,11 @@
 import numpy as np
 import pytest
 
+from hcs_lib._estimator import NotFittedError
+
 from hcs_lib.experiments import ch04 as CL
 from hcs_lib.learning import networks
+from hcs_lib.learning.networks import rms
 from hcs_lib.learning.mlp import MLPRegressor
 from hcs_lib.learning.ndekf import output_epochs
 
@@ -31,20 +34,20 @@ def test_mlp_regressor_learns_and_validates():
     y = np.sin(2 * X[:, 0]) * X[:, 1]
     m = MLPRegressor(hidden=(16,), lr=1e-2, max_epochs=150, patience=30, random_state=1).fit(X[:400], y[:400], X[400:], y[400:])
     assert m.predict(X).shape == (600,)
-    assert m.score(X[400:], y[400:]) < 0.25 * y.std()
+    assert rms(m.predict(X[400:]), y[400:]) < 0.25 * y.std()
     again = MLPRegressor(hidden=(16,), lr=1e-2, max_epochs=150, patience=30, random_state=1).fit(X[:400], y[:400], X[400:], y[400:])
     np.testing.assert_array_equal(m.predict(X), again.predict(X))   # deterministic by seed
     with pytest.raises(ValueError, match="features"):
         m.predict(np.zeros((3, 3)))
-    with pytest.raises(RuntimeError):
+    with pytest.raises(NotFittedError):
         MLPRegressor().predict(X)
     with pytest.raises(ValueError):
-        MLPRegressor(hidden=())
+        MLPRegressor(hidden=()).fit(X, y)
     with pytest.raises(ValueError, match="optimizer"):
-        MLPRegressor(optimizer="sgd")
+        MLPRegressor(optimizer="sgd").fit(X, y)
     lb = MLPRegressor(hidden=(16,), optimizer="lbfgs", max_epochs=100, patience=30, random_state=1)
     lb.fit(X[:400], y[:400], X[400:], y[400:])
-    assert lb.score(X[400:], y[400:]) < 0.25 * y.std() and lb.epochs_ % 20 == 0
+    assert rms(lb.predict(X[400:]), y[400:]) < 0.25 * y.std() and lb.epochs_ % 20 == 0
 
 
 def test_cq_curve_bookkeeping():
@@ -54,7 +57,7 @@ def test_cq_curve_bookkeeping():
     net = networks.CascadeNetwork(trainer="quickprop", max_hidden=3, qp_max_epochs=40, random_state=0).fit(X, Y, X, Y)
 
     class M:
-        network = net
+        network_ = net
     c = CL.cq_curve(M)
     h = net.history_["unit_epochs"]
     assert len(c["epoch"]) == sum(h[0::2]) == len(c["rms"])

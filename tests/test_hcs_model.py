@@ -2,6 +2,8 @@
 import numpy as np
 import pytest
 
+from hcs_lib._estimator import NotFittedError
+
 from hcs_lib.learning import networks
 from hcs_lib.learning.hcs_model import HCSModel
 from hcs_lib.plant import control, input_space, roads, sim, subjects
@@ -48,7 +50,7 @@ def test_normalisation_is_shared_and_invertible():
     Z = model.in_norm_.transform(X)
     np.testing.assert_allclose(np.abs(Z).max(axis=0), 1.0)
     np.testing.assert_allclose(model.in_norm_.inverse_transform(Z), X, atol=1e-12)
-    direct = model.out_norm_.inverse_transform(model.network.predict(Z).reshape(len(Z), -1))
+    direct = model.out_norm_.inverse_transform(model.network_.predict(Z).reshape(len(Z), -1))
     np.testing.assert_allclose(model.predict(X), direct)
     # the controller used in the loop is the same map
     np.testing.assert_allclose(model.act(X[5:7], 0), direct[5:7])
@@ -69,10 +71,10 @@ def test_model_refuses_inputs_of_another_space():
     model = HCSModel(space, networks.CascadeNetwork(max_hidden=0), random_state=1).fit([run], [road])
     with pytest.raises(ValueError, match="input space"):
         model.predict(np.zeros((3, space.n_in + 1)))
-    with pytest.raises(RuntimeError):
+    with pytest.raises(NotFittedError):
         HCSModel(space, networks.CascadeNetwork()).predict(np.zeros((1, space.n_in)))
     with pytest.raises(TypeError):
-        HCSModel("x^3", networks.CascadeNetwork())
+        HCSModel("x^3", networks.CascadeNetwork()).fit([], [])
 
 
 def test_excision_of_offroad_patterns():

@@ -3,6 +3,8 @@ import warnings
 
 import numpy as np
 import pytest
+
+from hcs_lib._estimator import NotFittedError
 from hmmlearn.hmm import CategoricalHMM
 
 from hcs_lib.validation.hmm import DiscreteHMM, ZeroProbabilityError
@@ -67,7 +69,7 @@ def test_stopping_rule_needs_five_consecutive_small_changes():
 
 
 def test_sampling_and_recovery_of_structure():
-    gen = DiscreteHMM(2, 2).set_params([0.5, 0.5], [[0.95, 0.05], [0.05, 0.95]], [[1.0, 0.0], [0.0, 1.0]])
+    gen = DiscreteHMM(2, 2).set_probabilities([0.5, 0.5], [[0.95, 0.05], [0.05, 0.95]], [[1.0, 0.0], [0.0, 1.0]])
     syms, states = gen.sample(20000, random_state=0)
     np.testing.assert_array_equal(syms, states)
     stay = np.mean(syms[1:] == syms[:-1])
@@ -75,7 +77,7 @@ def test_sampling_and_recovery_of_structure():
 
 
 def test_floor_redistributes_mass_as_stated():
-    m = DiscreteHMM(1, 5).set_params([1.0], [[1.0]], [[0.0, 0.5, 0.3, 0.2, 0.0]])
+    m = DiscreteHMM(1, 5).set_probabilities([1.0], [[1.0]], [[0.0, 0.5, 0.3, 0.2, 0.0]])
     with pytest.raises(ZeroProbabilityError, match="floor"):
         m.log_likelihood([np.array([0, 1, 2])])
     rho = 0.01
@@ -121,10 +123,10 @@ def test_bad_sequences(bad, msg):
 
 def test_bad_parameters():
     with pytest.raises(ValueError):
-        DiscreteHMM(0, 3)
+        DiscreteHMM(0, 3).init_random()
     with pytest.raises(ValueError, match="sum to one"):
-        DiscreteHMM(2, 2).set_params([0.5, 0.6], np.eye(2), np.eye(2))
-    with pytest.raises(RuntimeError):
+        DiscreteHMM(2, 2).set_probabilities([0.5, 0.6], np.eye(2), np.eye(2))
+    with pytest.raises(NotFittedError):
         DiscreteHMM(2, 2).log_likelihood([np.array([0])])
     with pytest.raises(ValueError):
         DiscreteHMM(2, 2, random_state=0).init_random().floor(0.0)
@@ -155,7 +157,7 @@ def test_printed_weighting_alone_breaks_monotonicity():
     h = {}
     for form in ("corrected", "printed-weights"):
         m = DiscreteHMM(4, 16, max_iter=120, tol=-np.inf, reestimation=form)
-        m.set_params(start.startprob_, start.transmat_, start.emissionprob_).fit(seqs, init=False)
+        m.set_probabilities(start.startprob_, start.transmat_, start.emissionprob_).fit(seqs, init=False)
         h[form] = np.array(m.history_)
         np.testing.assert_allclose(m.transmat_.sum(axis=1), 1.0)
     assert np.all(np.diff(h["corrected"]) >= -1e-9 * np.abs(h["corrected"][1:]))

@@ -2,6 +2,8 @@
 import numpy as np
 import pytest
 
+from hcs_lib._estimator import NotFittedError
+
 from hcs_lib.learning import ndekf as K
 from hcs_lib.learning import networks, problems
 from hcs_lib.learning.quickprop import minimize
@@ -153,8 +155,8 @@ def test_bad_inputs():
     with pytest.raises(ValueError, match="n_samples"):
         networks.CascadeNetwork().fit(X, np.zeros((10, 2, 1)))
     with pytest.raises(ValueError):
-        networks.CascadeNetwork(trainer="adam")
-    with pytest.raises(RuntimeError):
+        networks.CascadeNetwork(trainer="adam").fit(X, y)
+    with pytest.raises(NotFittedError):
         networks.CascadeNetwork().predict(X)
     m = networks.CascadeNetwork(max_hidden=0).fit(X, y)
     with pytest.raises(ValueError, match="features"):

@@ -78,7 +78,7 @@ def test_lbg_distortion_falls_and_codebook_sizes():
     sym = q.predict(V)
     assert len(np.unique(sym)) == 4
     with pytest.raises(ValueError, match="power of two"):
-        vq.LBGQuantizer(6)
+        vq.LBGQuantizer(6).fit(np.zeros((8, 2)))
 
 
 def test_similarity_properties():

@@ -5,6 +5,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from hcs_lib._estimator import NotFittedError
+
 from hcs_lib import _cache, _config, thesis
 from hcs_lib.experiments import book_road, load_run
 from hcs_lib.plant import input_space, roads, runs, subjects
@@ -217,7 +219,7 @@ def test_normalizer_and_excision():
     assert keep[:250].all() and keep[320:].all()
     with pytest.raises(ValueError):
         input_space.InputSpace()
-    with pytest.raises(RuntimeError):
+    with pytest.raises(NotFittedError):
         input_space.Normalizer().transform(X)
 
 

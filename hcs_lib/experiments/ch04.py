@@ -108,7 +108,7 @@ def fit_model(subject: str, kind: str, k: int, seed: int = _SEED) -> HCSModel:
         model.fit([load_run(subject, road)], [book_road(road)])
         model.fit_seconds_ = time.perf_counter() - t0
         if kind == "Ck+1":   # keep the unit, and score the network that has it
-            model.network.best_stage_ = 1
+            model.network_.best_stage_ = 1
             Ztr, Ttr, Zte, Tte = model.prepare([load_run(subject, road)], [book_road(road)])
             model.train_rms_ = rms(model._predict_norm(Ztr), Ttr)
             model.test_rms_ = rms(model._predict_norm(Zte), Tte)
@@ -193,7 +193,7 @@ def repeated_trainings(subject: str, k: int, kinds=("Cq", "Ck", "Ck+1"), seeds=S
             rows = []
             for seed in seeds:
                 m = fit_model(subject, kind, k, seed)
-                net = m.network
+                net = m.network_
                 rows.append((m.test_rms_, getattr(net, "n_hidden_", 0), sum(net.history_["unit_epochs"]),
                              kept_share(profile(m)), m.fit_seconds_))
             for name, col in zip(_REPEAT_FIELDS, np.array(rows).T):
@@ -246,7 +246,7 @@ def cq_curve(model) -> dict:
     cumulative epoch at which each hidden unit was installed), ``stage_test_rms`` and
     ``stage_epoch`` (test RMS at the end of each output phase).
     """
-    h = model.network.history_
+    h = model.network_.history_
     phases = list(h["unit_epochs"])      # output 0, candidate 1, output 1, candidate 2, ...
     ep, vals, unit_at, stage_epoch = [], [], [], []
     pos, j = 0, 0
@@ -261,7 +261,7 @@ def cq_curve(model) -> dict:
         pos += n
     return {"epoch": np.array(ep), "rms": np.array(vals), "unit_at": np.array(unit_at),
             "stage_epoch": np.array(stage_epoch), "stage_test_rms": np.array(h["val_rms"]),
-            "best_stage": model.network.best_stage_}
+            "best_stage": model.network_.best_stage_}
 
 
 def switching_pca(subject: str, k: int) -> dict:

@@ -13,7 +13,9 @@ and the second before each are excised; every input and output is mapped onto
 from __future__ import annotations
 
 import numpy as np
+from sklearn.base import clone
 
+from .._estimator import Estimator, check_fitted, check_real
 from ..plant.control import Controller, drive_policy, stability_profile
 from ..plant.input_space import InputSpace, Normalizer, input_vectors, offroad_keep_mask
 from ..plant.roads import OFFROAD_DXI, Road
@@ -21,7 +23,7 @@ from ..plant.roads import OFFROAD_DXI, Road
 __all__ = ["HCSModel"]
 
 
-class HCSModel(Controller):
+class HCSModel(Estimator, Controller):
     """A learned HCS model Gamma: zeta(k) -> u(k+1) = (delta, phi).
 
     Parameters
@@ -33,19 +35,31 @@ class HCSModel(Controller):
         Share of the patterns held out to stop training (one half in the thesis).
     random_state : int, optional
         Seed of the shuffle.
+
+    Attributes
+    ----------
+    network_ : regressor
+        The fitted network: a clone of ``network`` (which is left untouched), trained by ``fit``.
+    in_norm_, out_norm_ : Normalizer
+    train_rms_, test_rms_ : float
+        RMS errors on the normalised training and test halves.
+    n_patterns_ : int
+
+    ``score`` is not defined: an HCS model is judged in the loop (Chapters 4 and 8), not by R^2.
     """
 
     def __init__(self, space: InputSpace, network, test_fraction: float = 0.5, random_state=None):
-        if not isinstance(space, InputSpace):
-            raise TypeError(f"space must be an InputSpace, got {type(space).__name__}")
-        if not (hasattr(network, "fit") and hasattr(network, "predict")):
-            raise TypeError("network must have fit(X, y, X_val, y_val) and predict(X)")
-        if not 0 < test_fraction < 1:
-            raise ValueError(f"test_fraction must be in (0, 1), got {test_fraction!r}")
         self.space = space
         self.network = network
-        self.test_fraction = float(test_fraction)
+        self.test_fraction = test_fraction
         self.random_state = random_state
+
+    def _check_params(self):
+        if not isinstance(self.space, InputSpace):
+            raise TypeError(f"space must be an InputSpace, got {type(self.space).__name__}")
+        if not (hasattr(self.network, "fit") and hasattr(self.network, "predict")):
+            raise TypeError("network must have fit(X, y, X_val, y_val) and predict(X)")
+        check_real("test_fraction", self.test_fraction, low=0, high=1, low_open=True, high_open=True)
 
     def training_data(self, runs, roads):
         """Raw (X, Y) over the runs, off-road stretches and the second before them excised."""
@@ -70,6 +84,7 @@ class HCSModel(Controller):
         ``fit`` trains on exactly these arrays; they are returned for analyses of the
         training itself (e.g. the convergence curves of Figs 4-16 and 4-17).
         """
+        self._check_params()
         X, Y = self.training_data(runs, roads)
         if len(X) < 4:
             raise ValueError("too few patterns left after excision to train and test")
@@ -85,19 +100,18 @@ class HCSModel(Controller):
     def fit(self, runs, roads):
         """Fit on one or more runs (each with the road it was driven on)."""
         Ztr, Ttr, Zte, Tte = self.prepare(runs, roads)
-        self.network.fit(Ztr, Ttr, Zte, Tte)
+        self.network_ = clone(self.network).fit(Ztr, Ttr, Zte, Tte)
         self.train_rms_ = float(np.sqrt(np.mean((self._predict_norm(Ztr) - Ttr) ** 2)))
         self.test_rms_ = float(np.sqrt(np.mean((self._predict_norm(Zte) - Tte) ** 2)))
         return self
 
     def _predict_norm(self, Z):
-        out = np.asarray(self.network.predict(Z), dtype=np.float64)
+        out = np.asarray(self.network_.predict(Z), dtype=np.float64)
         return out.reshape(len(Z), -1)
 
     def predict(self, X):
         """u(k+1) = (delta, phi) for raw input vectors X (n, n_in) of this model's input space."""
-        if not hasattr(self, "in_norm_"):
-            raise RuntimeError("this HCSModel is not fitted; call fit(runs, roads) first")
+        check_fitted(self, "network_", "fit(runs, roads)")
         X = np.asarray(X, dtype=np.float64)
         if X.ndim == 1:
             X = X[None]
@@ -119,12 +133,10 @@ class HCSModel(Controller):
         2-18/2-19 (|delta| <= delta_max, phi_min <= phi <= phi_max); the pedal-increment
         constraint of the human interface (eqs 2-20/2-21) does not bind a continuous model.
         """
-        if not hasattr(self, "in_norm_"):
-            raise RuntimeError("this HCSModel is not fitted; call fit(runs, roads) first")
+        check_fitted(self, "network_", "fit(runs, roads)")
         return drive_policy(self, road, self.space, n_steps, **kw)
 
     def stability_profile(self, radii, speeds_mph, **kw) -> dict:
         """max |d_xi| through the s-curve of Fig. 4-11 over radii x initial speeds (one batch)."""
-        if not hasattr(self, "in_norm_"):
-            raise RuntimeError("this HCSModel is not fitted; call fit(runs, roads) first")
+        check_fitted(self, "network_", "fit(runs, roads)")
         return stability_profile(self, radii, speeds_mph, **kw)

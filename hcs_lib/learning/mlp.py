@@ -13,12 +13,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from .networks import _check_fit_data, _check_xy, rms
+from .._estimator import Regressor, check_choice, check_fit_data, check_fitted, check_int, check_real, check_xy
 
 __all__ = ["MLPRegressor"]
 
 
-class MLPRegressor:
+class MLPRegressor(Regressor):
     """Fully connected tanh network with linear outputs, trained by Adam or L-BFGS.
 
     Parameters
@@ -49,34 +49,40 @@ class MLPRegressor:
 
     def __init__(self, hidden=(64, 64), optimizer: str = "adam", lr: float = 1e-3, batch_size: int = 64,
                  max_epochs: int = 200, patience: int = 20, random_state: int = 0):
-        hidden = tuple(int(h) for h in hidden)
-        if not hidden or any(h < 1 for h in hidden):
-            raise ValueError(f"hidden must be a non-empty tuple of positive layer sizes, got {hidden!r}")
-        for name, v in (("batch_size", batch_size), ("max_epochs", max_epochs), ("patience", patience)):
-            if int(v) != v or v < 1:
-                raise ValueError(f"{name} must be a positive integer, got {v!r}")
-        if not lr > 0:
-            raise ValueError(f"lr must be positive, got {lr!r}")
-        if optimizer not in ("adam", "lbfgs"):
-            raise ValueError(f"optimizer must be 'adam' or 'lbfgs', got {optimizer!r}")
         self.hidden = hidden
         self.optimizer = optimizer
-        self.lr = float(lr)
-        self.batch_size = int(batch_size)
-        self.max_epochs = int(max_epochs)
-        self.patience = int(patience)
-        self.random_state = int(random_state)
+        self.lr = lr
+        self.batch_size = batch_size
+        self.max_epochs = max_epochs
+        self.patience = patience
+        self.random_state = random_state
+
+    def _check_params(self):
+        try:
+            hidden = tuple(self.hidden)
+        except TypeError:
+            raise TypeError(f"hidden must be a tuple of layer sizes, got {self.hidden!r}") from None
+        if not hidden:
+            raise ValueError("hidden must name at least one layer size")
+        for h in hidden:
+            check_int("each hidden layer size", h)
+        for name in ("batch_size", "max_epochs", "patience"):
+            check_int(name, getattr(self, name))
+        check_int("random_state", self.random_state, low=0)
+        check_real("lr", self.lr, low=0, low_open=True)
+        check_choice("optimizer", self.optimizer, ("adam", "lbfgs"))
 
     def fit(self, X, y, X_val=None, y_val=None):
         import torch
 
-        X, Y, X_val, Y_val = _check_fit_data(X, y, X_val, y_val)
+        self._check_params()
+        X, Y, X_val, Y_val = check_fit_data(X, y, X_val, y_val)
         self._y1d = np.ndim(y) == 1
         if X_val is None:
             X_val, Y_val = X, Y
         torch.set_num_threads(1)
-        torch.manual_seed(self.random_state)
-        sizes = (X.shape[1], *self.hidden, Y.shape[1])
+        torch.manual_seed(int(self.random_state))
+        sizes = (X.shape[1], *(int(h) for h in self.hidden), Y.shape[1])
         layers = []
         for a, b in zip(sizes[:-1], sizes[1:]):
             layers += [torch.nn.Linear(a, b), torch.nn.Tanh()]
@@ -105,7 +111,7 @@ class MLPRegressor:
 
         if self.optimizer == "adam":
             opt = torch.optim.Adam(net.parameters(), lr=self.lr)
-            gen = torch.Generator().manual_seed(self.random_state)
+            gen = torch.Generator().manual_seed(int(self.random_state))
             for _ in range(self.max_epochs):
                 perm = torch.randperm(len(Xt), generator=gen)
                 for i in range(0, len(Xt), self.batch_size):
@@ -138,9 +144,8 @@ class MLPRegressor:
         return self
 
     def predict(self, X):
-        if not hasattr(self, "weights_"):
-            raise RuntimeError("this MLPRegressor is not fitted; call fit(X, y) first")
-        X, _ = _check_xy(X, None)
+        check_fitted(self, "weights_", "fit(X, y)")
+        X, _ = check_xy(X, None)
         if X.shape[1] != self.weights_[0][0].shape[1]:
             raise ValueError(f"X must have {self.weights_[0][0].shape[1]} features, got {X.shape[1]}")
         h = X
@@ -149,8 +154,3 @@ class MLPRegressor:
             if i < len(self.weights_) - 1:
                 h = np.tanh(h)
         return h[:, 0] if self._y1d else h
-
-    def score(self, X, y):
-        """RMS error on (X, y) (lower is better)."""
-        X, Y = _check_xy(X, y)
-        return rms(self.predict(X).reshape(len(X), -1), Y)

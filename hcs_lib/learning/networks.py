@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._estimator import Regressor, check_choice, check_fit_data, check_fitted, check_int, check_real, check_xy, rms
 from . import ndekf as K
 from .quickprop import QuickpropState, quickprop_step
 
@@ -34,45 +35,6 @@ __all__ = ["CascadeNetwork", "FixedNetwork", "DEFAULT_POOL", "rms", "cascade_wei
 #: The default candidate pool: eight units of different activation functions (section 3.2).
 DEFAULT_POOL = (("sigmoid", 1.0), ("gaussian", 1.0), ("sin", 1.0), ("cos", 1.0), ("sin", 2.0), ("cos", 2.0),
                 ("sin", 3.0), ("bessel", 1.0))
-
-
-def rms(pred, y) -> float:
-    """Root-mean-square error over all patterns and outputs."""
-    return float(np.sqrt(np.mean((np.asarray(pred) - np.asarray(y)) ** 2)))
-
-
-def _check_xy(X, y, name="X"):
-    X = np.asarray(X, dtype=np.float64)
-    if X.ndim == 1:
-        X = X[:, None]
-    if X.ndim != 2 or X.shape[0] == 0 or X.shape[1] == 0:
-        raise ValueError(f"{name} must be a non-empty 2-D array (n_samples, n_features), got shape {X.shape}")
-    if not np.all(np.isfinite(X)):
-        raise ValueError(f"{name} contains NaN or infinite values")
-    if y is None:
-        return X, None
-    y = np.asarray(y, dtype=np.float64)
-    if y.ndim == 1:
-        y = y[:, None]
-    if y.ndim != 2 or y.shape[0] != X.shape[0]:
-        raise ValueError(f"y must be (n_samples,) or (n_samples, n_outputs) with n_samples = {X.shape[0]}, "
-                         f"got shape {y.shape}")
-    if not np.all(np.isfinite(y)):
-        raise ValueError("y contains NaN or infinite values")
-    return X, y
-
-
-def _check_fit_data(X, y, X_val, y_val):
-    """Validated (X, Y, X_val, Y_val) for ``fit``; the validation pair is optional but all or nothing."""
-    X, Y = _check_xy(X, y)
-    if (X_val is None) != (y_val is None):
-        raise ValueError("give both X_val and y_val, or neither")
-    Y_val = None
-    if X_val is not None:
-        X_val, Y_val = _check_xy(X_val, y_val, "X_val")
-        if X_val.shape[1] != X.shape[1] or Y_val.shape[1] != Y.shape[1]:
-            raise ValueError("validation data must have the training data's numbers of features and outputs")
-    return X, Y, X_val, Y_val
 
 
 def cascade_weights(n_in: int, n_h: int, n_o: int) -> int:
@@ -133,7 +95,7 @@ def _perms(rng, epochs, N):
 
 
 # ------------------------------------------------------------------ cascade network
-class CascadeNetwork:
+class CascadeNetwork(Regressor):
     """A cascade network trained by NDEKF (Ck) or quickprop (Cq).
 
     Parameters
@@ -168,28 +130,33 @@ class CascadeNetwork:
     def __init__(self, trainer: str = "ndekf", n_candidates: int = 8, max_hidden: int = 15,
                  epochs_per_unit: int = 10, eta_q: float = 1e-4, eta_p: float = 1e-2, activations=DEFAULT_POOL,
                  random_state=None, qp_max_epochs: int = 500, patience: int = 8):
-        if trainer not in ("ndekf", "quickprop"):
-            raise ValueError(f"trainer must be 'ndekf' or 'quickprop', got {trainer!r}")
-        for name, v in (("n_candidates", n_candidates), ("max_hidden", max_hidden),
-                        ("epochs_per_unit", epochs_per_unit), ("qp_max_epochs", qp_max_epochs), ("patience", patience)):
-            if int(v) != v or v < (0 if name == "max_hidden" else 1):
-                raise ValueError(f"{name} must be a {'non-negative' if name == 'max_hidden' else 'positive'} integer, got {v!r}")
-        if not (eta_q >= 0 and eta_p > 0):
-            raise ValueError("eta_q must be >= 0 and eta_p > 0")
-        acts = [(a, 1.0) if isinstance(a, str) else (a[0], float(a[1])) for a in activations]
+        self.trainer = trainer
+        self.n_candidates = n_candidates
+        self.max_hidden = max_hidden
+        self.epochs_per_unit = epochs_per_unit
+        self.eta_q = eta_q
+        self.eta_p = eta_p
+        self.activations = activations
+        self.random_state = random_state
+        self.qp_max_epochs = qp_max_epochs
+        self.patience = patience
+
+    def _check_params(self):
+        check_choice("trainer", self.trainer, ("ndekf", "quickprop"))
+        for name in ("n_candidates", "epochs_per_unit", "qp_max_epochs", "patience"):
+            check_int(name, getattr(self, name))
+        check_int("max_hidden", self.max_hidden, low=0)
+        check_real("eta_q", self.eta_q, low=0)
+        check_real("eta_p", self.eta_p, low=0, low_open=True)
+        self._activation_pool()
+
+    def _activation_pool(self):
+        """``activations`` as a list of (name, frequency)."""
+        acts = [(a, 1.0) if isinstance(a, str) else (a[0], float(a[1])) for a in self.activations]
         bad = [a for a, _ in acts if a not in K.ACTIVATIONS]
         if not acts or bad:
             raise ValueError(f"activations must name functions from {sorted(K.ACTIVATIONS)}; got {bad or 'none'}")
-        self.trainer = trainer
-        self.n_candidates = int(n_candidates)
-        self.max_hidden = int(max_hidden)
-        self.epochs_per_unit = int(epochs_per_unit)
-        self.eta_q = float(eta_q)
-        self.eta_p = float(eta_p)
-        self.activations = acts
-        self.random_state = random_state
-        self.qp_max_epochs = int(qp_max_epochs)
-        self.patience = int(patience)
+        return acts
 
     # -------------------------------------------------------------- structure
     def _hidden_values(self, X, n=None):
@@ -213,9 +180,8 @@ class CascadeNetwork:
 
     def predict(self, X, stage: int | None = None):
         """Network outputs, with the selected number of hidden units (or ``stage`` of them)."""
-        if not hasattr(self, "stages_"):
-            raise RuntimeError("this CascadeNetwork is not fitted; call fit(X, y) first")
-        X, _ = _check_xy(X, None)
+        check_fitted(self, "stages_", "fit(X, y)")
+        X, _ = check_xy(X, None)
         if X.shape[1] != self.n_inputs_:
             raise ValueError(f"X must have {self.n_inputs_} features, got {X.shape[1]}")
         stage = self.best_stage_ if stage is None else int(stage)
@@ -233,7 +199,8 @@ class CascadeNetwork:
     # -------------------------------------------------------------- training
     def fit(self, X, y, X_val=None, y_val=None):
         """Train; with validation data the stage of lowest validation RMS is kept (section 3.4.1)."""
-        X, Y, X_val, Y_val = _check_fit_data(X, y, X_val, y_val)
+        self._check_params()
+        X, Y, X_val, Y_val = check_fit_data(X, y, X_val, y_val)
         self._y1d = np.ndim(y) == 1
         rng = np.random.default_rng(self.random_state)
         self.n_inputs_, self.n_outputs_ = X.shape[1], Y.shape[1]
@@ -298,8 +265,9 @@ class CascadeNetwork:
 
     def _pool(self, rng, nz):
         n_c = self.n_candidates
-        kinds = np.array([K.ACTIVATIONS[self.activations[c % len(self.activations)][0]] for c in range(n_c)])
-        freqs = np.array([self.activations[c % len(self.activations)][1] for c in range(n_c)])
+        pool = self._activation_pool()
+        kinds = np.array([K.ACTIVATIONS[pool[c % len(pool)][0]] for c in range(n_c)])
+        freqs = np.array([pool[c % len(pool)][1] for c in range(n_c)])
         Wc = rng.uniform(-1.0, 1.0, size=(n_c, nz))
         return kinds, freqs, Wc
 
@@ -356,7 +324,7 @@ class CascadeNetwork:
 
 
 # ------------------------------------------------------------------ fixed network
-class FixedNetwork:
+class FixedNetwork(Regressor):
     """Two hidden layers of ``n_hidden`` units each, all weights trained at once (Fq, Fk).
 
     Parameters
@@ -380,23 +348,28 @@ class FixedNetwork:
                  eta_q: float = 1e-4, eta_p: float = 1e-2, epsilon: float = 0.35, mu: float = 2.0,
                  decay: float = 1e-4, random_state=None, eval_every: int = 1, freq: float = 1.0,
                  plateau: int | None = None):
-        if trainer not in ("ndekf", "quickprop"):
-            raise ValueError(f"trainer must be 'ndekf' or 'quickprop', got {trainer!r}")
-        if activation not in K.ACTIVATIONS:
-            raise ValueError(f"activation must be one of {sorted(K.ACTIVATIONS)}, got {activation!r}")
-        for name, v in (("n_hidden", n_hidden), ("epochs", epochs), ("eval_every", eval_every)):
-            if int(v) != v or v < 1:
-                raise ValueError(f"{name} must be a positive integer, got {v!r}")
         self.trainer = trainer
-        self.n_hidden = int(n_hidden)
+        self.n_hidden = n_hidden
         self.activation = activation
-        self.epochs = int(epochs)
-        self.eta_q, self.eta_p = float(eta_q), float(eta_p)
-        self.epsilon, self.mu, self.decay = float(epsilon), float(mu), float(decay)
+        self.epochs = epochs
+        self.eta_q, self.eta_p = eta_q, eta_p
+        self.epsilon, self.mu, self.decay = epsilon, mu, decay
         self.random_state = random_state
-        self.eval_every = int(eval_every)
-        self.freq = float(freq)
-        self.plateau = None if plateau is None else int(plateau)
+        self.eval_every = eval_every
+        self.freq = freq
+        self.plateau = plateau
+
+    def _check_params(self):
+        check_choice("trainer", self.trainer, ("ndekf", "quickprop"))
+        check_choice("activation", self.activation, K.ACTIVATIONS)
+        for name in ("n_hidden", "epochs", "eval_every"):
+            check_int(name, getattr(self, name))
+        check_real("eta_q", self.eta_q, low=0)
+        check_real("eta_p", self.eta_p, low=0, low_open=True)
+        for name in ("epsilon", "mu", "decay", "freq"):
+            check_real(name, getattr(self, name))
+        if self.plateau is not None:
+            check_int("plateau", self.plateau)
 
     @property
     def n_weights_(self) -> int:
@@ -412,16 +385,16 @@ class FixedNetwork:
         return out, (h1, d1, h2, d2)
 
     def predict(self, X):
-        if not hasattr(self, "weights_"):
-            raise RuntimeError("this FixedNetwork is not fitted; call fit(X, y) first")
-        X, _ = _check_xy(X, None)
+        check_fitted(self, "weights_", "fit(X, y)")
+        X, _ = check_xy(X, None)
         if X.shape[1] != self.weights_[0].shape[1] - 1:
             raise ValueError(f"X must have {self.weights_[0].shape[1] - 1} features, got {X.shape[1]}")
         out = self._forward(X, self.weights_)[0]
         return out[:, 0] if self._y1d else out
 
     def fit(self, X, y, X_val=None, y_val=None):
-        X, Y, X_val, Y_val = _check_fit_data(X, y, X_val, y_val)
+        self._check_params()
+        X, Y, X_val, Y_val = check_fit_data(X, y, X_val, y_val)
         self._y1d = np.ndim(y) == 1
         rng = np.random.default_rng(self.random_state)
         n_in, n_o, h = X.shape[1], Y.shape[1], self.n_hidden

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._estimator import Estimator, check_fitted
 from .roads import Road, road_views
 from .sim import DT
 
@@ -111,7 +112,7 @@ def input_vectors(run, road: Road, space: InputSpace):
     return X, Y, k
 
 
-class Normalizer:
+class Normalizer(Estimator):
     """Affine map of each column onto [-1, 1] (section 4.1.3), fitted on training data."""
 
     def fit(self, X):
@@ -128,8 +129,7 @@ class Normalizer:
         return self
 
     def _check(self, X):
-        if not hasattr(self, "scale_"):
-            raise RuntimeError("Normalizer is not fitted; call fit(X) first")
+        check_fitted(self, "scale_", "fit(X)")
         X = np.asarray(X, dtype=np.float64)
         if X.ndim != 2 or X.shape[1] != self.scale_.size:
             raise ValueError(f"X must have shape (n, {self.scale_.size}), got {X.shape}")

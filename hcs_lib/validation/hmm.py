@@ -19,6 +19,8 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from .._estimator import Estimator, check_choice, check_fitted, check_int, check_real
+
 __all__ = ["DiscreteHMM", "check_sequences", "ZeroProbabilityError", "relative_change", "stop_iteration"]
 
 
@@ -282,7 +284,7 @@ def _semicontinuous_loglik(pi, A, B, V, Q, sigma2):
 # ------------------------------------------------------------------ the estimator
 _MODES = {"corrected": 0, "printed": 1, "printed-weights": 2}
 
-class DiscreteHMM:
+class DiscreteHMM(Estimator):
     """A discrete-output hidden Markov model trained by Baum-Welch.
 
     Parameters
@@ -324,24 +326,21 @@ class DiscreteHMM:
     def __init__(self, n_states: int, n_symbols: int, random_state=None, max_iter: int = 1000,
                  tol: float = 1e-6, n_stall: int = 5, criterion: str = "loglik",
                  reestimation: str = "corrected"):
-        for name, v in (("n_states", n_states), ("n_symbols", n_symbols), ("max_iter", max_iter),
-                        ("n_stall", n_stall)):
-            if int(v) != v or v < 1:
-                raise ValueError(f"{name} must be a positive integer, got {v!r}")
-        if np.isnan(tol):
-            raise ValueError("tol must be a number (use -inf to run exactly max_iter iterations)")
-        if criterion not in ("loglik", "probability"):
-            raise ValueError(f"criterion must be 'loglik' or 'probability', got {criterion!r}")
-        if reestimation not in _MODES:
-            raise ValueError(f"reestimation must be one of {sorted(_MODES)}, got {reestimation!r}")
-        self.n_states = int(n_states)
-        self.n_symbols = int(n_symbols)
+        self.n_states = n_states
+        self.n_symbols = n_symbols
         self.random_state = random_state
-        self.max_iter = int(max_iter)
-        self.tol = float(tol)
-        self.n_stall = int(n_stall)
+        self.max_iter = max_iter
+        self.tol = tol
+        self.n_stall = n_stall
         self.criterion = criterion
         self.reestimation = reestimation
+
+    def _check_params(self):
+        for name in ("n_states", "n_symbols", "max_iter", "n_stall"):
+            check_int(name, getattr(self, name))
+        check_real("tol", self.tol, allow_inf=True)
+        check_choice("criterion", self.criterion, ("loglik", "probability"))
+        check_choice("reestimation", self.reestimation, _MODES)
 
     # ------------------------------------------------------------- parameters
     def _rng(self):
@@ -351,6 +350,7 @@ class DiscreteHMM:
 
     def init_random(self, rng=None):
         """Random non-zero parameters obeying eqs 6-87/6-88 (section 6.2.8)."""
+        self._check_params()
         rng = self._rng() if rng is None else rng
         n, L = self.n_states, self.n_symbols
 
@@ -363,8 +363,12 @@ class DiscreteHMM:
         self.emissionprob_ = rows((n, L))
         return self
 
-    def set_params(self, startprob, transmat, emissionprob):
-        """Set the model by hand (checked: shapes, non-negative, rows summing to one)."""
+    def set_probabilities(self, startprob, transmat, emissionprob):
+        """Set the model's probabilities by hand (checked: shapes, non-negative, rows summing to one).
+
+        (``set_params``, as in scikit-learn, sets the constructor's parameters.)
+        """
+        self._check_params()
         pi = np.array(startprob, dtype=np.float64)
         A = np.array(transmat, dtype=np.float64)
         B = np.array(emissionprob, dtype=np.float64)
@@ -380,8 +384,7 @@ class DiscreteHMM:
         return self
 
     def _check_fitted(self):
-        if not hasattr(self, "emissionprob_"):
-            raise RuntimeError("this DiscreteHMM has no parameters yet: call fit, init_random or set_params")
+        check_fitted(self, "emissionprob_", "fit, init_random or set_probabilities")
 
     def floor(self, rho: float = 1e-4):
         """Flooring (section 6.2.7): raise probabilities below ``rho`` to ``rho``, renormalise rows.
@@ -404,6 +407,7 @@ class DiscreteHMM:
         With ``init=True`` (default) the model starts from random non-zero
         parameters; with ``init=False`` from its current parameters.
         """
+        self._check_params()
         obs, lengths = check_sequences(sequences, self.n_symbols)
         if init or not hasattr(self, "emissionprob_"):
             self.init_random()
@@ -468,7 +472,7 @@ class DiscreteHMM:
         return lls
 
     def score(self, sequences) -> float:
-        """Total log-likelihood of the sequences."""
+        """Total log-likelihood of the sequences (higher is better, as in hmmlearn)."""
         return float(self.log_likelihood(sequences).sum())
 
     def log_likelihood_semicontinuous(self, vectors, codebook, sigma2: float) -> np.ndarray:

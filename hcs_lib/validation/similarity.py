@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.special import logsumexp
 
+from .._estimator import Estimator, check_fitted, check_int, check_real
 from .hmm import DiscreteHMM, check_sequences
 from .spectral import feature_matrix, fourier_psd, normalize, scale_vector
 from .vq import LBGQuantizer
@@ -23,7 +24,7 @@ __all__ = ["SymbolEncoder", "similarity", "SimilarityResult", "fit_hmm", "fit_hm
            "sigma_from_p", "GaussianBayes", "spectral_similarity", "spectral_features"]
 
 
-class SymbolEncoder:
+class SymbolEncoder(Estimator):
     """The signal-to-symbol conversion T_all of eq 6-70, fitted on a collection of data sets.
 
     ``fit(datasets)`` computes the shared scale vector s (eq 6-40), the feature
@@ -40,26 +41,34 @@ class SymbolEncoder:
         Codebook size L (a power of two).
     """
 
-    def __init__(self, transforms, kappa1: int = 16, kappa2: int = 8, n_symbols: int = 128, **vq_kw):
-        self.transforms = list(transforms)
-        self.kappa1 = int(kappa1)
-        self.kappa2 = int(kappa2)
-        self.n_symbols = int(n_symbols)
-        self.vq_kw = vq_kw
+    def __init__(self, transforms, kappa1: int = 16, kappa2: int = 8, n_symbols: int = 128, vq_params=None):
+        self.transforms = transforms
+        self.kappa1 = kappa1
+        self.kappa2 = kappa2
+        self.n_symbols = n_symbols
+        self.vq_params = vq_params
+
+    def _check_params(self):
+        check_int("kappa1", self.kappa1)
+        check_int("kappa2", self.kappa2)
+        check_int("n_symbols", self.n_symbols)
+        if self.vq_params is not None and not isinstance(self.vq_params, dict):
+            raise TypeError(f"vq_params must be a dict of LBGQuantizer parameters, got {self.vq_params!r}")
 
     def features(self, X) -> np.ndarray:
-        if not hasattr(self, "scale_"):
-            raise RuntimeError("SymbolEncoder is not fitted; call fit(datasets) first")
-        return feature_matrix(normalize(X, self.scale_), self.transforms, self.kappa1, self.kappa2)
+        check_fitted(self, "scale_", "fit(datasets)")
+        return feature_matrix(normalize(X, self.scale_), list(self.transforms), self.kappa1, self.kappa2)
 
     def fit(self, datasets, scale=None):
         """Fit the scale vector (unless ``scale`` is given) and the codebook on ``datasets``."""
+        self._check_params()
         self.scale_ = scale_vector(datasets) if scale is None else np.asarray(scale, dtype=np.float64)
         V = np.concatenate([self.features(X) for X in datasets])
-        self.quantizer_ = LBGQuantizer(self.n_symbols, **self.vq_kw).fit(V)
+        self.quantizer_ = LBGQuantizer(self.n_symbols, **(self.vq_params or {})).fit(V)
         return self
 
     def transform(self, X) -> np.ndarray:
+        check_fitted(self, "quantizer_", "fit(datasets)")
         return self.quantizer_.predict(self.features(X))
 
 
@@ -187,7 +196,7 @@ def cross_probabilities(sets, models) -> np.ndarray:
 
 
 # ------------------------------------------------------------------ Bayes classifier
-class GaussianBayes:
+class GaussianBayes(Estimator):
     """The Bayes classification measure of eqs 7-7..7-13.
 
     ``fit(classes)`` takes a list of (T_c, D) arrays, one per class C, and keeps
@@ -199,9 +208,10 @@ class GaussianBayes:
 
     def __init__(self, priors=None, reg: float = 1e-9):
         self.priors = priors
-        self.reg = float(reg)
+        self.reg = reg
 
     def fit(self, classes):
+        check_real("reg", self.reg, low=0)
         if len(classes) < 2:
             raise ValueError("need at least two classes")
         self.means_, self.covs_ = [], []
@@ -227,8 +237,7 @@ class GaussianBayes:
 
     def log_posteriors(self, U) -> np.ndarray:
         """log P(C | u_t) for every row (T, n_classes)."""
-        if not hasattr(self, "means_"):
-            raise RuntimeError("GaussianBayes is not fitted; call fit(classes) first")
+        check_fitted(self, "means_", "fit(classes)")
         U = np.asarray(U, dtype=np.float64)
         if U.ndim != 2 or U.shape[1] != self.means_[0].size:
             raise ValueError(f"U must have shape (T, {self.means_[0].size}), got {U.shape}")

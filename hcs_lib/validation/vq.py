@@ -11,6 +11,8 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from .._estimator import Estimator, check_fitted, check_int, check_real
+
 __all__ = ["LBGQuantizer", "distortion"]
 
 
@@ -45,7 +47,7 @@ def distortion(V, codebook) -> float:
     return float(_assign(V, Q)[1].sum())
 
 
-class LBGQuantizer:
+class LBGQuantizer(Estimator):
     """LBG vector quantiser with a codebook of ``n_codewords`` = 2^m vectors.
 
     Parameters
@@ -68,16 +70,18 @@ class LBGQuantizer:
 
     def __init__(self, n_codewords: int = 128, split_offset: float = 1e-4, tol: float = 0.01,
                  max_iter: int = 200):
-        if int(n_codewords) != n_codewords or n_codewords < 1 or (int(n_codewords) & (int(n_codewords) - 1)):
-            raise ValueError(f"n_codewords must be a power of two (1, 2, 4, ...), got {n_codewords!r}")
-        if not (np.isfinite(split_offset) and split_offset > 0):
-            raise ValueError(f"split_offset must be positive, got {split_offset!r}")
-        if not (np.isfinite(tol) and tol > 0):
-            raise ValueError(f"tol must be positive, got {tol!r}")
-        self.n_codewords = int(n_codewords)
-        self.split_offset = float(split_offset)
-        self.tol = float(tol)
-        self.max_iter = int(max_iter)
+        self.n_codewords = n_codewords
+        self.split_offset = split_offset
+        self.tol = tol
+        self.max_iter = max_iter
+
+    def _check_params(self):
+        L = check_int("n_codewords", self.n_codewords)
+        if L & (L - 1):
+            raise ValueError(f"n_codewords must be a power of two (1, 2, 4, ...), got {self.n_codewords!r}")
+        check_real("split_offset", self.split_offset, low=0, low_open=True)
+        check_real("tol", self.tol, low=0, low_open=True)
+        check_int("max_iter", self.max_iter)
 
     @staticmethod
     def _check(V):
@@ -89,6 +93,7 @@ class LBGQuantizer:
         return np.ascontiguousarray(V)
 
     def fit(self, V):
+        self._check_params()
         V = self._check(V)
         Q = V.mean(axis=0, keepdims=True)
         self.history_ = [(1, distortion(V, Q))]
@@ -121,8 +126,7 @@ class LBGQuantizer:
 
     def predict(self, V) -> np.ndarray:
         """Symbols o_t = index of the nearest codeword (eq 6-69)."""
-        if not hasattr(self, "codebook_"):
-            raise RuntimeError("LBGQuantizer is not fitted; call fit(V) first")
+        check_fitted(self, "codebook_", "fit(V)")
         V = self._check(V)
         if V.shape[1] != self.codebook_.shape[1]:
             raise ValueError(f"data must have {self.codebook_.shape[1]} features, got {V.shape[1]}")
