@@ -15,8 +15,9 @@ import time
 import numpy as np
 
 from hcs_lib.plant import control, input_space, roads
-from hcs_lib.plant.roads import HORIZON, _project, _view
-from hcs_lib.plant.sim import DT, VehicleParams, _integrate_batch
+from hcs_lib.plant.roads import HORIZON, project_point, view_into
+from hcs_lib.plant.runs import MPH_TO_MPS
+from hcs_lib.plant.sim import DT, VehicleParams, integrate_batch
 
 SPACE = input_space.InputSpace.short(3, 3, 10)
 rng = np.random.default_rng(0)
@@ -42,11 +43,11 @@ def baseline_loop(road, n_steps, v0):
     z = np.empty(20)
     for k in range(n_steps):
         idx = np.maximum(np.arange(k - 2, k + 1), 0)
-        _view(road.table, road.ds, s[k], st[k, 3], st[k, 4], st[k, 5], 10, HORIZON, z)
+        view_into(road.table, road.ds, s[k], st[k, 3], st[k, 4], st[k, 5], 10, HORIZON, z)
         zeta = np.concatenate([st[idx, 0], st[idx, 1], st[idx, 2], u[idx, 0], u[idx, 1], z])
         u[k + 1] = np.clip(policy(zeta[None])[0], [-vp.delta_max, vp.phi_min], [vp.delta_max, vp.phi_max])
-        st[k + 1] = _integrate_batch(u[k][None, None, :], st[k][None, :], p, DT)[0, 1]
-        s[k + 1], d = _project(road.table, road.ds, st[k + 1, 3], st[k + 1, 4], s[k], 30.0)
+        st[k + 1] = integrate_batch(u[k][None, None, :], st[k][None, :], p, DT)[0, 1]
+        s[k + 1], d = project_point(road.table, road.ds, st[k + 1, 3], st[k + 1, 4], s[k], 30.0)
         if s[k + 1] >= road.drive_length or abs(d) > 20.0:
             return k + 1
     return n_steps
@@ -58,7 +59,7 @@ def main():
     speeds = np.arange(20.0, 101.0, 5.0)
     curves = [roads.s_curve(r) for r in radii]
     rl = [c for c in curves for _ in speeds]
-    v0 = np.tile(speeds * control.MPH, len(radii))
+    v0 = np.tile(speeds * MPH_TO_MPS, len(radii))
     n_steps = 12_000
     control.drive(ctrl, rl[:2], 10, v0=v0[:2])          # compile
     t = time.perf_counter()

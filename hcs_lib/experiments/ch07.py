@@ -17,8 +17,8 @@ import numpy as np
 from .._cache import cached
 from .._config import QUICK
 from ..plant.runs import run_statistics
-from ..validation.similarity import (GaussianBayes, SymbolEncoder, fit_hmms, spectral_features,
-                                     spectral_similarity)
+from ..validation.similarity import (GaussianBayes, SymbolEncoder, cross_probabilities, fit_hmms,
+                                     spectral_features, spectral_similarity)
 from ..validation.spectral import feature_matrix, normalize, scale_vector
 from ..plant.subjects import SUBJECT_NAMES, SUBJECTS_VERSION
 from .data import ROAD_LENGTH, book_road, load_run
@@ -86,8 +86,7 @@ def similarity_tables(trial: int = 0, seed: int = 0, columns=SIGNALS, transforms
             O = [enc.transform(X[key]) for key in keys]
             models = fit_hmms([[o] for o in O], n_states, n_symbols, random_state=[seed, k], n_jobs=n_jobs)
             iters += [m.n_iter_ for m in models]
-            lls = np.array([[m.log_likelihood([o])[0] for m in models] for o in O])
-            P = np.exp(lls / np.array([len(o) for o in O])[:, None])
+            P = cross_probabilities([[o] for o in O], models)
             S = sigma_matrix(P)
             sig[kk] = S[N_SUBJ:, :N_SUBJ]
             one[kk] = P[N_SUBJ:, :N_SUBJ] / np.diag(P)[None, :N_SUBJ]
@@ -265,9 +264,7 @@ def task_tables(trial: int = 0, seed: int = 0, kappa1: int = 16, kappa2: int = 8
             enc = SymbolEncoder(transforms, kappa1, kappa2, n_symbols).fit([x for S in first for x in S], scale=s)
             sets = [[enc.transform(x) for x in S] for S in first + second]
             models = fit_hmms(sets, n_states, n_symbols, random_state=[seed, 7, turn], n_jobs=n_jobs)
-            T = np.array([sum(len(o) for o in S) for S in sets])
-            lls = np.array([[m.log_likelihood(S).sum() for m in models] for S in sets])
-            S_ = sigma_matrix(np.exp(lls / T[:, None]))
+            S_ = sigma_matrix(cross_probabilities(sets, models))
             sig[turn] = S_[N_SUBJ:, :N_SUBJ]
             bayes = GaussianBayes().fit([normalize(np.concatenate(S), s) for S in first])
             for r in range(N_SUBJ):
@@ -299,8 +296,7 @@ def drift_tables(seed: int = 0, n_symbols: int = 64, n_states: int = 8, kappa1: 
         enc = SymbolEncoder([TRANSFORMS[c] for c in SIGNALS], kappa1, kappa2, n_symbols).fit(X)
         O = [enc.transform(x) for x in X]
         models = fit_hmms([[o] for o in O], n_states, n_symbols, random_state=[seed, 11], n_jobs=n_jobs)
-        lls = np.array([[m.log_likelihood([o])[0] for m in models] for o in O])
-        S = sigma_matrix(np.exp(lls / np.array([len(o) for o in O])[:, None]))
+        S = sigma_matrix(cross_probabilities([[o] for o in O], models))
         s = scale_vector(X)
         U = [normalize(x, s) for x in X]
         sig = np.empty((2, 3, 2))
@@ -342,17 +338,14 @@ def vowels_tables(seed: int = 0, n_symbols: int = 64, n_states: int = 8, n_jobs:
         train_sets = [[o for o, y in zip(Otr, ytr) if y == c] for c in speakers]
         test_sets = [[o for o, y in zip(Ote, yte) if y == c] for c in speakers]
         models = fit_hmms(train_sets + test_sets, n_states, n_symbols, random_state=[seed, 13], n_jobs=n_jobs)
-        sets = train_sets + test_sets
-        T = np.array([sum(len(o) for o in S) for S in sets])
-        lls = np.array([[m.log_likelihood(S).sum() for m in models] for S in sets])
-        S_ = sigma_matrix(np.exp(lls / T[:, None]))
-        sigma = S_[9:, :9]
+        P = cross_probabilities(train_sets + test_sets, models)
+        sigma = sigma_matrix(P)[9:, :9]
         Utr = [normalize(x, s) for x in Xtr]
         bayes = GaussianBayes().fit([np.concatenate([u for u, y in zip(Utr, ytr) if y == c]) for c in speakers])
         zeta = np.array([bayes.zeta(np.concatenate([normalize(x, s) for x, y in zip(Xte, yte) if y == c]))
                          for c in speakers])
         spk = models[:9]
-        P_self = np.exp(np.diag(lls)[:9] / T[:9])
+        P_self = np.diag(P)[:9]
         ll_utt = np.array([[m.log_likelihood([o])[0] for m in spk] for o in Ote])
         lens = np.array([len(o) for o in Ote])[:, None]
         pred_ml = speakers[ll_utt.argmax(axis=1)]

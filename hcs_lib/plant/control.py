@@ -23,15 +23,13 @@ import numba as nb
 import numpy as np
 
 from .input_space import InputSpace
-from .roads import HORIZON, Road, _project, _view, s_curve
-from .sim import DT, VehicleParams, _rk4_step
+from .roads import HORIZON, Road, project_point, view_into, s_curve
+from .runs import MPH_TO_MPS
+from .sim import DT, VehicleParams, rk4_step
 from . import subjects as _subjects
 
 __all__ = ["Controller", "PolicyController", "ReplayController", "SubjectController", "drive", "drive_policy",
-           "stability_profile", "MPH"]
-
-#: One mile per hour in m/s (the thesis quotes initial speeds in mi/h).
-MPH = 0.44704
+           "stability_profile"]
 
 _SIGNALS = ("v_xi", "v_eta", "omega", "x", "y", "theta")
 
@@ -162,19 +160,19 @@ class SubjectController(Controller):
         self.noise = np.zeros((n, max(steps), 2))
         self.unif = np.zeros((n, max(steps), 2))
         for c, (seed, m) in enumerate(zip(seeds, steps)):
-            self.noise[c, :m], self.unif[c, :m] = _subjects._noise(seed, m)
+            self.noise[c, :m], self.unif[c, :m] = _subjects.noise_streams(seed, m)
         self.max_steps = max(steps)
         self.mem = np.zeros((n, 4))
         self.buf = np.zeros((n, int(round(self.sp.tau / DT)) + 1))
         self.phi0 = 0.0 if self.fixed_phi is None else float(self.fixed_phi)
-        _subjects._decide_init(self.sp.as_array(), self.vp.as_array(), DT, self.noise, self.phi0, self.mem)
+        _subjects.decide_init(self.sp.as_array(), self.vp.as_array(), DT, self.noise, self.phi0, self.mem)
 
     def initial_controls(self):
         return self.mem[:, :2].copy()
 
     def act(self, zeta, k, world):
         out = np.empty((len(world["cars"]), 2))
-        _subjects._decide(world["tables"], world["lengths"], world["ds"], world["road_index"], world["state"],
+        _subjects.decide(world["tables"], world["lengths"], world["ds"], world["road_index"], world["state"],
                           world["s"], world["cars"], k, self.sp.as_array(), self.vp.as_array(), DT, self.noise,
                           self.unif, self.mem, self.buf, self.fixed_phi is not None, self.phi0, out)
         return out
@@ -199,7 +197,7 @@ def _observe(tabs, lens, ds, ridx, states, u, s_arr, k, cars, counts, horizon, o
         if n_r > 0:
             r = ridx[c]
             st = states[c, k]
-            _view(tabs[r, :lens[r]], ds[r], s_arr[c, k], st[3], st[4], st[5], n_r, horizon, z)
+            view_into(tabs[r, :lens[r]], ds[r], s_arr[c, k], st[3], st[4], st[5], n_r, horizon, z)
             if counts[5] > 0:
                 for i in range(n_r):
                     out[row, j] = z[i]
@@ -222,9 +220,9 @@ def _advance(tabs, lens, ds, ridx, s_end, states, u, s_arr, d_arr, k, p, dt, act
     for c in range(states.shape[0]):
         if not active[c]:
             continue
-        _rk4_step(states[c, k], u[c, k, 0], u[c, k, 1], p, dt, k1, k2, k3, k4, tmp, states[c, k + 1])
+        rk4_step(states[c, k], u[c, k, 0], u[c, k, 1], p, dt, k1, k2, k3, k4, tmp, states[c, k + 1])
         r = ridx[c]
-        s, d = _project(tabs[r, :lens[r]], ds[r], states[c, k + 1, 3], states[c, k + 1, 4], s_arr[c, k], 30.0)
+        s, d = project_point(tabs[r, :lens[r]], ds[r], states[c, k + 1, 3], states[c, k + 1, 4], s_arr[c, k], 30.0)
         s_arr[c, k + 1] = s
         d_arr[c, k + 1] = d
         if (stop_off > 0.0 and abs(d) > stop_off) or s >= s_end[r]:
@@ -449,7 +447,7 @@ def stability_profile(controller, radii, speeds_mph, sweep_deg: float = 90.0, lo
     curves = [s_curve(float(r), sweep_deg) for r in radii]
     R, V = radii.size, speeds.size
     road_list = [curves[i] for i in range(R) for _ in range(V)]
-    v0 = np.tile(speeds * MPH, R)
+    v0 = np.tile(speeds * MPH_TO_MPS, R)
     n_steps = int(np.ceil(max(c.drive_length for c in curves) / min_speed / DT))
     run = drive(controller, road_list, n_steps, v0=v0, params=params, stop_offroad=lost)
     mx = np.nanmax(np.abs(run["d_xi"]), axis=1)

@@ -190,7 +190,7 @@ class Road:
         tab = self.table
         flat = out.reshape(-1, 2)
         for i, si in enumerate(s.ravel()):
-            flat[i] = _point_at(tab, self.ds, si)
+            flat[i] = point_at(tab, self.ds, si)
         return out
 
     def heading(self, s):
@@ -222,7 +222,7 @@ class Road:
             raise ValueError("x, y, s_hint and window must be finite")
         if window <= 0:
             raise ValueError(f"window must be positive, got {window!r}")
-        s, d = _project(self.table, self.ds, float(x), float(y), float(s_hint), float(window))
+        s, d = project_point(self.table, self.ds, float(x), float(y), float(s_hint), float(window))
         return float(s), float(d)
 
     def track(self, x, y, s0=0.0, window=30.0):
@@ -252,13 +252,13 @@ class Road:
             raise ValueError(f"n_r must be a positive integer, got {n_r!r}")
         s, _ = self.project(st[3], st[4], s_hint)
         out = np.empty(2 * int(n_r))
-        _view(self.table, self.ds, s, st[3], st[4], st[5], int(n_r), float(horizon), out)
+        view_into(self.table, self.ds, s, st[3], st[4], st[5], int(n_r), float(horizon), out)
         return out
 
 
 # ------------------------------------------------------------------ kernels
 @nb.njit(cache=True)
-def _point_at(tab, ds, s):
+def point_at(tab, ds, s):
     """Exact median point at arc length s (within the arc of the grid cell)."""
     n = tab.shape[0]
     if s <= 0.0:
@@ -284,7 +284,7 @@ def _point_at(tab, ds, s):
 
 
 @nb.njit(cache=True)
-def _project(tab, ds, x, y, s_hint, window):
+def project_point(tab, ds, x, y, s_hint, window):
     n = tab.shape[0]
     i0 = int((s_hint - window) / ds)
     i1 = int((s_hint + window) / ds) + 1
@@ -315,13 +315,13 @@ def _project(tab, ds, x, y, s_hint, window):
         s = 0.0
     k = tab[ib, 3]
     for _ in range(2):  # Newton refinement along the local tangent (exact on straights)
-        pt = _point_at(tab, ds, s)
+        pt = point_at(tab, ds, s)
         ps = p + k * (s - ib * ds)
         du = (x - pt[0]) * np.sin(ps) + (y - pt[1]) * np.cos(ps)
         s = s + du
         if s < 0.0:
             s = 0.0
-    pt = _point_at(tab, ds, s)
+    pt = point_at(tab, ds, s)
     ps = p + k * (s - ib * ds)
     d = (x - pt[0]) * np.cos(ps) - (y - pt[1]) * np.sin(ps)
     return s, d
@@ -334,14 +334,14 @@ def _track(tab, ds, x, y, s0, window):
     d_out = np.empty(n)
     s = s0
     for t in range(n):
-        s, d = _project(tab, ds, x[t], y[t], s, window)
+        s, d = project_point(tab, ds, x[t], y[t], s, window)
         s_out[t] = s
         d_out[t] = d
     return s_out, d_out
 
 
 @nb.njit(cache=True)
-def _body(px, py, x, y, th):
+def to_body(px, py, x, y, th):
     """World point -> body coordinates (r_x right, r_y forward) of a car at (x, y, th)."""
     dx = px - x
     dy = py - y
@@ -351,10 +351,10 @@ def _body(px, py, x, y, th):
 
 
 @nb.njit(cache=True)
-def _view(tab, ds, s, x, y, th, n_r, horizon, out):
+def view_into(tab, ds, s, x, y, th, n_r, horizon, out):
     for i in range(n_r):
-        pt = _point_at(tab, ds, s + horizon * (i + 1) / n_r)
-        rx, ry = _body(pt[0], pt[1], x, y, th)
+        pt = point_at(tab, ds, s + horizon * (i + 1) / n_r)
+        rx, ry = to_body(pt[0], pt[1], x, y, th)
         out[i] = rx
         out[n_r + i] = ry
 
@@ -410,7 +410,7 @@ def _views(tab, ds, s, x, y, th, n_r, horizon):
     n = s.shape[0]
     out = np.empty((n, 2 * n_r))
     for t in range(n):
-        _view(tab, ds, s[t], x[t], y[t], th[t], n_r, horizon, out[t])
+        view_into(tab, ds, s[t], x[t], y[t], th[t], n_r, horizon, out[t])
     return out
 
 

@@ -23,13 +23,15 @@ import numpy as np
 from .roads import OFFROAD_DXI
 from .sim import DT
 
-__all__ = ["Run", "COLUMNS", "UNITS", "run_statistics", "STAT_NAMES", "MPS_TO_MPH"]
+__all__ = ["Run", "COLUMNS", "UNITS", "run_statistics", "STAT_NAMES", "MPS_TO_MPH", "MPH_TO_MPS"]
 
 COLUMNS = ("t", "v_xi", "v_eta", "omega", "delta", "phi", "d_xi", "x", "y", "theta")
 UNITS = {"t": "s", "v_xi": "m/s", "v_eta": "m/s", "omega": "rad/s", "delta": "rad", "phi": "N",
          "d_xi": "m", "x": "m", "y": "m", "theta": "rad"}
 FORMAT, VERSION, RATE = "hcs-run", 1, 50.0
-MPS_TO_MPH = 3600.0 / 1609.344
+MILE = 1609.344                  #: metres in a mile
+MPS_TO_MPH = 3600.0 / MILE       #: m/s -> mi/h
+MPH_TO_MPS = MILE / 3600.0       #: mi/h -> m/s
 
 
 @dataclass

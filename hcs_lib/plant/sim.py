@@ -114,8 +114,12 @@ class VehicleParams:
 
 _DEFAULT = VehicleParams()
 
-# Indices into VehicleParams.as_array(), for the kernels.
-_CF, _CR, _CD, _MU, _M, _I, _LF, _LR, _H, _G, _KB, _VEPS, _VFADE = range(13)
+#: Position of each field of :class:`VehicleParams` in :meth:`VehicleParams.as_array`: the
+#: compiled kernels read the packed constants by these names, never by a bare number.
+VP_INDEX = {f.name: i for i, f in enumerate(fields(VehicleParams))}
+_CF, _CR, _CD, _MU, _M, _I = (VP_INDEX[n] for n in ("c_f", "c_r", "c_D", "mu", "m", "I"))
+_LF, _LR, _H, _G, _KB = (VP_INDEX[n] for n in ("l_f", "l_r", "h", "g", "k_b"))
+_VEPS, _VFADE = VP_INDEX["v_eps"], VP_INDEX["v_fade"]
 
 
 @nb.njit(cache=True, inline="always")
@@ -177,7 +181,7 @@ def _deriv(s, delta, phi, p, out):
 
 
 @nb.njit(cache=True)
-def _rk4_step(s, delta, phi, p, dt, k1, k2, k3, k4, tmp, out):
+def rk4_step(s, delta, phi, p, dt, k1, k2, k3, k4, tmp, out):
     """One classical RK4 step with the controls held over the step."""
     _deriv(s, delta, phi, p, k1)
     for i in range(6):
@@ -194,7 +198,7 @@ def _rk4_step(s, delta, phi, p, dt, k1, k2, k3, k4, tmp, out):
 
 
 @nb.njit(cache=True)
-def _integrate_batch(controls, state0, p, dt):
+def integrate_batch(controls, state0, p, dt):
     n, T, _ = controls.shape
     out = np.empty((n, T + 1, 6))
     k1 = np.empty(6)
@@ -206,7 +210,7 @@ def _integrate_batch(controls, state0, p, dt):
         for i in range(6):
             out[c, 0, i] = state0[c, i]
         for t in range(T):
-            _rk4_step(out[c, t], controls[c, t, 0], controls[c, t, 1], p, dt,
+            rk4_step(out[c, t], controls[c, t, 0], controls[c, t, 1], p, dt,
                       k1, k2, k3, k4, tmp, out[c, t + 1])
     return out
 
@@ -263,7 +267,7 @@ def integrate(controls, state0, params: VehicleParams | None = None, dt: float =
         raise ValueError(f"steering delta outside [-{p.delta_max}, {p.delta_max}] rad (eq 2-18); clip it first")
     if np.any(u[..., 1] < p.phi_min - tol) or np.any(u[..., 1] > p.phi_max + tol):
         raise ValueError(f"force phi outside [{p.phi_min}, {p.phi_max}] N (eq 2-19); clip it first")
-    out = _integrate_batch(np.ascontiguousarray(u), np.ascontiguousarray(s0), p.as_array(), float(dt))
+    out = integrate_batch(np.ascontiguousarray(u), np.ascontiguousarray(s0), p.as_array(), float(dt))
     return out[0] if single else out
 
 

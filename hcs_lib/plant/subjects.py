@@ -36,8 +36,12 @@ from dataclasses import asdict, dataclass, fields, replace
 import numba as nb
 import numpy as np
 
-from .roads import HORIZON, Road, _point_at, _body, _project
-from .sim import DT, VehicleParams, _rk4_step
+from .roads import HORIZON, Road, point_at, to_body, project_point
+from .sim import DT, VP_INDEX, VehicleParams, rk4_step
+
+# The packed vehicle constants (VehicleParams.as_array()) the kernels read, by name.
+_M, _CD, _G, _MU = (VP_INDEX[n] for n in ("m", "c_D", "g", "mu"))
+_DMAX, _PMIN, _PMAX = (VP_INDEX[n] for n in ("delta_max", "phi_min", "phi_max"))
 
 __all__ = ["SubjectParams", "SUBJECTS", "CALIBRATION_TOLERANCE", "SUBJECT_NAMES", "SUBJECTS_VERSION", "drive_subject", "run_seed"]
 
@@ -203,7 +207,7 @@ def _curve_speed(kap, a0, a_slope):
 @nb.njit(cache=True)
 def _aim_angle(tab, ds, s, x, y, th, cut):
     """Visual angle (rad, > 0 right) to the driver's line at arc length s."""
-    pt = _point_at(tab, ds, s)
+    pt = point_at(tab, ds, s)
     n = tab.shape[0]
     i = int(s / ds)
     if i > n - 1:
@@ -220,7 +224,7 @@ def _aim_angle(tab, ds, s, x, y, th, cut):
         ps = tab[i, 2] + k * (s - i * ds)
         pt[0] += cut * g * np.cos(ps)
         pt[1] -= cut * g * np.sin(ps)
-    rx, ry = _body(pt[0], pt[1], x, y, th)
+    rx, ry = to_body(pt[0], pt[1], x, y, th)
     return np.arctan2(rx, ry)
 
 
@@ -279,12 +283,12 @@ def _percept(tab, ds, sp, st, s):
 @nb.njit(cache=True)
 def _wanted_force(tab, ds, sp, vp, st, s, ou_v):
     """The force the driver wants: braking envelope over the curvature ahead, traction budget."""
-    m = vp[4]
-    cD = vp[2]
-    g = vp[9]
-    mu = vp[3]
-    pmin = vp[14]
-    pmax = vp[15]
+    m = vp[_M]
+    cD = vp[_CD]
+    g = vp[_G]
+    mu = vp[_MU]
+    pmin = vp[_PMIN]
+    pmax = vp[_PMAX]
     v = st[1]
     a0 = sp[_P_A0]
     asl = sp[_P_A_SLOPE]
@@ -337,7 +341,7 @@ def _filters(sp, dt):
 
 
 @nb.njit(cache=True)
-def _decide(tabs, lens, ds, ridx, states, s_arr, cars, k, sp, vp, dt, noise, unif, mem, buf, hold_phi, phi0, out):
+def decide(tabs, lens, ds, ridx, states, s_arr, cars, k, sp, vp, dt, noise, unif, mem, buf, hold_phi, phi0, out):
     """One step of :func:`_drive`'s decisions for a batch of cars, in the controller convention.
 
     At step k each car c (row r of ``states``/``s_arr``, the cars' states and arc lengths at k)
@@ -345,9 +349,9 @@ def _decide(tabs, lens, ds, ridx, states, s_arr, cars, k, sp, vp, dt, noise, uni
     percept n_tau samples back (kept in ``buf[c]``).  ``mem[c]`` = (delta, phi, ou_v, ou_s).
     The arithmetic is :func:`_drive`'s, so the batch reproduces it exactly.
     """
-    dmax = vp[13]
-    pmin = vp[14]
-    pmax = vp[15]
+    dmax = vp[_DMAX]
+    pmin = vp[_PMIN]
+    pmax = vp[_PMAX]
     n_tau = buf.shape[1] - 1
     av, bv, ast, bst, lag = _filters(sp, dt)
     cand = np.empty(3)
@@ -379,12 +383,12 @@ def _decide(tabs, lens, ds, ridx, states, s_arr, cars, k, sp, vp, dt, noise, uni
 
 
 @nb.njit(cache=True)
-def _decide_init(sp, vp, dt, noise, phi0, mem):
+def decide_init(sp, vp, dt, noise, phi0, mem):
     """delta(0) and the noise states before the first step, as at t = 0 of :func:`_drive`."""
     av, bv, ast, bst, lag = _filters(sp, dt)
     for c in range(mem.shape[0]):
         ou_s = ast * 0.0 + bst * sp[_P_SIG_STEER] * noise[c, 0, 0]
-        mem[c, 0] = _steer(0.0, 0.0, ou_s, lag, vp[13])
+        mem[c, 0] = _steer(0.0, 0.0, ou_s, lag, vp[_DMAX])
         mem[c, 1] = phi0
         mem[c, 2] = 0.0
         mem[c, 3] = ou_s
@@ -393,9 +397,9 @@ def _decide_init(sp, vp, dt, noise, phi0, mem):
 @nb.njit(cache=True)
 def _drive(tab, ds, s_end, sp, vp, dt, state0, phi0, noise, unif, max_steps, hold_phi):
     """Closed-loop run of one virtual subject; returns arrays up to the step it finished."""
-    dmax = vp[13]
-    pmin = vp[14]
-    pmax = vp[15]
+    dmax = vp[_DMAX]
+    pmin = vp[_PMIN]
+    pmax = vp[_PMAX]
     n_tau = int(round(sp[_P_TAU] / dt))
     buf = np.zeros(n_tau + 1)
     states = np.empty((max_steps + 1, 6))
@@ -410,7 +414,7 @@ def _drive(tab, ds, s_end, sp, vp, dt, state0, phi0, noise, unif, max_steps, hol
     tmp = np.empty(6)
     for i in range(6):
         states[0, i] = state0[i]
-    s, d = _project(tab, ds, state0[3], state0[4], 0.0, 30.0)
+    s, d = project_point(tab, ds, state0[3], state0[4], 0.0, 30.0)
     delta = 0.0
     phi = phi0
     ou_v = 0.0
@@ -438,9 +442,9 @@ def _drive(tab, ds, s_end, sp, vp, dt, state0, phi0, noise, unif, max_steps, hol
             phi_next = _pedal_choice(phi, want, sp, unif[t, 0], unif[t, 1], dt, pmin, pmax, cand, w)
         deltas[t] = delta
         phis[t] = phi
-        _rk4_step(st, delta, phi, vp, dt, k1, k2, k3, k4, tmp, states[t + 1])
+        rk4_step(st, delta, phi, vp, dt, k1, k2, k3, k4, tmp, states[t + 1])
         phi = phi_next
-        s, d = _project(tab, ds, states[t + 1, 3], states[t + 1, 4], s, 30.0)
+        s, d = project_point(tab, ds, states[t + 1, 3], states[t + 1, 4], s, 30.0)
         t += 1
         if s >= s_end:
             break
@@ -451,7 +455,7 @@ def _drive(tab, ds, s_end, sp, vp, dt, state0, phi0, noise, unif, max_steps, hol
     return states[: t + 1], deltas[: t + 1], phis[: t + 1], ss[: t + 1], dxi[: t + 1], t
 
 
-def _noise(seed: int, max_steps: int):
+def noise_streams(seed: int, max_steps: int):
     """The subject's noise for a run of at most ``max_steps`` steps: Gaussian (steer, speed), uniform (pedal)."""
     rng = np.random.Generator(np.random.PCG64(int(seed)))
     return rng.standard_normal((max_steps, 2)), rng.random((max_steps, 2))
@@ -517,7 +521,7 @@ def drive_subject(subject, road: Road, seed: int, params: VehicleParams | None =
     if fixed_phi is not None and not (np.isfinite(fixed_phi) and vp.phi_min <= fixed_phi <= vp.phi_max):
         raise ValueError(f"fixed_phi must lie in [{vp.phi_min}, {vp.phi_max}] N, got {fixed_phi!r}")
     max_steps = int(np.ceil(max_time / DT))
-    noise, unif = _noise(seed, max_steps)
+    noise, unif = noise_streams(seed, max_steps)
     state0 = np.array([0.0, v0, 0.0, road.x[0], road.y[0], road.psi[0]])
     states, deltas, phis, s, dxi, t = _drive(road.table, road.ds, road.drive_length, sp.as_array(),
                                              vp.as_array(), DT, state0,
