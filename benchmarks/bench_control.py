@@ -65,11 +65,11 @@ def main():
     t = time.perf_counter()
     out = control.drive(ctrl, rl, n_steps, v0=v0, stop_offroad=20.0)
     t_batch = time.perf_counter() - t
-    steps = int(np.sum(out["n_samples"] - 1))
+    steps = sum(len(r) - 1 for r in out)
     t = time.perf_counter()
     one = 0
     for r, v in zip(rl[::17], v0[::17]):                 # every 17th cell, one car at a time
-        one += int(control.drive(ctrl, r, n_steps, v0=v, stop_offroad=20.0)["n_samples"][0] - 1)
+        one += len(control.drive(ctrl, r, n_steps, v0=v, stop_offroad=20.0)[0]) - 1
     t_one = time.perf_counter() - t
     t = time.perf_counter()
     base = sum(baseline_loop(r, n_steps, v) for r, v in zip(rl[::17], v0[::17]))
@@ -78,10 +78,11 @@ def main():
     t = time.perf_counter()
     long = control.drive(ctrl, road, 200_000, v0=25.0, stop_offroad=20.0)
     t_long = time.perf_counter() - t
-    n_long = int(long["n_samples"][0] - 1)
-    print(f"stability profile, {len(rl)} cars: {steps:,} car-steps in {t_batch:.2f} s = {steps / t_batch:,.0f} car-steps/s")
-    print(f"one car at a time (drive):      {one / t_one:,.0f} car-steps/s  (batch is {steps / t_batch / (one / t_one):.1f}x)")
-    print(f"baseline per-step Python loop:  {base / t_base:,.0f} car-steps/s  (batch is {steps / t_batch / (base / t_base):.1f}x)")
+    n_long = len(long[0]) - 1
+    rate = steps / t_batch
+    print(f"stability profile, {len(rl)} cars: {steps:,} car-steps in {t_batch:.2f} s = {rate:,.0f} car-steps/s")
+    print(f"one car at a time (drive):      {one / t_one:,.0f} car-steps/s  (batch is {rate / (one / t_one):.1f}x)")
+    print(f"baseline per-step Python loop:  {base / t_base:,.0f} car-steps/s  (batch is {rate / (base / t_base):.1f}x)")
     print(f"one car over road #5: {n_long:,} steps in {t_long:.2f} s = {n_long * DT / t_long:,.0f}x real time")
 
 

@@ -82,8 +82,8 @@ def main():
     rows = []
     for n, T, T_np in ((1, 50_000, 2_000), (1000, 1000, 200)):
         u, s0 = controls(n, T)
-        t_k = best_of(lambda: sim.integrate(u, s0))
-        t_np = best_of(lambda: numpy_integrate(u[:, :T_np], s0), repeat=1)
+        t_k = best_of(lambda u=u, s0=s0: sim.integrate(u, s0))
+        t_np = best_of(lambda u=u, s0=s0, T_np=T_np: numpy_integrate(u[:, :T_np], s0), repeat=1)
         # same numbers from both (the baseline is a check as well as a yardstick)
         err = np.max(np.abs(sim.integrate(u[:, :T_np], s0) - numpy_integrate(u[:, :T_np], s0)))
         rk, rn = n * T / t_k, n * T_np / t_np

@@ -25,7 +25,8 @@ import numpy as np
 from sklearn.base import BaseEstimator, RegressorMixin
 from sklearn.exceptions import NotFittedError
 
-__all__ = ["Estimator", "Regressor", "NotFittedError", "check_xy", "check_fit_data", "rms", "check_fitted", "check_int", "check_real", "check_choice"]
+__all__ = ["Estimator", "Regressor", "NotFittedError", "check_fitted", "check_int", "check_real", "check_choice",
+           "check_xy", "check_fit_data", "rms"]
 
 
 class Estimator(BaseEstimator):

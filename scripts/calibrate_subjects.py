@@ -14,7 +14,8 @@ It prints a ``replace(...)`` line per subject; the frozen values live in
 delays) are not searched: they encode each driver's kind of strategy.  One exception,
 recorded here: no searched setting sent Zeppo off the road as often as Table A-1
 says he went (4.5 % median), so his steering gains were then set by hand to a lazy
-far-point steerer (k_far 0.12, k_near 0.2) who runs wide in curves.  And Moe's searched speed noise (sig_v 0.087) put his speed
+far-point steerer (k_far 0.12, k_near 0.2) who runs wide in curves.  And Moe's searched speed
+noise (sig_v 0.087) put his speed
 spread on the shipped seeds outside tolerance (10.7 against 7.7 mi/h); it was reset by
 hand to sig_v 0.03, with b_plan 6.5.
 """

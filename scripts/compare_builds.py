@@ -94,27 +94,33 @@ def main(argv=None) -> int:
     cb, ca = _cache(args.before), _cache(args.after)
     only_b, only_a = sorted(set(cb) - set(ca)), sorted(set(ca) - set(cb))
     for k in only_b:
-        print(f"cache: only before: {k}"); bad += 1
+        print(f"cache: only before: {k}")
+        bad += 1
     for k in only_a:
-        print(f"cache: only after: {k}"); bad += 1
+        print(f"cache: only after: {k}")
+        bad += 1
     n_arrays = n_pickles = 0
     for k in sorted(set(cb) & set(ca)):
         a, b = cb[k], ca[k]
         if set(a) != set(b):
-            print(f"cache: {k}: different array names {sorted(a)} vs {sorted(b)}"); bad += 1
+            print(f"cache: {k}: different array names {sorted(a)} vs {sorted(b)}")
+            bad += 1
             continue
         for name in a:
             n_arrays += 1
             if not _same(a[name], b[name], rename):
-                print(f"cache: {k}: array {name!r} differs"); bad += 1
+                print(f"cache: {k}: array {name!r} differs")
+                bad += 1
             elif a[name].tobytes() != b[name].tobytes():
                 n_pickles += 1
     gb, ga = _glued(args.before), _glued(args.after)
     for k in sorted(set(gb) ^ set(ga)):
-        print(f"glue: only {'before' if k in gb else 'after'}: {k}"); bad += 1
+        print(f"glue: only {'before' if k in gb else 'after'}: {k}")
+        bad += 1
     for k in sorted(set(gb) & set(ga)):
         if gb[k] != ga[k]:
-            print(f"glue: {k}: {str(gb[k])[:120]} != {str(ga[k])[:120]}"); bad += 1
+            print(f"glue: {k}: {str(gb[k])[:120]} != {str(ga[k])[:120]}")
+            bad += 1
     print(f"cache entries compared: {len(set(cb) & set(ca))} ({n_arrays} arrays, {n_pickles} of them pickles "
           f"equal only after renaming modules); glued values compared: {len(set(gb) & set(ga))}; "
           f"differences: {bad}")

@@ -3,12 +3,11 @@ import numpy as np
 import pytest
 
 from hcs_lib._estimator import NotFittedError
-
 from hcs_lib.experiments import ch04 as CL
 from hcs_lib.learning import networks
-from hcs_lib.learning.networks import rms
 from hcs_lib.learning.mlp import MLPRegressor
 from hcs_lib.learning.ndekf import output_epochs
+from hcs_lib.learning.networks import rms
 
 
 def test_linear_ck_is_least_squares():
@@ -32,10 +31,11 @@ def test_mlp_regressor_learns_and_validates():
     rng = np.random.default_rng(0)
     X = rng.uniform(-1, 1, size=(600, 2))
     y = np.sin(2 * X[:, 0]) * X[:, 1]
-    m = MLPRegressor(hidden=(16,), lr=1e-2, max_epochs=150, patience=30, random_state=1).fit(X[:400], y[:400], X[400:], y[400:])
+    make = lambda: MLPRegressor(hidden=(16,), lr=1e-2, max_epochs=150, patience=30, random_state=1)
+    m = make().fit(X[:400], y[:400], X[400:], y[400:])
     assert m.predict(X).shape == (600,)
     assert rms(m.predict(X[400:]), y[400:]) < 0.25 * y.std()
-    again = MLPRegressor(hidden=(16,), lr=1e-2, max_epochs=150, patience=30, random_state=1).fit(X[:400], y[:400], X[400:], y[400:])
+    again = make().fit(X[:400], y[:400], X[400:], y[400:])
     np.testing.assert_array_equal(m.predict(X), again.predict(X))   # deterministic by seed
     with pytest.raises(ValueError, match="features"):
         m.predict(np.zeros((3, 3)))

@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 
 from hcs_lib.plant import control, input_space, roads, sim
+from hcs_lib.plant.runs import Run
 
 
 def test_closed_loop_matches_open_loop_replay_and_follows_road():
@@ -63,16 +64,17 @@ def test_batch_of_cars_equals_each_car_driven_alone():
     batch = control.drive([_pursuit(g) for g in gains], rds, 4000, v0=v0, stop_offroad=8.0)
     for c in range(3):
         alone = control.drive_policy(_pursuit(gains[c]), rds[c], None, 4000, v0=v0[c], stop_offroad=8.0)
-        n = batch["n_samples"][c]
-        assert n == len(alone["t"])
-        for name in ("x", "y", "theta", "delta", "phi", "d_xi", "s"):
-            np.testing.assert_array_equal(batch[name][c, :n], alone[name])
-        assert np.all(np.isnan(batch["x"][c, n:]))
+        assert isinstance(batch[c], Run) and isinstance(alone, Run)
+        assert len(batch[c]) == len(alone)
+        for name in ("t", "x", "y", "theta", "delta", "phi", "d_xi", "s"):
+            np.testing.assert_array_equal(batch[c][name], alone[name])
     # one vectorised controller for all cars gives the same runs as one controller per car
     same = control.drive(_pursuit(0.05), rds, 4000, v0=v0, stop_offroad=8.0)
     each = control.drive([_pursuit(0.05)] * 3, rds, 4000, v0=v0, stop_offroad=8.0)
-    np.testing.assert_array_equal(same["x"], each["x"])
-    assert batch["finished"][0] == (batch["s"][0, batch["n_samples"][0] - 1] >= rds[0].drive_length)
+    for a, b in zip(same, each):
+        np.testing.assert_array_equal(a.x, b.x)
+    assert batch[0].finished == (batch[0].s[-1] >= rds[0].drive_length)
+    assert batch[0].meta["provenance"]["controller"] == "PolicyController"
 
 
 def test_stability_profile_grid_and_limits():
@@ -113,10 +115,9 @@ def test_virtual_subject_as_controller_reproduces_drive_subject():
     batch = control.drive(ctrl, rds, n, v0=0.0)
     for i, seed in enumerate((3, 4)):
         ref = subjects.drive_subject("Zeppo", rds[i], seed=seed, practice=0.5, fixed_phi=250.0)
-        m = batch["n_samples"][i]
-        assert m == len(ref["t"])
-        np.testing.assert_array_equal(batch["x"][i, :m], ref["x"])
-        np.testing.assert_array_equal(batch["phi"][i, :m], ref["phi"])
+        assert len(batch[i]) == len(ref)
+        np.testing.assert_array_equal(batch[i].x, ref.x)
+        np.testing.assert_array_equal(batch[i].phi, ref.phi)
     with pytest.raises(ValueError, match="one seed per car"):
         control.drive(control.SubjectController("Zeppo", [1, 2]), rds * 2, 10, v0=0.0)
     with pytest.raises(ValueError, match="unknown subject"):

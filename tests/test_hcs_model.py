@@ -3,10 +3,10 @@ import numpy as np
 import pytest
 
 from hcs_lib._estimator import NotFittedError
-
 from hcs_lib.learning import networks
 from hcs_lib.learning.hcs_model import HCSModel
 from hcs_lib.plant import control, input_space, roads, sim, subjects
+from hcs_lib.plant.runs import Run
 
 
 def test_replaying_recorded_controls_reproduces_the_run():
@@ -80,10 +80,9 @@ def test_model_refuses_inputs_of_another_space():
 def test_excision_of_offroad_patterns():
     road = roads.make_road(3, 3000.0)
     space, w, run = _linear_driver_run(road, n=1500)
-    run = dict(run)
     d = run["d_xi"].copy()
     d[700:760] = 8.0                      # pretend the car left the road for 1.2 s
-    run["d_xi"] = d
+    run = Run(run.columns | {"d_xi": d}, run.meta)
     model = HCSModel(space, networks.CascadeNetwork(max_hidden=0))
     X, _ = model.training_data([run], [road])
     full, _, k = input_space.input_vectors(run, road, space)

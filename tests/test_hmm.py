@@ -3,10 +3,9 @@ import warnings
 
 import numpy as np
 import pytest
-
-from hcs_lib._estimator import NotFittedError
 from hmmlearn.hmm import CategoricalHMM
 
+from hcs_lib._estimator import NotFittedError
 from hcs_lib.validation.hmm import DiscreteHMM, ZeroProbabilityError
 
 

@@ -3,7 +3,6 @@ import numpy as np
 import pytest
 
 from hcs_lib._estimator import NotFittedError
-
 from hcs_lib.learning import ndekf as K
 from hcs_lib.learning import networks, problems
 from hcs_lib.learning.quickprop import minimize
@@ -13,7 +12,8 @@ def test_ndekf_linear_problem_converges_to_least_squares():
     rng = np.random.default_rng(0)
     X = rng.normal(size=(400, 4))
     Z = np.column_stack([np.ones(400), X])
-    Y = np.column_stack([Z @ [0.3, -1.0, 2.0, 0.5, 0.0], Z @ [1.0, 0.2, -0.4, 0.0, 1.5]]) + 0.1 * rng.normal(size=(400, 2))
+    Y = np.column_stack([Z @ [0.3, -1.0, 2.0, 0.5, 0.0], Z @ [1.0, 0.2, -0.4, 0.0, 1.5]])
+    Y += 0.1 * rng.normal(size=(400, 2))
     W = np.zeros((2, 5))
     perms = np.array([rng.permutation(400) for _ in range(3)])
     K.output_epochs(Z, Y, W, perms, 0.0, 1e-8)          # eta_Q = 0, vague prior: recursive least squares
@@ -81,11 +81,13 @@ def test_fixed_kernel_matches_reference_with_finite_difference_psi():
     groups = []
     eps = 1e-6
     for i in range(h):
-        e = np.zeros(h); e[i] = eps
+        e = np.zeros(h)
+        e[i] = eps
         psi = (forward(W1, W2, W3, d1=e)[0] - forward(W1, W2, W3, d1=-e)[0]) / (2 * eps)
         groups.append({"w": W1[i].copy(), "P": np.eye(n_in + 1) / eta_p, "zeta": np.append(1, x), "psi": psi})
     for i in range(h):
-        e = np.zeros(h); e[i] = eps
+        e = np.zeros(h)
+        e[i] = eps
         psi = (forward(W1, W2, W3, d2=e)[0] - forward(W1, W2, W3, d2=-e)[0]) / (2 * eps)
         groups.append({"w": W2[i].copy(), "P": np.eye(h + 1) / eta_p, "zeta": z2, "psi": psi})
     for o in range(n_o):
@@ -106,7 +108,8 @@ def test_quickprop_minimises_quadratic_and_rosenbrock():
 
     def rosen(w):
         x, y = w
-        return 0.1 * (y - x * x) ** 2 + (1 - x) ** 2, np.array([-0.4 * x * (y - x * x) - 2 * (1 - x), 0.2 * (y - x * x)])
+        grad = np.array([-0.4 * x * (y - x * x) - 2 * (1 - x), 0.2 * (y - x * x)])
+        return 0.1 * (y - x * x) ** 2 + (1 - x) ** 2, grad
 
     w, hist = minimize(rosen, [-1.0, 1.5], epsilon=0.02, max_epochs=5000)
     assert hist[-1] < 1e-6

@@ -1,7 +1,8 @@
 """Physics, integrator, pedal constraint and input validation of hcs_lib.plant.sim."""
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from hcs_lib.plant import sim
 

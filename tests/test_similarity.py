@@ -4,8 +4,13 @@ import pytest
 
 from hcs_lib.validation import spectral, vq
 from hcs_lib.validation.hmm import DiscreteHMM
-from hcs_lib.validation.similarity import (GaussianBayes, similarity, sigma_from_p, spectral_features,
-                                spectral_similarity)
+from hcs_lib.validation.similarity import (
+    GaussianBayes,
+    sigma_from_p,
+    similarity,
+    spectral_features,
+    spectral_similarity,
+)
 
 
 def bits(x, i):

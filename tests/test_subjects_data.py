@@ -5,9 +5,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from hcs_lib._estimator import NotFittedError
-
 from hcs_lib import _cache, _config, thesis
+from hcs_lib._estimator import NotFittedError
 from hcs_lib.experiments import book_road, load_run
 from hcs_lib.plant import input_space, roads, runs, subjects
 from hcs_lib.plant.sim import DT, label_actions
@@ -28,7 +27,7 @@ def test_subject_determinism_by_seed():
     for k in ("v_eta", "delta", "phi", "d_xi"):
         np.testing.assert_array_equal(a[k], b[k])
     assert not np.array_equal(a["phi"], c["phi"])
-    assert a["finished"]
+    assert a.finished and isinstance(a, runs.Run)
 
 
 @pytest.mark.parametrize("name", subjects.SUBJECT_NAMES)
@@ -122,22 +121,26 @@ def test_load_rejects_bad_files(tmp_path):
     cols = dict(run.columns)
     meta = dict(run.meta)
     # missing column
-    c2 = dict(cols); del c2["phi"]
+    c2 = dict(cols)
+    del c2["phi"]
     _write(tmp_path / "a.npz", c2, meta)
     with pytest.raises(ValueError, match="missing column"):
         runs.Run.load(tmp_path / "a.npz")
     # wrong units
-    m2 = json.loads(json.dumps(meta)); m2["units"]["v_eta"] = "mi/h"
+    m2 = json.loads(json.dumps(meta))
+    m2["units"]["v_eta"] = "mi/h"
     _write(tmp_path / "b.npz", cols, m2)
     with pytest.raises(ValueError, match="wrong units"):
         runs.Run.load(tmp_path / "b.npz")
     # wrong rate metadata
-    m3 = dict(meta); m3["sample_rate_hz"] = 60
+    m3 = dict(meta)
+    m3["sample_rate_hz"] = 60
     _write(tmp_path / "c.npz", cols, m3)
     with pytest.raises(ValueError, match="50 Hz"):
         runs.Run.load(tmp_path / "c.npz")
     # time base not 50 Hz
-    c4 = dict(cols); c4["t"] = cols["t"] * 1.2
+    c4 = dict(cols)
+    c4["t"] = cols["t"] * 1.2
     _write(tmp_path / "d.npz", c4, meta)
     with pytest.raises(ValueError, match="not 50 Hz"):
         runs.Run.load(tmp_path / "d.npz")

@@ -150,7 +150,7 @@ def summary(problems=tuple(SETUP), noise: float = 0.0, n_jobs: int = 2) -> dict:
     jobs = [(p, m, t, noise, None) for p in problems for m in SETUP[p][3] for t in range(SETUP[p][0])]
     res = run_trials(jobs, n_jobs)
     out = {}
-    for (p, m, t, _, _), r in zip(jobs, res):
+    for (p, m, _, _, _), r in zip(jobs, res):
         out.setdefault((p, m), []).append(r)
     return {k: {"rms": np.array([float(r["test_rms"]) for r in v]),
                 "seconds": np.array([float(r["seconds"]) for r in v]), "trials": v} for k, v in out.items()}

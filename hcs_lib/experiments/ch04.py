@@ -27,20 +27,21 @@ import numpy as np
 
 from .._cache import cached
 from .._config import quick_or_full
-from ..plant.control import drive, stability_profile
-from ..plant.runs import MPS_TO_MPH
-from ..plant.input_space import InputSpace, Normalizer
 from ..learning.hcs_model import HCSModel
 from ..learning.mlp import MLPRegressor
 from ..learning.ndekf import output_epochs
 from ..learning.networks import CascadeNetwork, rms
+from ..plant.control import drive, stability_profile
+from ..plant.input_space import InputSpace, Normalizer
 from ..plant.roads import OFFROAD_DXI
+from ..plant.runs import MPS_TO_MPH
 from ..plant.sim import DT
 from .data import book_road, load_run
 
 __all__ = ["RUNS", "N_R", "KS", "RADII", "SPEEDS_MPH", "CQ", "CK", "MLP", "LOST", "space_k", "fit_model",
-           "selection_sweep", "selected_k", "drive_test_road", "profile", "kept_share", "ck_first_epoch", "cq_curve",
-           "SEEDS", "repeated_trainings", "switching_pca", "curve_speeds", "worst_point", "phi_statistics", "PHI_STAT_NAMES", "switch_neighbours", "plot_controls",
+           "selection_sweep", "selected_k", "drive_test_road", "lost_at", "profile", "kept_share",
+           "ck_first_epoch", "cq_curve", "SEEDS", "repeated_trainings", "switching_pca", "curve_speeds",
+           "worst_point", "phi_statistics", "PHI_STAT_NAMES", "switch_neighbours", "plot_controls",
            "plot_profiles"]
 
 #: The four runs of Chapter 4: subject -> road of the run.
@@ -119,22 +120,20 @@ def fit_model(subject: str, kind: str, k: int, seed: int = _SEED) -> HCSModel:
 
 def _drive_one(model, road, v0=0.0):
     n = int(np.ceil(road.drive_length / 5.0 / DT))     # enough for the road at 5 m/s
-    return drive(model, road, n, v0=v0, stop_offroad=LOST)
+    (run,) = drive(model, road, n, v0=v0, stop_offroad=LOST)
+    return run
 
 
-def drive_test_road(model, road: int = 5, v0: float = 0.0) -> dict:
-    """One closed-loop run of ``model`` over road #``road`` from rest (the subjects also start at rest).
+def drive_test_road(model, road: int = 5, v0: float = 0.0):
+    """One closed-loop :class:`~hcs_lib.plant.runs.Run` of ``model`` over road #``road`` from rest
+    (the subjects also start at rest); it ends where the car is :data:`LOST` metres off the median."""
+    return _drive_one(model, book_road(road), v0)
 
-    Returns the run's 1-D arrays plus ``lost_at`` (s; NaN when the car kept the road).
-    """
-    out = _drive_one(model, book_road(road), v0)
-    n = int(out["n_samples"][0])
-    res = {name: out[name][0, :n] for name in out if name not in ("t", "n_samples", "finished")}
-    res["t"] = out["t"][:n]
-    res["finished"] = bool(out["finished"][0])
-    off = np.flatnonzero(np.abs(res["d_xi"]) > LOST)
-    res["lost_at"] = float(res["t"][off[0]]) if off.size else float("nan")
-    return res
+
+def lost_at(run, lost: float = LOST) -> float:
+    """When (s) ``run`` first strays more than ``lost`` metres from the median; NaN if it never does."""
+    off = np.flatnonzero(np.abs(run["d_xi"]) > lost)
+    return float(run["t"][off[0]]) if off.size else float("nan")
 
 
 def selection_sweep(subject: str, seed: int = _SEED) -> dict:
@@ -148,10 +147,10 @@ def selection_sweep(subject: str, seed: int = _SEED) -> dict:
         road4 = book_road(4)
         for k in KS:
             m = fit_model(subject, "Ck", k, seed)
-            out = _drive_one(m, road4)
-            mx.append(np.nanmax(np.abs(out["d_xi"])))
+            run = _drive_one(m, road4)
+            mx.append(np.nanmax(np.abs(run.d_xi)))
             te.append(m.test_rms_)
-            ln.append(float(np.nanmax(out["s"])))
+            ln.append(float(np.nanmax(run.s)))
         return {"k": np.array(KS), "max_dxi": np.array(mx), "test_rms": np.array(te), "s_reached": np.array(ln),
                 "seconds": time.perf_counter() - t0}
 
@@ -313,14 +312,10 @@ def switch_neighbours(pca: dict, n_neighbours: int = 10, max_switches: int = 400
 
 def curve_speeds(run, road: int = 5, radius: float = 150.0):
     """Mean speed (mi/h) of a run over road #``road`` in curves tighter than ``radius`` m, and on straights."""
-    get = (lambda c: np.asarray(run[c])) if isinstance(run, dict) else (lambda c: np.asarray(getattr(run, c)))
     rd = book_road(road)
-    try:
-        s = get("s")
-    except (KeyError, AttributeError):
-        s = rd.track(get("x"), get("y"))[0]
+    s = run["s"] if "s" in run.columns else rd.track(run["x"], run["y"])[0]
     kap = np.abs(rd.curvature(np.clip(s, 0.0, rd.length)))
-    v = np.hypot(get("v_xi"), get("v_eta")) * MPS_TO_MPH
+    v = np.hypot(run["v_xi"], run["v_eta"]) * MPS_TO_MPH
     return float(np.mean(v[kap > 1.0 / radius])), float(np.mean(v[kap == 0.0]))
 
 
@@ -354,10 +349,9 @@ PHI_STAT_NAMES = ("v mean (mi/h)", "phi std (kN)", "braking (% of time)", "gas/b
 
 def phi_statistics(run) -> np.ndarray:
     """Claim (4) in numbers: speed and how a run uses the pedal (see :data:`PHI_STAT_NAMES`)."""
-    get = (lambda c: np.asarray(run[c])) if isinstance(run, dict) else (lambda c: np.asarray(getattr(run, c)))
-    phi = get("phi")
+    phi = run["phi"]
     phi = phi[np.isfinite(phi)]
-    v = np.hypot(get("v_xi"), get("v_eta"))
+    v = np.hypot(run["v_xi"], run["v_eta"])
     v = v[np.isfinite(v)]
     minutes = len(phi) * DT / 60.0
     sgn = np.sign(phi[phi != 0])
@@ -375,7 +369,7 @@ def plot_controls(runs: dict, title: str = "", t_max: float | None = None):
     fig, axes = plt.subplots(4, len(runs), figsize=(3.7 * len(runs), 6.0), sharex="col", sharey="row",
                              squeeze=False)
     for j, (label, run) in enumerate(runs.items()):
-        get = (lambda c: np.asarray(run[c])) if isinstance(run, dict) else (lambda c: np.asarray(getattr(run, c)))
+        get = run.__getitem__
         t = get("t")
         sel = slice(None) if t_max is None else t <= t_max
         panels = [(np.hypot(get("v_xi"), get("v_eta")) * MPS_TO_MPH, "v (mi/h)"), (get("d_xi"), r"$d_\xi$ (m)"),

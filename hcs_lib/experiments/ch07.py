@@ -17,10 +17,16 @@ import numpy as np
 from .._cache import cached
 from .._config import QUICK
 from ..plant.runs import run_statistics
-from ..validation.similarity import (GaussianBayes, SymbolEncoder, cross_probabilities, fit_hmms,
-                                     spectral_features, spectral_similarity)
-from ..validation.spectral import feature_matrix, normalize, scale_vector
 from ..plant.subjects import SUBJECT_NAMES, SUBJECTS_VERSION
+from ..validation.similarity import (
+    GaussianBayes,
+    SymbolEncoder,
+    cross_probabilities,
+    fit_hmms,
+    spectral_features,
+    spectral_similarity,
+)
+from ..validation.spectral import feature_matrix, normalize, scale_vector
 from .data import ROAD_LENGTH, book_road, load_run
 
 __all__ = ["SIGNALS", "TRANSFORMS", "run_signals", "row_index", "similarity_tables", "bayes_tables",

@@ -44,7 +44,7 @@ def load_run(subject: str, road: int, trial: int = 0) -> Run:
 
     def compute():
         out = drive_subject(subject, book_road(road), seed)
-        return {c: out[c] for c in COLUMNS} | {"finished": np.array(out["finished"])}
+        return {c: out[c] for c in COLUMNS} | {"finished": np.array(out.finished)}
 
     arrays = cached("run", params, compute, deps=__name__)
     cols = {c: arrays[c] for c in COLUMNS}

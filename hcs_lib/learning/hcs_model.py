@@ -71,7 +71,7 @@ class HCSModel(Estimator, Controller):
             if not isinstance(road, Road):
                 raise TypeError(f"roads must be hcs_lib.plant.roads.Road objects, got {type(road).__name__}")
             X, Y, k = input_vectors(run, road, self.space)
-            d_xi = np.asarray(run["d_xi"] if isinstance(run, dict) else run.d_xi)
+            d_xi = np.asarray(run["d_xi"])
             keep = offroad_keep_mask(d_xi, OFFROAD_DXI, 1.0)
             ok = keep[k] & keep[k + 1]
             Xs.append(X[ok])

@@ -22,11 +22,11 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from .input_space import InputSpace
-from .roads import HORIZON, Road, project_point, view_into, s_curve
-from .runs import MPH_TO_MPS
-from .sim import DT, VehicleParams, rk4_step
 from . import subjects as _subjects
+from .input_space import InputSpace
+from .roads import HORIZON, Road, project_point, s_curve, view_into
+from .runs import MPH_TO_MPS, Run
+from .sim import DT, VehicleParams, rk4_step
 
 __all__ = ["Controller", "PolicyController", "ReplayController", "SubjectController", "drive", "drive_policy",
            "stability_profile"]
@@ -243,7 +243,7 @@ def _as_list(x, name):
 
 
 def drive(controllers, roads, n_steps: int, v0=15.0, fixed_phi: float | None = None,
-          params: VehicleParams | None = None, stop_offroad: float | None = None, state0=None, u0=None) -> dict:
+          params: VehicleParams | None = None, stop_offroad: float | None = None, state0=None, u0=None) -> list:
     """Drive N cars in closed loop, each from the start of its road, for at most ``n_steps`` steps.
 
     Parameters
@@ -269,10 +269,10 @@ def drive(controllers, roads, n_steps: int, v0=15.0, fixed_phi: float | None = N
 
     Returns
     -------
-    dict
-        ``t`` (T+1,) and, each (N, T+1) with NaN after a car's last sample, ``v_xi, v_eta,
-        omega, x, y, theta, delta, phi, s, d_xi``; ``n_samples`` (N,) the samples of each car;
-        ``finished`` (N,) whether it reached the end of its road.
+    list of Run
+        One :class:`~hcs_lib.plant.runs.Run` per car, as long as that car drove (columns
+        ``t, v_xi, v_eta, omega, x, y, theta, delta, phi, d_xi`` and ``s``); ``run.finished``
+        tells whether it reached the end of its road.
     """
     if int(n_steps) != n_steps or n_steps < 1:
         raise ValueError(f"n_steps must be a positive integer, got {n_steps!r}")
@@ -385,29 +385,31 @@ def drive(controllers, roads, n_steps: int, v0=15.0, fixed_phi: float | None = N
                 left = cars[active[cars]]
                 if len(left):
                     cur.append((ctrl, left, counts, np.empty((len(left), ctrl.space.n_in))))
-    T = int(k_end.max())
-    out = {"t": np.arange(T + 1) * DT}
-    for i, name in enumerate(_SIGNALS):
-        out[name] = states[:, :T + 1, i]
-    out.update(delta=u[:, :T + 1, 0], phi=u[:, :T + 1, 1], s=s_arr[:, :T + 1], d_xi=d_arr[:, :T + 1])
-    for c in range(N):   # the last sample's controls were never applied: blank what lies beyond
-        for name in (*_SIGNALS, "delta", "phi", "s", "d_xi"):
-            out[name][c, k_end[c] + 1:] = np.nan
-    out["n_samples"] = k_end + 1
-    out["finished"] = np.array([s_arr[c, k_end[c]] >= s_end[ridx[c]] for c in range(N)])
-    return out
+    runs = []
+    for c in range(N):
+        n = int(k_end[c]) + 1
+        cols = {"t": np.arange(n) * DT}
+        for i, name in enumerate(_SIGNALS):
+            cols[name] = states[c, :n, i].copy()
+        cols.update(delta=u[c, :n, 0].copy(), phi=u[c, :n, 1].copy(), s=s_arr[c, :n].copy(), d_xi=d_arr[c, :n].copy())
+        ctrl = ctrls[c if len(ctrls) > 1 else 0]
+        prov = {"source": "closed loop (hcs_lib.plant.control.drive)", "controller": type(ctrl).__name__,
+                "road": car_roads[c].name, "fixed_phi": None if fixed_phi is None else float(fixed_phi),
+                "stop_offroad": None if stop_offroad is None else float(stop_offroad),
+                "finished": bool(s_arr[c, n - 1] >= s_end[ridx[c]])}
+        runs.append(Run(cols, {"provenance": prov}))
+    return runs
 
 
 def drive_policy(policy, road: Road, space: InputSpace, n_steps: int, v0: float = 15.0,
                  fixed_phi: float | None = None, params: VehicleParams | None = None,
-                 stop_offroad: float | None = None, state0=None, u0=None) -> dict:
-    """Drive one static ``policy(zeta) -> (delta, phi)`` over ``road``; 1-D arrays per signal.
+                 stop_offroad: float | None = None, state0=None, u0=None) -> Run:
+    """Drive one static ``policy(zeta) -> (delta, phi)`` over ``road``: one :class:`~hcs_lib.plant.runs.Run`.
 
     The single-car form of :func:`drive` (see there for the parameters); ``policy`` gets
     one raw input vector of ``space`` per step (or, with ``fixed_phi``, returns delta only).
     ``policy`` may also be a :class:`Controller`, which brings its own input space: pass
     ``space=None`` (or the controller's own space).
-    Returns a dict of arrays ``t, v_xi, v_eta, omega, x, y, theta, delta, phi, s, d_xi``.
     """
     if isinstance(policy, Controller):
         if space is not None and space != policy.space:
@@ -416,13 +418,9 @@ def drive_policy(policy, road: Road, space: InputSpace, n_steps: int, v0: float 
         ctrl = policy
     else:
         ctrl = PolicyController(policy, space)
-    out = drive(ctrl, road, n_steps, v0=v0, fixed_phi=fixed_phi, params=params, stop_offroad=stop_offroad,
-                state0=state0, u0=u0)
-    n = int(out["n_samples"][0])
-    res = {"t": out["t"][:n]}
-    for name in (*_SIGNALS, "delta", "phi", "s", "d_xi"):
-        res[name] = out[name][0, :n].copy()
-    return res
+    (run,) = drive(ctrl, road, n_steps, v0=v0, fixed_phi=fixed_phi, params=params, stop_offroad=stop_offroad,
+                   state0=state0, u0=u0)
+    return run
 
 
 def stability_profile(controller, radii, speeds_mph, sweep_deg: float = 90.0, lost: float = 10.0,
@@ -449,7 +447,7 @@ def stability_profile(controller, radii, speeds_mph, sweep_deg: float = 90.0, lo
     road_list = [curves[i] for i in range(R) for _ in range(V)]
     v0 = np.tile(speeds * MPH_TO_MPS, R)
     n_steps = int(np.ceil(max(c.drive_length for c in curves) / min_speed / DT))
-    run = drive(controller, road_list, n_steps, v0=v0, params=params, stop_offroad=lost)
-    mx = np.nanmax(np.abs(run["d_xi"]), axis=1)
+    runs = drive(controller, road_list, n_steps, v0=v0, params=params, stop_offroad=lost)
+    mx = np.array([np.abs(r.d_xi).max() for r in runs])
     return {"radii": radii, "speeds_mph": speeds, "max_dxi": mx.reshape(R, V),
-            "finished": run["finished"].reshape(R, V)}
+            "finished": np.array([r.finished for r in runs]).reshape(R, V)}

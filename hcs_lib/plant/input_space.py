@@ -41,7 +41,7 @@ class InputSpace:
             raise ValueError("an input space needs at least one input")
 
     @classmethod
-    def short(cls, n_x: int, n_u: int, n_r: int) -> "InputSpace":
+    def short(cls, n_x: int, n_u: int, n_r: int) -> InputSpace:
         """The shorthand {x^nx, u^nu, z^nr} of eq 2-28."""
         return cls(n_x, n_x, n_x, n_u, n_u, n_r, n_r)
 
@@ -86,7 +86,7 @@ def input_vectors(run, road: Road, space: InputSpace):
         raise TypeError(f"space must be an InputSpace, got {type(space).__name__}")
     if not isinstance(road, Road):
         raise TypeError(f"road must be a hcs_lib.plant.roads.Road, got {type(road).__name__}")
-    cols = {c: np.asarray(getattr(run, c) if not isinstance(run, dict) else run[c], dtype=np.float64)
+    cols = {c: np.asarray(run[c], dtype=np.float64)
             for c in _HIST + ("x", "y", "theta")}
     T = cols["v_xi"].size
     h = space.history

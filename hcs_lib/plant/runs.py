@@ -8,9 +8,11 @@ write the documented ``.npz`` format so that a reader's own recorded runs load
 the same way.
 
 File format (``.npz``, no pickles): one float64 array per column of
-:data:`COLUMNS`, all of one length, and ``meta``: a JSON string with
+:data:`COLUMNS` (and, optionally, of :data:`OPTIONAL`: ``s``), all of one length, and
+``meta``: a JSON string with
 ``format`` (``"hcs-run"``), ``version`` (1), ``sample_rate_hz`` (50),
-``units`` (exactly :data:`UNITS`) and ``provenance`` (free-form dict).
+``units`` (the unit of every column present: :data:`UNITS`, :data:`OPTIONAL`) and
+``provenance`` (free-form dict; ``finished`` says whether the drive reached its road's end).
 """
 from __future__ import annotations
 
@@ -23,11 +25,14 @@ import numpy as np
 from .roads import OFFROAD_DXI
 from .sim import DT
 
-__all__ = ["Run", "COLUMNS", "UNITS", "run_statistics", "STAT_NAMES", "MPS_TO_MPH", "MPH_TO_MPS"]
+__all__ = ["Run", "COLUMNS", "UNITS", "OPTIONAL", "run_statistics", "STAT_NAMES", "MPS_TO_MPH", "MPH_TO_MPS"]
 
 COLUMNS = ("t", "v_xi", "v_eta", "omega", "delta", "phi", "d_xi", "x", "y", "theta")
 UNITS = {"t": "s", "v_xi": "m/s", "v_eta": "m/s", "omega": "rad/s", "delta": "rad", "phi": "N",
          "d_xi": "m", "x": "m", "y": "m", "theta": "rad"}
+#: Columns a run may carry besides :data:`COLUMNS`: ``s``, the arc length along the road (m)
+#: that the simulator tracked while driving.
+OPTIONAL = {"s": "m"}
 FORMAT, VERSION, RATE = "hcs-run", 1, 50.0
 MILE = 1609.344                  #: metres in a mile
 MPS_TO_MPH = 3600.0 / MILE       #: m/s -> mi/h
@@ -36,7 +41,13 @@ MPH_TO_MPS = MILE / 3600.0       #: mi/h -> m/s
 
 @dataclass
 class Run:
-    """One drive X^(i,j), 50 Hz.  Columns are attributes: ``run.v_eta``, ``run.phi``, ..."""
+    """One drive X^(i,j), 50 Hz.  Columns are attributes or items: ``run.v_eta``, ``run["phi"]``.
+
+    Every drive of the library is a ``Run``: the virtual subjects' (:func:`~hcs_lib.plant.subjects.drive_subject`),
+    any controller's in closed loop (:func:`~hcs_lib.plant.control.drive`), and a file's
+    (:meth:`load`).  ``meta["provenance"]`` says where it came from; ``finished`` whether
+    it reached the end of its road (when known).
+    """
 
     columns: dict
     meta: dict = field(default_factory=dict)
@@ -45,7 +56,12 @@ class Run:
         missing = [c for c in COLUMNS if c not in self.columns]
         if missing:
             raise ValueError(f"run is missing column(s) {missing}; a run needs {list(COLUMNS)}")
-        cols = {c: np.asarray(self.columns[c], dtype=np.float64) for c in COLUMNS}
+        unknown = sorted(set(self.columns) - set(COLUMNS) - set(OPTIONAL))
+        if unknown:
+            raise ValueError(f"run has unknown column(s) {unknown}; columns are {list(COLUMNS)} and "
+                             f"optionally {list(OPTIONAL)}")
+        cols = {c: np.asarray(self.columns[c], dtype=np.float64) for c in (*COLUMNS, *OPTIONAL)
+                if c in self.columns}
         n = cols["t"].size
         for c, a in cols.items():
             if a.ndim != 1 or a.size != n:
@@ -59,7 +75,8 @@ class Run:
             bad = float(steps[np.argmax(np.abs(steps - DT))])
             raise ValueError(f"time base is not 50 Hz: found a step of {bad:.6g} s where 0.02 s is required")
         self.columns = cols
-        self.meta = {"format": FORMAT, "version": VERSION, "sample_rate_hz": RATE, "units": dict(UNITS),
+        self.meta = {"format": FORMAT, "version": VERSION, "sample_rate_hz": RATE,
+                     "units": {c: UNITS.get(c) or OPTIONAL[c] for c in cols},
                      "provenance": dict(self.meta.get("provenance", {}))}
 
     def __getattr__(self, name):
@@ -68,8 +85,19 @@ class Run:
             return cols[name]
         raise AttributeError(name)
 
+    def __getitem__(self, name):
+        try:
+            return self.columns[name]
+        except KeyError:
+            raise KeyError(f"run has no column {name!r}; it has {list(self.columns)}") from None
+
     def __len__(self):
         return self.columns["t"].size
+
+    @property
+    def finished(self) -> bool | None:
+        """Whether the drive reached the end of its road (None when the provenance does not say)."""
+        return self.meta["provenance"].get("finished")
 
     @property
     def speed(self) -> np.ndarray:
@@ -90,7 +118,7 @@ class Run:
         return path
 
     @classmethod
-    def load(cls, path) -> "Run":
+    def load(cls, path) -> Run:
         """Read a run written by :meth:`save` (or by a reader's own recorder) and check it."""
         path = Path(path)
         with np.load(path, allow_pickle=False) as z:
@@ -101,14 +129,15 @@ class Run:
             missing = [c for c in COLUMNS if c not in files]
             if missing:
                 raise ValueError(f"{path.name}: missing column(s) {missing}")
-            cols = {c: z[c] for c in COLUMNS}
+            cols = {c: z[c] for c in (*COLUMNS, *OPTIONAL) if c in files}
         if meta.get("format") != FORMAT:
             raise ValueError(f"{path.name}: format is {meta.get('format')!r}, expected {FORMAT!r}")
         units = meta.get("units", {})
-        wrong = {c: units.get(c) for c in COLUMNS if units.get(c) != UNITS[c]}
+        want = {c: UNITS.get(c) or OPTIONAL[c] for c in cols}
+        wrong = {c: units.get(c) for c in cols if units.get(c) != want[c]}
         if wrong:
-            raise ValueError(f"{path.name}: wrong units metadata {wrong}; expected {{c: UNITS[c]}} = "
-                             f"{ {c: UNITS[c] for c in wrong} }")
+            raise ValueError(f"{path.name}: wrong units metadata {wrong}; expected "
+                             f"{ {c: want[c] for c in wrong} }")
         if float(meta.get("sample_rate_hz", -1)) != RATE:
             raise ValueError(f"{path.name}: sample_rate_hz is {meta.get('sample_rate_hz')!r}; runs must be 50 Hz")
         return cls(cols, meta)
@@ -119,9 +148,8 @@ STAT_NAMES = ("v mean (mi/h)", "v std (mi/h)", "omega std (rad/s)", "delta std (
 
 
 def run_statistics(run) -> np.ndarray:
-    """The Table A-1 statistics of a run (a :class:`Run` or a dict of its columns), in STAT_NAMES order."""
-    get = (lambda c: run[c]) if isinstance(run, dict) else (lambda c: getattr(run, c))
-    v = np.hypot(get("v_xi"), get("v_eta")) * MPS_TO_MPH
-    phi = get("phi") / 1e3
-    return np.array([v.mean(), v.std(), get("omega").std(), get("delta").std(), phi.mean(), phi.std(),
-                     100.0 * np.mean(np.abs(get("d_xi")) > OFFROAD_DXI)])
+    """The Table A-1 statistics of a :class:`Run`, in STAT_NAMES order."""
+    v = np.hypot(run["v_xi"], run["v_eta"]) * MPS_TO_MPH
+    phi = run["phi"] / 1e3
+    return np.array([v.mean(), v.std(), run["omega"].std(), run["delta"].std(), phi.mean(), phi.std(),
+                     100.0 * np.mean(np.abs(run["d_xi"]) > OFFROAD_DXI)])

@@ -36,14 +36,16 @@ from dataclasses import asdict, dataclass, fields, replace
 import numba as nb
 import numpy as np
 
-from .roads import HORIZON, Road, point_at, to_body, project_point
+from .roads import HORIZON, Road, point_at, project_point, to_body
+from .runs import Run
 from .sim import DT, VP_INDEX, VehicleParams, rk4_step
 
 # The packed vehicle constants (VehicleParams.as_array()) the kernels read, by name.
 _M, _CD, _G, _MU = (VP_INDEX[n] for n in ("m", "c_D", "g", "mu"))
 _DMAX, _PMIN, _PMAX = (VP_INDEX[n] for n in ("delta_max", "phi_min", "phi_max"))
 
-__all__ = ["SubjectParams", "SUBJECTS", "CALIBRATION_TOLERANCE", "SUBJECT_NAMES", "SUBJECTS_VERSION", "drive_subject", "run_seed"]
+__all__ = ["SubjectParams", "SUBJECTS", "CALIBRATION_TOLERANCE", "SUBJECT_NAMES", "SUBJECTS_VERSION", "drive_subject",
+           "run_seed"]
 
 #: Bump whenever any subject's parameters or the driver model change.
 SUBJECTS_VERSION = "1.1"
@@ -101,7 +103,7 @@ class SubjectParams:
     def as_array(self) -> np.ndarray:
         return np.array([getattr(self, f.name) for f in fields(self)], dtype=np.float64)
 
-    def at_practice(self, practice: float) -> "SubjectParams":
+    def at_practice(self, practice: float) -> SubjectParams:
         """The driver at a level of practice in [0, 1] (1: fully practised, as in Appendix A)."""
         if not (np.isfinite(practice) and 0 <= practice <= 1):
             raise ValueError(f"practice must be in [0, 1], got {practice!r}")
@@ -234,7 +236,8 @@ def _pedal_choice(phi, want, sp, u_switch, u_pick, dt, pmin, pmax, cand, w):
     dg = sp[_P_DPHI_G]
     db = sp[_P_DPHI_B]
     gas = phi >= 0.0
-    need = (-want - sp[_P_SWITCH_THR]) / sp[_P_SWITCH_SCALE] if gas else (want - sp[_P_SWITCH_THR]) / sp[_P_SWITCH_SCALE]
+    push = -want if gas else want
+    need = (push - sp[_P_SWITCH_THR]) / sp[_P_SWITCH_SCALE]
     hz = sp[_P_SWITCH_RATE] / (1.0 + np.exp(-need))
     if u_switch < 1.0 - np.exp(-hz * dt):
         phi_next = -db if gas else dg
@@ -461,7 +464,7 @@ def noise_streams(seed: int, max_steps: int):
     return rng.standard_normal((max_steps, 2)), rng.random((max_steps, 2))
 
 
-def resolve(subject, practice: float = 1.0) -> "SubjectParams":
+def resolve(subject, practice: float = 1.0) -> SubjectParams:
     """The parameters of ``subject`` (a name of :data:`SUBJECT_NAMES` or a SubjectParams) at ``practice``."""
     if isinstance(subject, str):
         if subject not in SUBJECTS:
@@ -505,8 +508,10 @@ def drive_subject(subject, road: Road, seed: int, params: VehicleParams | None =
 
     Returns
     -------
-    dict with arrays ``t, v_xi, v_eta, omega, x, y, theta, delta, phi, s, d_xi``
-    (50 Hz, SI units) and ``finished`` (bool).
+    Run
+        Columns ``t, v_xi, v_eta, omega, x, y, theta, delta, phi, d_xi`` and ``s`` (50 Hz,
+        SI units); ``run.finished`` tells whether it reached the road's end, and
+        ``run.meta["provenance"]`` names the subject, seed and settings.
     """
     sp = resolve(subject, practice)
     if not isinstance(road, Road):
@@ -527,9 +532,13 @@ def drive_subject(subject, road: Road, seed: int, params: VehicleParams | None =
                                              vp.as_array(), DT, state0,
                                              0.0 if fixed_phi is None else float(fixed_phi), noise, unif,
                                              max_steps, fixed_phi is not None)
-    out = {"t": np.arange(states.shape[0]) * DT}
+    cols = {"t": np.arange(states.shape[0]) * DT}
     for i, name in enumerate(("v_xi", "v_eta", "omega", "x", "y", "theta")):
-        out[name] = states[:, i].copy()
-    out.update(delta=deltas.copy(), phi=phis.copy(), s=s.copy(), d_xi=dxi.copy(),
-               finished=bool(s[-1] >= road.drive_length))
-    return out
+        cols[name] = states[:, i].copy()
+    cols.update(delta=deltas.copy(), phi=phis.copy(), s=s.copy(), d_xi=dxi.copy())
+    prov = {"source": "virtual subject (hcs_lib.plant.subjects.drive_subject)",
+            "subject": subject if isinstance(subject, str) else "custom", "road": road.name, "seed": int(seed),
+            "practice": float(practice), "v0": float(v0),
+            "fixed_phi": None if fixed_phi is None else float(fixed_phi),
+            "subjects_version": SUBJECTS_VERSION, "finished": bool(s[-1] >= road.drive_length)}
+    return Run(cols, {"provenance": prov})

@@ -416,7 +416,7 @@ class DiscreteHMM(Estimator):
         self.converged_ = False
         stall = 0
         prev = None
-        for it in range(self.max_iter):
+        for _ in range(self.max_iter):
             lls, acc_pi, num_A, den_A, num_B, den_B = _estep(
                 self.startprob_, self.transmat_, self.emissionprob_, obs, lengths, mode)
             if not np.all(np.isfinite(lls)):

@@ -20,7 +20,8 @@ from .hmm import DiscreteHMM, check_sequences
 from .spectral import feature_matrix, fourier_psd, normalize, scale_vector
 from .vq import LBGQuantizer
 
-__all__ = ["SymbolEncoder", "similarity", "SimilarityResult", "fit_hmm", "fit_hmms", "normalized_probability", "cross_probabilities",
+__all__ = ["SymbolEncoder", "similarity", "SimilarityResult", "fit_hmm", "fit_hmms", "normalized_probability",
+           "cross_probabilities",
            "sigma_from_p", "GaussianBayes", "spectral_similarity", "spectral_features"]
 
 
