@@ -21,7 +21,6 @@ import json
 import os
 import tempfile
 import warnings
-import zipfile
 from functools import lru_cache
 from pathlib import Path
 
@@ -120,6 +119,15 @@ def _checksum(arrays: dict) -> str:
     return h.hexdigest()
 
 
+def _plain(v):
+    """NumPy scalars and arrays as the Python values JSON knows (so ``np.int64(1)`` keys like ``1``)."""
+    if isinstance(v, np.generic):
+        return v.item()
+    if isinstance(v, np.ndarray) and v.dtype != object:
+        return v.tolist()
+    raise TypeError(f"Object of type {type(v).__name__} is not JSON serializable")
+
+
 def cache_path(kind: str, params: dict, deps: str | None = None) -> Path:
     """The file a result of ``kind`` with ``params`` is cached in (``deps``: see :func:`cached`)."""
     if not kind.isidentifier():
@@ -128,7 +136,7 @@ def cache_path(kind: str, params: dict, deps: str | None = None) -> Path:
         raise ValueError(f"deps must name an hcs_lib module, got {deps!r}")
     src = library_hash() if deps is None else _closure_hash(deps)
     try:
-        blob = json.dumps({"kind": kind, "params": params, "lib": src}, sort_keys=True)
+        blob = json.dumps({"kind": kind, "params": params, "lib": src}, sort_keys=True, default=_plain)
     except TypeError as exc:
         raise ValueError(f"cache parameters must be JSON-serialisable: {exc}") from None
     key = hashlib.sha256(blob.encode()).hexdigest()[:32]
@@ -139,8 +147,9 @@ def _read(path: Path) -> dict | None:
     try:
         with np.load(path, allow_pickle=False) as z:
             arrays = {k: z[k] for k in z.files}
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile, KeyError) as exc:
-        warnings.warn(f"cache file {path.name} is unreadable ({exc}); rebuilding it", stacklevel=3)
+    except Exception as exc:   # any damage (zip, compression, header, truncation): rebuild, never crash
+        warnings.warn(f"cache file {path.name} is unreadable ({type(exc).__name__}: {exc}); rebuilding it",
+                      stacklevel=3)
         return None
     stored = arrays.pop(_CHECK, None)
     if stored is None or str(stored) != _checksum(arrays):
@@ -193,5 +202,5 @@ def cached(kind: str, params: dict, compute, deps: str | None = None):
         raise TypeError("a cached computation must return plain (non-object) arrays")
     if _CHECK in arrays or _META in arrays:
         raise ValueError(f"{_CHECK!r} and {_META!r} are reserved names in a cached result")
-    _write(path, arrays, {"kind": kind, "params": params, "deps": deps})
+    _write(path, arrays, {"kind": kind, "params": json.loads(json.dumps(params, default=_plain)), "deps": deps})
     return arrays

@@ -19,21 +19,145 @@ Python and NumPy numbers alike and name the parameter and what to fix.
 """
 from __future__ import annotations
 
+import dataclasses
+import importlib
+import json
 import numbers
+from pathlib import Path
 
 import numpy as np
 from sklearn.base import BaseEstimator, RegressorMixin
 from sklearn.exceptions import NotFittedError
 
-__all__ = ["Estimator", "Regressor", "NotFittedError", "check_fitted", "check_int", "check_real", "check_choice",
-           "check_xy", "check_fit_data", "rms"]
+__all__ = ["Estimator", "Regressor", "NotFittedError", "from_arrays", "check_fitted", "check_int", "check_real",
+           "check_choice", "check_xy", "check_fit_data", "rms"]
 
 
 class Estimator(BaseEstimator):
-    """Base of every hcs_lib estimator: scikit-learn's parameter handling, one validation hook."""
+    """Base of every hcs_lib estimator: scikit-learn's parameter handling, one validation hook,
+    and storage as plain arrays (:meth:`to_arrays`, :meth:`save`; never a pickle)."""
 
     def _check_params(self) -> None:
         """Raise ValueError/TypeError for an invalid parameter (called at the start of ``fit``)."""
+
+    def to_arrays(self) -> dict:
+        """The estimator (its parameters and everything ``fit`` learned) as a dict of plain arrays.
+
+        The inverse is :func:`from_arrays`; :meth:`save` writes the same dict to an ``.npz`` file.
+        """
+        arrays: dict = {}
+        spec = _encode(self, arrays)
+        arrays[_SPEC] = np.array(json.dumps(spec, allow_nan=True))
+        return arrays
+
+    def save(self, path) -> Path:
+        """Write the estimator to ``path`` (``.npz``, plain arrays and a JSON description; no pickle)."""
+        path = Path(path)
+        if path.suffix != ".npz":
+            raise ValueError(f"estimators are saved as .npz files, got {path.name!r}")
+        np.savez(path, **self.to_arrays())
+        return path
+
+    @classmethod
+    def load(cls, path):
+        """Read an estimator written by :meth:`save` (it must be a ``cls``)."""
+        path = Path(path)
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                arrays = {k: z[k] for k in z.files}
+        except Exception as exc:
+            raise ValueError(f"{path.name}: not a readable estimator file ({exc})") from None
+        est = from_arrays(arrays)
+        if not isinstance(est, cls):
+            raise TypeError(f"{path.name} holds a {type(est).__name__}, not a {cls.__name__}")
+        return est
+
+
+# ------------------------------------------------------------------ storage as arrays
+# An estimator is encoded as JSON (parameters, learned scalars, lists, dicts, the names of
+# hcs_lib classes) with every NumPy array stored beside it under a key.  Decoding only
+# instantiates classes defined in hcs_lib that are estimators or dataclasses, so a file can
+# never run code.
+_SPEC = "__estimator__"
+
+
+def _qualname(obj) -> str:
+    t = type(obj)
+    return f"{t.__module__}:{t.__qualname__}"
+
+
+def _encode(v, arrays: dict):
+    if v is None or isinstance(v, (bool, str)):
+        return v
+    if isinstance(v, (np.bool_,)):
+        return bool(v)
+    if isinstance(v, numbers.Integral):
+        return int(v)
+    if isinstance(v, numbers.Real):
+        return float(v)
+    if isinstance(v, np.ndarray):
+        if v.dtype == object:
+            raise TypeError("object arrays cannot be stored; use plain numeric arrays")
+        key = f"a{len(arrays)}"
+        arrays[key] = v
+        return {"__array__": key}
+    if isinstance(v, (list, tuple)):
+        return {"__list__" if isinstance(v, list) else "__tuple__": [_encode(x, arrays) for x in v]}
+    if isinstance(v, dict):
+        if not all(isinstance(k, str) for k in v):
+            raise TypeError("only dicts with str keys can be stored")
+        return {"__dict__": {k: _encode(x, arrays) for k, x in v.items()}}
+    if isinstance(v, Estimator):
+        params = v.get_params(deep=False)
+        state = {k: x for k, x in vars(v).items() if k not in params}
+        return {"__class__": _qualname(v), "params": _encode(params, arrays), "state": _encode(state, arrays)}
+    if dataclasses.is_dataclass(v) and not isinstance(v, type):
+        fields = {f.name: getattr(v, f.name) for f in dataclasses.fields(v)}
+        return {"__dataclass__": _qualname(v), "fields": _encode(fields, arrays)}
+    raise TypeError(f"cannot store a {type(v).__name__} as arrays")
+
+
+def _hcs_class(name: str):
+    module, _, qual = name.partition(":")
+    if not (module == "hcs_lib" or module.startswith("hcs_lib.")):
+        raise ValueError(f"refusing to load class {name!r}: only hcs_lib classes are stored")
+    obj = importlib.import_module(module)
+    for part in qual.split("."):
+        obj = getattr(obj, part)
+    if not (isinstance(obj, type) and (issubclass(obj, Estimator) or dataclasses.is_dataclass(obj))):
+        raise ValueError(f"refusing to load {name!r}: not an hcs_lib estimator or dataclass")
+    return obj
+
+
+def _decode(v, arrays: dict):
+    if not isinstance(v, dict):
+        return v
+    if "__array__" in v:
+        return arrays[v["__array__"]]
+    if "__list__" in v:
+        return [_decode(x, arrays) for x in v["__list__"]]
+    if "__tuple__" in v:
+        return tuple(_decode(x, arrays) for x in v["__tuple__"])
+    if "__dict__" in v:
+        return {k: _decode(x, arrays) for k, x in v["__dict__"].items()}
+    if "__class__" in v:
+        est = _hcs_class(v["__class__"])(**_decode(v["params"], arrays))
+        est.__dict__.update(_decode(v["state"], arrays))
+        return est
+    if "__dataclass__" in v:
+        return _hcs_class(v["__dataclass__"])(**_decode(v["fields"], arrays))
+    raise ValueError(f"malformed estimator description: {sorted(v)}")
+
+
+def from_arrays(arrays: dict):
+    """The estimator that :meth:`Estimator.to_arrays` turned into ``arrays``."""
+    if _SPEC not in arrays:
+        raise ValueError(f"no {_SPEC!r} entry: these arrays do not hold an estimator")
+    try:
+        spec = json.loads(str(arrays[_SPEC]))
+        return _decode(spec, arrays)
+    except (KeyError, TypeError, json.JSONDecodeError) as exc:
+        raise ValueError(f"malformed estimator arrays ({exc!r})") from None
 
 
 class Regressor(RegressorMixin, Estimator):

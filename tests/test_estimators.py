@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 from sklearn.base import clone
 
-from hcs_lib._estimator import NotFittedError
+from hcs_lib._estimator import Estimator, NotFittedError, from_arrays
 from hcs_lib.learning.hcs_model import HCSModel
 from hcs_lib.learning.mlp import MLPRegressor
 from hcs_lib.learning.networks import CascadeNetwork, FixedNetwork
@@ -102,3 +102,47 @@ def test_hcs_model_fits_a_clone_of_its_network():
     m = HCSModel(InputSpace.short(2, 2, 3), net, random_state=0).fit([run], [road])
     assert not hasattr(net, "stages_")            # the caller's network is untouched
     assert hasattr(m.network_, "stages_") and m.network_ is not net
+
+
+@pytest.mark.parametrize("name", sorted(n for n in CASES if CASES[n][1] is not None))
+def test_fitted_estimator_round_trips_through_plain_arrays(name, tmp_path):
+    make, fit, use = CASES[name]
+    est = fit(make())
+    arrays = est.to_arrays()
+    assert all(isinstance(a, np.ndarray) and a.dtype != object for a in arrays.values())
+    back = from_arrays(arrays)
+    assert type(back) is type(est) and back.get_params(deep=False).keys() == est.get_params(deep=False).keys()
+    np.testing.assert_array_equal(np.asarray(use(back)), np.asarray(use(est)))
+    p = est.save(tmp_path / "m.npz")
+    again = type(est).load(p)
+    np.testing.assert_array_equal(np.asarray(use(again)), np.asarray(use(est)))
+    with pytest.raises(TypeError, match="not a"):
+        (LBGQuantizer if name != "LBGQuantizer" else Normalizer).load(p)
+
+
+def test_hcs_model_round_trips_with_its_network(tmp_path):
+    from hcs_lib.plant import roads, subjects
+    road = roads.make_road(3, 1500.0)
+    run = subjects.drive_subject("Larry", road, seed=1)
+    m = HCSModel(InputSpace.short(2, 2, 3), CascadeNetwork(max_hidden=1, epochs_per_unit=2, random_state=0),
+                 random_state=0).fit([run], [road])
+    back = HCSModel.load(m.save(tmp_path / "h.npz"))
+    X = np.random.default_rng(1).normal(size=(5, m.space.n_in))
+    np.testing.assert_array_equal(back.predict(X), m.predict(X))
+    assert back.space == m.space and back.network_.best_stage_ == m.network_.best_stage_
+
+
+def test_loading_refuses_anything_but_hcs_lib_classes(tmp_path):
+    import json
+    arrays = Normalizer().fit(X).to_arrays()
+    spec = json.loads(str(arrays["__estimator__"]))
+    for bad in ("os:system", "subprocess:Popen", "hcs_lib.plant.roads:make_road", "builtins:eval"):
+        spec["__class__"] = bad
+        arrays["__estimator__"] = np.array(json.dumps(spec))
+        with pytest.raises(ValueError, match="refusing"):
+            from_arrays(arrays)
+    with pytest.raises(ValueError, match="no '__estimator__'"):
+        from_arrays({"a0": np.zeros(2)})
+    (tmp_path / "junk.npz").write_bytes(b"PK\x03\x04 not a zip")
+    with pytest.raises(ValueError, match="not a readable"):
+        Estimator.load(tmp_path / "junk.npz")

@@ -15,18 +15,18 @@ section 4.1.3, outputs delta(k+1) and phi(k+1).
   eta_P = 1e-6 (eq 4-4).  The Ck models of Figs 4-6..4-9 are linear (no hidden unit).
 * Beyond the thesis: an MLP trained by Adam on the same data and input space.
 
-Fitted models are cached (pickled inside the checksummed cache); driving them is
+Fitted models are cached as plain arrays (``Estimator.to_arrays``; never a pickle); driving them is
 cheap and done afresh.
 """
 from __future__ import annotations
 
-import pickle
 import time
 
 import numpy as np
 
 from .._cache import cached
 from .._config import quick_or_full
+from .._estimator import from_arrays
 from ..learning.hcs_model import HCSModel
 from ..learning.mlp import MLPRegressor
 from ..learning.ndekf import output_epochs
@@ -113,9 +113,9 @@ def fit_model(subject: str, kind: str, k: int, seed: int = _SEED) -> HCSModel:
             Ztr, Ttr, Zte, Tte = model.prepare([load_run(subject, road)], [book_road(road)])
             model.train_rms_ = rms(model._predict_norm(Ztr), Ttr)
             model.test_rms_ = rms(model._predict_norm(Zte), Tte)
-        return {"model": np.frombuffer(pickle.dumps(model), dtype=np.uint8)}
+        return model.to_arrays()      # plain arrays: nothing in the cache is ever unpickled
 
-    return pickle.loads(cached("ch04_model", params, compute, deps=__name__)["model"].tobytes())
+    return from_arrays(cached("ch04_model", params, compute, deps=__name__))
 
 
 def _drive_one(model, road, v0=0.0):

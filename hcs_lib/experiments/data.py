@@ -7,6 +7,8 @@ decides it: the plant (:mod:`hcs_lib.plant`) knows nothing of quick mode.
 """
 from __future__ import annotations
 
+import numbers
+
 import numpy as np
 
 from .._cache import cached
@@ -34,10 +36,11 @@ def load_run(subject: str, road: int, trial: int = 0) -> Run:
     """
     if subject not in SUBJECTS:
         raise ValueError(f"unknown subject {subject!r}; choose one of {SUBJECT_NAMES}")
-    if road not in (1, 2, 3, 4, 5):
-        raise ValueError(f"road must be 1..5, got {road!r}")
-    if int(trial) != trial or trial < 0:
+    if isinstance(road, bool) or not isinstance(road, numbers.Integral) or road not in (1, 2, 3, 4, 5):
+        raise ValueError(f"road must be an integer 1..5, got {road!r}")
+    if isinstance(trial, bool) or not isinstance(trial, numbers.Integral) or trial < 0:
         raise ValueError(f"trial must be a non-negative integer, got {trial!r}")
+    road, trial = int(road), int(trial)
     seed = run_seed(subject, road, trial)
     params = {"subject": subject, "road": road, "trial": int(trial), "seed": seed,
               "length": ROAD_LENGTH, "version": SUBJECTS_VERSION}

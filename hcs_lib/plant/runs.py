@@ -17,6 +17,8 @@ File format (``.npz``, no pickles): one float64 array per column of
 from __future__ import annotations
 
 import json
+import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -25,7 +27,8 @@ import numpy as np
 from .roads import OFFROAD_DXI
 from .sim import DT
 
-__all__ = ["Run", "COLUMNS", "UNITS", "OPTIONAL", "run_statistics", "STAT_NAMES", "MPS_TO_MPH", "MPH_TO_MPS"]
+__all__ = ["Run", "COLUMNS", "UNITS", "OPTIONAL", "read_npz", "run_statistics", "STAT_NAMES", "MPS_TO_MPH",
+           "MPH_TO_MPS"]
 
 COLUMNS = ("t", "v_xi", "v_eta", "omega", "delta", "phi", "d_xi", "x", "y", "theta")
 UNITS = {"t": "s", "v_xi": "m/s", "v_eta": "m/s", "omega": "rad/s", "delta": "rad", "phi": "N",
@@ -119,17 +122,37 @@ class Run:
 
     @classmethod
     def load(cls, path) -> Run:
-        """Read a run written by :meth:`save` (or by a reader's own recorder) and check it."""
+        """Read a run written by :meth:`save` (or by a reader's own recorder) and check it.
+
+        Any damage to the file (a broken zip, an array that declares more data than the file
+        holds, metadata that is not the documented JSON object) raises a ValueError that says
+        what is wrong; nothing in the file is unpickled or executed.
+        """
         path = Path(path)
-        with np.load(path, allow_pickle=False) as z:
-            files = set(z.files)
-            if "meta" not in files:
-                raise ValueError(f"{path.name}: no 'meta' entry; see hcs_lib.plant.runs for the file format")
-            meta = json.loads(str(z["meta"]))
-            missing = [c for c in COLUMNS if c not in files]
-            if missing:
-                raise ValueError(f"{path.name}: missing column(s) {missing}")
-            cols = {c: z[c] for c in (*COLUMNS, *OPTIONAL) if c in files}
+        try:
+            arrays = read_npz(path)
+        except (OSError, ValueError) as exc:
+            raise ValueError(f"{path.name}: not a readable run file ({exc})") from None
+        if "meta" not in arrays:
+            raise ValueError(f"{path.name}: no 'meta' entry; see hcs_lib.plant.runs for the file format")
+        try:
+            meta = json.loads(str(arrays["meta"]))
+        except json.JSONDecodeError as exc:
+            raise ValueError(f"{path.name}: 'meta' is not JSON ({exc})") from None
+        if not isinstance(meta, dict):
+            raise ValueError(f"{path.name}: 'meta' must be a JSON object, got {type(meta).__name__}")
+        missing = [c for c in COLUMNS if c not in arrays]
+        if missing:
+            raise ValueError(f"{path.name}: missing column(s) {missing}")
+        cols = {c: arrays[c] for c in (*COLUMNS, *OPTIONAL) if c in arrays}
+        bad = [c for c, a in cols.items() if a.dtype.kind not in "fiu"]
+        if bad:
+            raise ValueError(f"{path.name}: column(s) {bad} are not numeric arrays")
+        if meta.get("version") != VERSION:
+            raise ValueError(f"{path.name}: format version {meta.get('version')!r} is not supported; "
+                             f"this library reads version {VERSION}")
+        if not isinstance(meta.get("units", {}), dict) or not isinstance(meta.get("provenance", {}), dict):
+            raise ValueError(f"{path.name}: 'units' and 'provenance' must be JSON objects")
         if meta.get("format") != FORMAT:
             raise ValueError(f"{path.name}: format is {meta.get('format')!r}, expected {FORMAT!r}")
         units = meta.get("units", {})
@@ -138,9 +161,44 @@ class Run:
         if wrong:
             raise ValueError(f"{path.name}: wrong units metadata {wrong}; expected "
                              f"{ {c: want[c] for c in wrong} }")
-        if float(meta.get("sample_rate_hz", -1)) != RATE:
+        if not isinstance(meta.get("sample_rate_hz"), (int, float)) or float(meta["sample_rate_hz"]) != RATE:
             raise ValueError(f"{path.name}: sample_rate_hz is {meta.get('sample_rate_hz')!r}; runs must be 50 Hz")
         return cls(cols, meta)
+
+
+def read_npz(path, max_bytes: int = 2**31) -> dict:
+    """Every array of an ``.npz`` file, without pickles, after checking each member's header.
+
+    An array must declare exactly the bytes its member holds (so a small file cannot make
+    the reader allocate gigabytes), and no more than ``max_bytes`` in all.  Raises
+    ValueError (or OSError) for any damage.
+    """
+    path = Path(path)
+    total = 0
+    try:
+        with zipfile.ZipFile(path) as zf:
+            for info in zf.infolist():
+                if not info.filename.endswith(".npy"):
+                    raise ValueError(f"member {info.filename!r} is not an .npy array")
+                with zf.open(info) as f:
+                    version = np.lib.format.read_magic(f)
+                    read = (np.lib.format.read_array_header_1_0 if version == (1, 0)
+                            else np.lib.format.read_array_header_2_0)
+                    shape, _, dtype = read(f)
+                    header = f.tell()
+                if dtype.hasobject:
+                    raise ValueError(f"member {info.filename!r} holds Python objects")
+                nbytes = int(np.prod(shape, dtype=np.int64)) * dtype.itemsize
+                if nbytes != info.file_size - header:
+                    raise ValueError(f"member {info.filename!r} declares shape {shape} ({nbytes} bytes) but holds "
+                                     f"{info.file_size - header} bytes")
+                total += nbytes
+                if total > max_bytes:
+                    raise ValueError(f"the arrays exceed {max_bytes} bytes")
+        with np.load(path, allow_pickle=False) as z:
+            return {k: z[k] for k in z.files}
+    except (zipfile.BadZipFile, RuntimeError, NotImplementedError, EOFError, KeyError, zlib.error) as exc:
+        raise ValueError(f"damaged archive ({type(exc).__name__}: {exc})") from None
 
 
 STAT_NAMES = ("v mean (mi/h)", "v std (mi/h)", "omega std (rad/s)", "delta std (rad)",
