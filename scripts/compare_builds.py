@@ -40,11 +40,17 @@ def _cache(repo: Path) -> dict:
     return out
 
 
-def _pickle_ops(blob: bytes, rename: dict) -> list:
-    ops = []
+def _pickle_ops(blob: bytes, rename: dict, timing: frozenset = frozenset()) -> list:
+    ops, skip = [], False
     for op, arg, _ in pickletools.genops(blob):
-        if op.name == "FRAME":
+        if op.name in ("FRAME", "MEMOIZE"):
             continue
+        if skip and op.name != "BINPUT":
+            skip = False
+            ops.append((op.name, "<timing>"))
+            continue
+        if isinstance(arg, str) and arg in timing:
+            skip = True
         if isinstance(arg, str):
             for old, new in rename.items():
                 if arg == old or arg.startswith(old + "."):
@@ -53,14 +59,14 @@ def _pickle_ops(blob: bytes, rename: dict) -> list:
     return ops
 
 
-def _same(a: np.ndarray, b: np.ndarray, rename: dict) -> bool:
+def _same(a: np.ndarray, b: np.ndarray, rename: dict, timing: frozenset = frozenset()) -> bool:
     if a.dtype != b.dtype or a.shape != b.shape:
         return False
     if a.tobytes() == b.tobytes():
         return True
     if a.dtype == np.uint8 and a.ndim == 1 and a[:1].tobytes() == b"\x80":   # a pickle
         try:
-            return _pickle_ops(a.tobytes(), rename) == _pickle_ops(b.tobytes(), rename)
+            return _pickle_ops(a.tobytes(), rename, timing) == _pickle_ops(b.tobytes(), rename, timing)
         except Exception:
             return False
     return False
@@ -86,13 +92,23 @@ def main(argv=None) -> int:
     ap.add_argument("after", type=Path)
     ap.add_argument("--rename", action="append", default=[], metavar="OLD=NEW",
                     help="a module path that moved, e.g. hcs_lib.nn=hcs_lib.learning.networks")
+    ap.add_argument("--timing", default="seconds,fit_seconds,fit_seconds_,time,elapsed",
+                    help="comma-separated names of arrays (and pickled attributes) that hold wall-clock "
+                         "times: reported, not required to match")
+    ap.add_argument("--common-only", action="store_true",
+                    help="compare only what both builds hold (a partial check while a build is unfinished)")
     args = ap.parse_args(argv)
     rename = dict(r.split("=", 1) for r in args.rename)
     # longest first so that hcs_lib.x.y maps before hcs_lib.x
     rename = dict(sorted(rename.items(), key=lambda kv: -len(kv[0])))
+    timing = frozenset(t for t in args.timing.split(",") if t)
+    n_timing = 0
     bad = 0
     cb, ca = _cache(args.before), _cache(args.after)
     only_b, only_a = sorted(set(cb) - set(ca)), sorted(set(ca) - set(cb))
+    if args.common_only:
+        print(f"cache: {len(only_b)} entries only before and {len(only_a)} only after, not compared")
+        only_b, only_a = [], []
     for k in only_b:
         print(f"cache: only before: {k}")
         bad += 1
@@ -108,12 +124,18 @@ def main(argv=None) -> int:
             continue
         for name in a:
             n_arrays += 1
-            if not _same(a[name], b[name], rename):
+            if name in timing or name.split("__")[-1] in timing:
+                n_timing += 1
+                continue
+            if not _same(a[name], b[name], rename, timing):
                 print(f"cache: {k}: array {name!r} differs")
                 bad += 1
             elif a[name].tobytes() != b[name].tobytes():
                 n_pickles += 1
     gb, ga = _glued(args.before), _glued(args.after)
+    if args.common_only:
+        gb = {k: v for k, v in gb.items() if k in ga}
+        ga = {k: v for k, v in ga.items() if k in gb}
     for k in sorted(set(gb) ^ set(ga)):
         print(f"glue: only {'before' if k in gb else 'after'}: {k}")
         bad += 1
@@ -121,9 +143,9 @@ def main(argv=None) -> int:
         if gb[k] != ga[k]:
             print(f"glue: {k}: {str(gb[k])[:120]} != {str(ga[k])[:120]}")
             bad += 1
-    print(f"cache entries compared: {len(set(cb) & set(ca))} ({n_arrays} arrays, {n_pickles} of them pickles "
-          f"equal only after renaming modules); glued values compared: {len(set(gb) & set(ga))}; "
-          f"differences: {bad}")
+    print(f"cache entries compared: {len(set(cb) & set(ca))} ({n_arrays} arrays, {n_timing} of them wall-clock "
+          f"times not compared, {n_pickles} pickles equal after renaming modules); glued values compared: "
+          f"{len(set(gb) & set(ga))}; differences: {bad}")
     return 1 if bad else 0
 
 
