@@ -8,9 +8,12 @@
 """
 from __future__ import annotations
 
+import numbers
 from functools import lru_cache
 
 import numpy as np
+
+from .._estimator import check_int
 
 __all__ = ["scale_vector", "normalize", "hamming", "fourier_psd", "walsh_matrix", "walsh_transform",
            "walsh_psd", "frames", "feature_matrix", "n_frames", "TRANSFORMS"]
@@ -30,10 +33,32 @@ def _as_2d(X, name="X"):
     return X
 
 
+def _frames_2d(Y, name="Y"):
+    """Frames in the rows of a finite (n, k) array (a 1-D array is one frame)."""
+    Y = np.asarray(Y, dtype=np.float64)
+    if Y.ndim not in (1, 2):
+        raise ValueError(f"{name} must be one frame (k,) or frames in rows (n, k), got shape {Y.shape}")
+    Y = np.atleast_2d(Y)
+    if not np.all(np.isfinite(Y)):
+        raise ValueError(f"{name} contains NaN or infinite values")
+    return Y
+
+
+def _finite_result(out, what):
+    if not np.all(np.isfinite(out)):
+        raise ValueError(f"{what} overflows float64 for these data; scale them first (scale_vector, normalize)")
+    return out
+
+
 def scale_vector(datasets) -> np.ndarray:
     """s_d = max over all data sets and times of |x_td| (eq 6-40)."""
     if isinstance(datasets, np.ndarray):
         datasets = [datasets]
+    if isinstance(datasets, (str, bytes)) or not hasattr(datasets, "__iter__"):
+        raise TypeError(f"datasets must be a (t, D) array or a list of them, got {type(datasets).__name__}")
+    datasets = list(datasets)
+    if not datasets:
+        raise ValueError("datasets is empty: give at least one (t, D) data set")
     arrs = [_as_2d(X, f"datasets[{k}]") for k, X in enumerate(datasets)]
     if len({a.shape[1] for a in arrs}) != 1:
         raise ValueError("all data sets must have the same number of columns D")
@@ -49,17 +74,18 @@ def normalize(X, s) -> np.ndarray:
     s = np.asarray(s, dtype=np.float64)
     if s.shape != (X.shape[1],) or np.any(~np.isfinite(s)) or np.any(s <= 0):
         raise ValueError(f"s must be {X.shape[1]} positive finite scales, got {s}")
-    return X / s
+    return _finite_result(X / s, "X / s")
 
 
 def hamming(k: int) -> np.ndarray:
-    """H_p = 0.54 - 0.46 cos(2 pi (p-1)/(k-1)), p = 1..k (eq 6-47)."""
+    """H_p = 0.54 - 0.46 cos(2 pi (p-1)/(k-1)), p = 1..k (eq 6-47); ``k`` an integer >= 2."""
+    k = check_int("k", k, low=2)      # eq 6-47 divides by k - 1
     p = np.arange(k)
     return 0.54 - 0.46 * np.cos(2 * np.pi * p / (k - 1))
 
 
 def _check_frame_length(k):
-    if int(k) != k or k < 2 or (int(k) & (int(k) - 1)):
+    if isinstance(k, bool) or not isinstance(k, numbers.Integral) or k < 2 or (int(k) & (int(k) - 1)):
         raise ValueError(f"frame length must be a power of two >= 2 (FFT/FWT), got {k!r}")
     return int(k)
 
@@ -70,7 +96,7 @@ def fourier_psd(Y, window: bool = True) -> np.ndarray:
     With ``window`` the frame is Hamming-windowed first (T_HF); without, plain T_F.
     H_ss = k sum_q H_q^2 (eq 6-56; k^2 for the unwindowed case).
     """
-    Y = np.atleast_2d(np.asarray(Y, dtype=np.float64))
+    Y = _frames_2d(Y)
     k = _check_frame_length(Y.shape[1])
     H = hamming(k) if window else np.ones(k)
     f = np.fft.fft(Y * H, axis=1)     # |F_p| is the same for e^{+i} (eq 6-45) and e^{-i}
@@ -79,7 +105,7 @@ def fourier_psd(Y, window: bool = True) -> np.ndarray:
     out[:, 0] = p2[:, 0]
     out[:, 1:k // 2] = p2[:, 1:k // 2] + p2[:, k - 1:k // 2:-1]
     out[:, k // 2] = p2[:, k // 2]
-    return out / (k * np.sum(H ** 2))
+    return _finite_result(out / (k * np.sum(H ** 2)), "the Fourier PSD")
 
 
 @lru_cache(maxsize=16)
@@ -97,8 +123,8 @@ def walsh_matrix(k: int) -> np.ndarray:
 
 def walsh_transform(Y) -> np.ndarray:
     """W_p(y) = sum_q y_q omega(q, p) in sequency order (eq 6-49), for frames in rows."""
-    Y = np.atleast_2d(np.asarray(Y, dtype=np.float64))
-    return Y @ walsh_matrix(Y.shape[1]).T
+    Y = _frames_2d(Y)
+    return _finite_result(Y @ walsh_matrix(Y.shape[1]).T, "the Walsh transform")
 
 
 def walsh_psd(Y) -> np.ndarray:
@@ -113,12 +139,18 @@ def walsh_psd(Y) -> np.ndarray:
     out[:, 0] = w2[:, 0]
     out[:, 1:k // 2] = w2[:, 1:k - 1:2] + w2[:, 2:k - 1:2]
     out[:, k // 2] = w2[:, k - 1]
-    return out
+    return _finite_result(out, "the Walsh PSD")
 
 
 def n_frames(t: int, k1: int, k2: int) -> int:
-    """T_n = floor((t - k1)/k2 + 1) of eq 6-66."""
-    return int(np.floor((t - k1) / k2 + 1))
+    """T_n = floor((t - k1)/k2 + 1) of eq 6-66: frames of ``k1`` samples every ``k2`` in ``t`` samples.
+
+    Integers t >= 0, k1 >= 1, k2 >= 1; a sequence shorter than one frame holds 0 frames.
+    """
+    t = check_int("t", t, low=0)
+    k1 = check_int("k1", k1)
+    k2 = check_int("k2", k2)
+    return max(0, (t - k1) // k2 + 1)
 
 
 def frames(y, k1: int, k2: int) -> np.ndarray:
@@ -126,8 +158,10 @@ def frames(y, k1: int, k2: int) -> np.ndarray:
     y = np.asarray(y, dtype=np.float64)
     if y.ndim != 1:
         raise ValueError(f"y must be 1-D, got shape {y.shape}")
-    if int(k1) != k1 or int(k2) != k2 or not (k1 >= k2 > 0):
-        raise ValueError(f"need integers kappa_1 >= kappa_2 > 0, got {k1!r}, {k2!r}")
+    k1 = check_int("k1", k1)
+    k2 = check_int("k2", k2)
+    if k2 > k1:
+        raise ValueError(f"need integers kappa_1 >= kappa_2 > 0, got k1={k1!r}, k2={k2!r}")
     T = n_frames(y.size, k1, k2)
     if T < 1:
         raise ValueError(f"a sequence of {y.size} samples holds no frame of {k1}")
