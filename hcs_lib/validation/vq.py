@@ -5,6 +5,11 @@ codeword q into q(1 + eps) and q(1 - eps) and then runs Lloyd iterations
 (assign each vector to its nearest codeword, move each codeword to its cell's
 centroid) until the relative fall in total distortion (eq 6-67) is below
 ``tol``.  After the last split the tolerance is divided by ten (footnote 7).
+
+Distances are computed safely: data whose magnitudes would overflow (or underflow)
+a squared distance are first scaled by a power of two (exact, so the nearest
+codeword is the same as in exact arithmetic), the codebook is found in the scaled
+space and scaled back; data of ordinary magnitude take the unscaled path unchanged.
 """
 from __future__ import annotations
 
@@ -16,14 +21,25 @@ from .._estimator import Estimator, check_fitted, check_int, check_real
 __all__ = ["LBGQuantizer", "distortion"]
 
 
+#: Data whose largest magnitude lies in [_SAFE_LOW, _SAFE_HIGH] need no scaling: a
+#: squared distance of any two such vectors (up to 2^16 features) neither overflows
+#: nor loses its digits to underflow.
+_SAFE_LOW, _SAFE_HIGH = 2.0 ** -400, 2.0 ** 500
+
+
 @nb.njit(cache=True)
 def _assign(V, Q):
+    """Nearest codeword (squared Euclidean distance) of every row of V, and that distance."""
     n, K = V.shape
     L = Q.shape[0]
+    if Q.shape[1] != K:
+        raise ValueError("_assign: V and Q must have the same number of columns")
+    if L == 0:
+        raise ValueError("_assign: the codebook Q is empty")
     idx = np.empty(n, dtype=np.int64)
     dist = np.empty(n)
     for t in range(n):
-        best = 1e300
+        best = np.inf
         bi = 0
         for l in range(L):
             d = 0.0
@@ -40,11 +56,52 @@ def _assign(V, Q):
     return idx, dist
 
 
+def _check_data(V, name="data", n_features=None):
+    V = np.asarray(V, dtype=np.float64)
+    if V.ndim != 2 or V.shape[0] == 0 or V.shape[1] == 0:
+        raise ValueError(f"{name} must be a non-empty 2-D array (n_vectors, n_features), got shape {V.shape}")
+    if n_features is not None and V.shape[1] != n_features:
+        raise ValueError(f"{name} must have {n_features} features (columns), got {V.shape[1]}")
+    if not np.all(np.isfinite(V)):
+        raise ValueError(f"{name} contains NaN or infinite values")
+    return np.ascontiguousarray(V)
+
+
+def _scale(*arrays) -> float:
+    """1.0 for data of ordinary magnitude, else a power of two that brings the largest magnitude near 1."""
+    m = max(float(np.max(np.abs(a))) for a in arrays)
+    if m == 0.0 or _SAFE_LOW <= m <= _SAFE_HIGH:
+        return 1.0
+    return float(np.ldexp(1.0, int(np.frexp(m)[1]) - 1))
+
+
+def _nearest(V, Q):
+    """(index, squared distance) of the nearest codeword, safe from overflow and underflow."""
+    s = _scale(V, Q)
+    if s == 1.0:
+        return _assign(V, Q)
+    idx, dist = _assign(V / s, Q / s)
+    return idx, _units(dist, s)
+
+
+def _units(D, s):
+    """A squared distance of data scaled by 1/s in the data's units (inf where it is not representable)."""
+    if s == 1.0:
+        return D
+    with np.errstate(over="ignore"):
+        return (D * s) * s
+
+
 def distortion(V, codebook) -> float:
-    """Total distortion D(V, Q_L) of eq 6-67: sum of squared distances to the nearest codeword."""
-    V = np.ascontiguousarray(V, dtype=np.float64)
-    Q = np.ascontiguousarray(codebook, dtype=np.float64)
-    return float(_assign(V, Q)[1].sum())
+    """Total distortion D(V, Q_L) of eq 6-67: sum of squared distances to the nearest codeword.
+
+    ``V`` is (n, K), ``codebook`` (L, K) with L >= 1, both finite.  The result is ``inf``
+    only where the true distortion exceeds the largest float.
+    """
+    V = _check_data(V, "V")
+    Q = _check_data(codebook, "codebook", V.shape[1])
+    with np.errstate(over="ignore"):
+        return float(_nearest(V, Q)[1].sum())
 
 
 class LBGQuantizer(Estimator):
@@ -79,37 +136,41 @@ class LBGQuantizer(Estimator):
         L = check_int("n_codewords", self.n_codewords)
         if L & (L - 1):
             raise ValueError(f"n_codewords must be a power of two (1, 2, 4, ...), got {self.n_codewords!r}")
-        check_real("split_offset", self.split_offset, low=0, low_open=True)
+        check_real("split_offset", self.split_offset, low=0, high=1, low_open=True, high_open=True)
         check_real("tol", self.tol, low=0, low_open=True)
         check_int("max_iter", self.max_iter)
 
-    @staticmethod
-    def _check(V):
-        V = np.asarray(V, dtype=np.float64)
-        if V.ndim != 2 or V.shape[0] == 0:
-            raise ValueError(f"data must be a non-empty 2-D array (n_vectors, n_features), got shape {V.shape}")
-        if not np.all(np.isfinite(V)):
-            raise ValueError("data contains NaN or infinite values")
-        return np.ascontiguousarray(V)
-
     def fit(self, V):
+        """Grow the codebook on the (n, K) data ``V``; n must be at least ``n_codewords``."""
         self._check_params()
-        V = self._check(V)
+        V = _check_data(V)
+        if V.shape[0] < self.n_codewords:
+            raise ValueError(f"n_codewords={self.n_codewords} needs at least as many data vectors, got "
+                             f"{V.shape[0]}: lower n_codewords or give more data")
+        # work in a power-of-two scaled copy where the data's magnitude would make distances
+        # overflow; s = 1 (no change at all) for data of ordinary magnitude
+        s = _scale(V)
+        if s != 1.0:
+            V = V / s
+            lo, hi = V.min(axis=0), V.max(axis=0)
         Q = V.mean(axis=0, keepdims=True)
-        self.history_ = [(1, distortion(V, Q))]
+        self.history_ = [(1, _units(float(_assign(V, Q)[1].sum()), s))]
         while Q.shape[0] < self.n_codewords:
             Q = np.concatenate([Q * (1 + self.split_offset), Q * (1 - self.split_offset)])
             last = Q.shape[0] == self.n_codewords
-            Q = self._lloyd(V, Q, self.tol / 10 if last else self.tol)
+            Q = self._lloyd(V, Q, self.tol / 10 if last else self.tol, s)
+        if s != 1.0:
+            # centroids lie in the data's bounding box; keep rounding from leaving it before scaling back
+            Q = np.clip(Q, lo, hi) * s
         self.codebook_ = Q
         return self
 
-    def _lloyd(self, V, Q, tol):
+    def _lloyd(self, V, Q, tol, s=1.0):
         prev = None
         for _ in range(self.max_iter):
             idx, dist = _assign(V, Q)
             D = float(dist.sum())
-            self.history_.append((Q.shape[0], D))
+            self.history_.append((Q.shape[0], _units(D, s)))
             if prev is not None and (prev - D) <= tol * max(D, 1e-300):
                 break
             prev = D
@@ -127,10 +188,9 @@ class LBGQuantizer(Estimator):
     def predict(self, V) -> np.ndarray:
         """Symbols o_t = index of the nearest codeword (eq 6-69)."""
         check_fitted(self, "codebook_", "fit(V)")
-        V = self._check(V)
-        if V.shape[1] != self.codebook_.shape[1]:
-            raise ValueError(f"data must have {self.codebook_.shape[1]} features, got {V.shape[1]}")
-        return _assign(V, self.codebook_)[0]
+        Q = _check_data(self.codebook_, "codebook_")
+        V = _check_data(V, "data", Q.shape[1])
+        return _nearest(V, Q)[0]
 
     def fit_predict(self, V):
         return self.fit(V).predict(V)
