@@ -149,7 +149,29 @@ def _backward(A, BT, obs, c, beta):
 
 
 @nb.njit(cache=True, nogil=True)
+def _check_shapes(pi, A, B, obs, lengths):
+    """Bounds checks of the kernels' inputs: every index they use lies inside its array."""
+    n = pi.shape[0]
+    if n == 0 or A.shape[0] != n or A.shape[1] != n or B.shape[0] != n or B.shape[1] == 0:
+        raise ValueError("HMM kernel: pi (n,), A (n, n) and B (n, L) shapes disagree")
+    if lengths.shape[0] == 0:
+        raise ValueError("HMM kernel: no sequences")
+    total = 0
+    for k in range(lengths.shape[0]):
+        if lengths[k] < 1:
+            raise ValueError("HMM kernel: every sequence needs at least one symbol")
+        total += lengths[k]
+    if total != obs.shape[0]:
+        raise ValueError("HMM kernel: the sequence lengths do not add up to the number of symbols")
+    L = B.shape[1]
+    for t in range(obs.shape[0]):
+        if obs[t] < 0 or obs[t] >= L:
+            raise ValueError("HMM kernel: a symbol lies outside 0..L-1")
+
+
+@nb.njit(cache=True, nogil=True)
 def _loglik_all(pi, A, B, obs, lengths):
+    _check_shapes(pi, A, B, obs, lengths)
     n = pi.shape[0]
     out = np.empty(lengths.shape[0])
     BT = np.ascontiguousarray(B.T)
@@ -174,6 +196,7 @@ def _estep(pi, A, B, obs, lengths, mode):
     1/P_k, denominators ah_t(i) bh_t(i) without the 1/c_t, and the B sums stopping at T_k - 1.
     mode 2, the printed 1/P_k weighting alone, everything else corrected.
     """
+    _check_shapes(pi, A, B, obs, lengths)
     weighted = mode >= 1
     printed = mode == 1
     n = pi.shape[0]
@@ -246,6 +269,9 @@ def _semicontinuous_loglik(pi, A, B, V, Q, sigma2):
     T = V.shape[0]
     n = pi.shape[0]
     L = Q.shape[0]
+    if (A.shape[0] != n or A.shape[1] != n or B.shape[0] != n or B.shape[1] != L
+            or Q.shape[1] != V.shape[1] or T == 0):
+        raise ValueError("HMM kernel: pi, A, B, the codebook and the vectors disagree in shape")
     bt = np.empty(n)
     p = np.empty(L)
     alpha = np.empty(n)
@@ -386,15 +412,30 @@ class DiscreteHMM(Estimator):
     def _check_fitted(self):
         check_fitted(self, "emissionprob_", "fit, init_random or set_probabilities")
 
+    def _probabilities(self):
+        """(pi, A, B) checked against n_states and n_symbols: what the compiled kernels may index."""
+        self._check_fitted()
+        self._check_params()
+        n, L = self.n_states, self.n_symbols
+        out = []
+        for name, shape in (("startprob_", (n,)), ("transmat_", (n, n)), ("emissionprob_", (n, L))):
+            x = np.ascontiguousarray(getattr(self, name), dtype=np.float64)
+            if x.shape != shape:
+                raise ValueError(f"{name} has shape {x.shape}, but n_states={n} and n_symbols={L} need {shape}; "
+                                 "set the probabilities with set_probabilities() or refit")
+            if not np.all(np.isfinite(x)) or np.any(x < 0):
+                raise ValueError(f"{name} must be finite and non-negative")
+            out.append(x)
+        return tuple(out)
+
     def floor(self, rho: float = 1e-4):
         """Flooring (section 6.2.7): raise probabilities below ``rho`` to ``rho``, renormalise rows.
 
         With m zero entries in a row this moves rho m / (1 + rho m) of its mass onto them.
         Returns ``self``.
         """
-        self._check_fitted()
-        if not (np.isfinite(rho) and 0 < rho < 1):
-            raise ValueError(f"rho must be in (0, 1), got {rho!r}")
+        self._probabilities()
+        check_real("rho", rho, low=0, high=1, low_open=True, high_open=True)
         for name in ("startprob_", "transmat_", "emissionprob_"):
             x = np.maximum(getattr(self, name), rho)
             setattr(self, name, x / x.sum(axis=-1, keepdims=True))
@@ -411,6 +452,7 @@ class DiscreteHMM(Estimator):
         obs, lengths = check_sequences(sequences, self.n_symbols)
         if init or not hasattr(self, "emissionprob_"):
             self.init_random()
+        self.startprob_, self.transmat_, self.emissionprob_ = self._probabilities()
         mode = _MODES[self.reestimation]
         self.history_ = []
         self.converged_ = False
@@ -460,9 +502,9 @@ class DiscreteHMM(Estimator):
         probability zero — a symbol the model never emits — with the remedy:
         ``floor()`` the model, or use ``log_likelihood_semicontinuous``.
         """
-        self._check_fitted()
+        pi, A, B = self._probabilities()
         obs, lengths = check_sequences(sequences, self.n_symbols)
-        lls = _loglik_all(self.startprob_, self.transmat_, self.emissionprob_, obs, lengths)
+        lls = _loglik_all(pi, A, B, obs, lengths)
         if not np.all(np.isfinite(lls)):
             k = int(np.flatnonzero(~np.isfinite(lls))[0])
             raise ZeroProbabilityError(
@@ -480,16 +522,17 @@ class DiscreteHMM(Estimator):
 
         ``vectors``: one (T, K) array or a list of them; ``codebook``: (L, K) array.
         """
-        self._check_fitted()
+        pi, A, B = self._probabilities()
         Q = np.asarray(codebook, dtype=np.float64)
-        if Q.ndim != 2 or Q.shape[0] != self.n_symbols:
+        if Q.ndim != 2 or Q.shape[0] != self.n_symbols or Q.shape[1] == 0:
             raise ValueError(f"codebook must have shape ({self.n_symbols}, K), got {Q.shape}")
         if not np.all(np.isfinite(Q)):
             raise ValueError("codebook contains NaN or infinite values")
-        if not (np.isfinite(sigma2) and sigma2 > 0):
-            raise ValueError(f"sigma2 must be positive, got {sigma2!r}")
+        sigma2 = check_real("sigma2", sigma2, low=0, low_open=True)
         if isinstance(vectors, np.ndarray) and vectors.ndim == 2:
             vectors = [vectors]
+        if isinstance(vectors, (str, bytes)) or not hasattr(vectors, "__len__") or len(vectors) == 0:
+            raise ValueError("vectors must be a (T, K) array or a non-empty list of them")
         out = []
         for k, V in enumerate(vectors):
             V = np.asarray(V, dtype=np.float64)
@@ -497,18 +540,19 @@ class DiscreteHMM(Estimator):
                 raise ValueError(f"vectors[{k}] must have shape (T, {Q.shape[1]}) with T > 0, got {V.shape}")
             if not np.all(np.isfinite(V)):
                 raise ValueError(f"vectors[{k}] contains NaN or infinite values")
-            ll = _semicontinuous_loglik(self.startprob_, self.transmat_, self.emissionprob_,
-                                        np.ascontiguousarray(V), np.ascontiguousarray(Q), float(sigma2))
+            ll = _semicontinuous_loglik(pi, A, B, np.ascontiguousarray(V), np.ascontiguousarray(Q), sigma2)
             if not np.isfinite(ll):
                 raise ZeroProbabilityError(f"vectors[{k}] has probability zero: increase sigma2")
             out.append(ll)
         return np.array(out)
 
     def sample(self, T: int, random_state=None):
-        """Draw ``T`` symbols (and the hidden states) from the model. Returns (symbols, states)."""
-        self._check_fitted()
-        if int(T) != T or T < 1:
-            raise ValueError(f"T must be a positive integer, got {T!r}")
+        """Draw ``T`` symbols (and the hidden states) from the model. Returns (symbols, states).
+
+        ``T`` is a positive integer (Python or NumPy).
+        """
+        self._probabilities()
+        T = check_int("T", T)
         rng = np.random.default_rng(random_state) if random_state is not None else self._rng()
         n, L = self.n_states, self.n_symbols
         cA = np.cumsum(self.transmat_, axis=1)
