@@ -10,6 +10,8 @@ Each side of a comparison is a list of one or more observation sequences (a set 
 """
 from __future__ import annotations
 
+import copy
+import hashlib
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,8 +23,9 @@ from .spectral import feature_matrix, fourier_psd, normalize, scale_vector
 from .vq import LBGQuantizer
 
 __all__ = ["SymbolEncoder", "similarity", "SimilarityResult", "fit_hmm", "fit_hmms", "normalized_probability",
-           "cross_probabilities",
-           "sigma_from_p", "GaussianBayes", "spectral_similarity", "spectral_features"]
+           "cross_probabilities", "cross_log_probabilities", "cross_initialise", "data_seed",
+           "sigma_from_p", "sigma_from_log_p", "sigma_table", "GaussianBayes", "spectral_similarity",
+           "spectral_features"]
 
 
 class SymbolEncoder(Estimator):
@@ -78,39 +81,186 @@ def _as_set(O, name):
         return [O]
     if isinstance(O, (list, tuple)) and len(O) and np.ndim(O[0]) == 0:
         return [np.asarray(O)]
+    if isinstance(O, (str, bytes)) or not hasattr(O, "__iter__"):
+        raise ValueError(f"{name} must be a sequence of symbols or a list of such sequences, "
+                         f"got {type(O).__name__}")
     return list(O)
+
+
+def _check_rho(rho):
+    if rho is not None:
+        check_real("rho", rho, low=0, high=1, low_open=True, high_open=True)
+    return rho
+
+
+def data_seed(sequences) -> int:
+    """A seed that is a function of a set of sequences alone (their symbols and lengths).
+
+    Used for a model's random initialisation wherever no ``random_state`` is given, so
+    that a fitted HMM, and every sigma computed from it, is a deterministic function
+    of the data: the same on every call, and the same whichever argument the set is.
+    """
+    obs, lengths = check_sequences(_as_set(sequences, "sequences"))
+    h = hashlib.blake2b(digest_size=8, person=b"hcs-hmm-seed")
+    h.update(lengths.astype("<i8").tobytes())
+    h.update(obs.astype("<i8").tobytes())
+    return int.from_bytes(h.digest(), "little") >> 1
 
 
 def fit_hmm(sequences, n_states: int = 8, n_symbols: int | None = None, rho: float | None = 1e-4,
             random_state=None, **kw) -> DiscreteHMM:
-    """Train an HMM on a set of sequences (Baum-Welch from random non-zero values), then floor it."""
+    """Train an HMM on a set of sequences (Baum-Welch from random non-zero values), then floor it.
+
+    Without ``random_state`` the initialisation is seeded by :func:`data_seed` of the set, so the
+    model is a deterministic function of the data.
+    """
     seqs = _as_set(sequences, "sequences")
     obs, _ = check_sequences(seqs)
-    L = int(obs.max()) + 1 if n_symbols is None else int(n_symbols)
+    _check_rho(rho)
+    L = int(obs.max()) + 1 if n_symbols is None else check_int("n_symbols", n_symbols)
+    if random_state is None:
+        random_state = data_seed(seqs)
     m = DiscreteHMM(n_states, L, random_state=random_state, **kw).fit(seqs)
     if rho is not None:
         m.floor(rho)
     return m
 
 
+def _map(job, items, n_jobs):
+    from concurrent.futures import ThreadPoolExecutor
+
+    if n_jobs <= 1 or len(items) <= 1:
+        return [job(a) for a in items]
+    with ThreadPoolExecutor(max_workers=int(n_jobs)) as ex:
+        return list(ex.map(job, items))
+
+
 def fit_hmms(sets, n_states: int = 8, n_symbols: int | None = None, rho: float | None = 1e-4,
-             random_state=None, n_jobs: int = 2, **kw) -> list:
+             random_state=None, n_jobs: int = 2, cross_init: bool = True, **kw) -> list:
     """Fit one HMM per set of sequences (as :func:`fit_hmm`), ``n_jobs`` at a time.
 
     The compiled Baum-Welch kernels release the GIL, so threads run fits in parallel.
-    Each set gets its own seed drawn from ``random_state``: results do not depend on ``n_jobs``.
-    """
-    from concurrent.futures import ThreadPoolExecutor
+    With ``random_state`` each set gets its own seed drawn from it; without, each set's
+    seed is :func:`data_seed` of its own data.  Results do not depend on ``n_jobs``.
 
+    With ``cross_init`` (default) the models are then exchanged by :func:`cross_initialise`
+    until each set's own model fits it at least as well as every other model does, the
+    premise of sigma <= 1 (eqs 6-20..6-22; a documented deviation: the thesis trains each
+    model from one random start).  It changes nothing where that already holds.
+    """
     sets = [_as_set(S, "sets") for S in sets]
+    if not sets:
+        raise ValueError("sets is empty: give at least one set of sequences")
+    n_jobs = check_int("n_jobs", n_jobs)
+    _check_rho(rho)
     if n_symbols is None:
         n_symbols = max(int(check_sequences(S)[0].max()) for S in sets) + 1
-    seeds = np.random.default_rng(random_state).integers(2**31, size=len(sets))
+    n_symbols = check_int("n_symbols", n_symbols)
+    if random_state is None:
+        seeds = [data_seed(S) for S in sets]
+    else:
+        seeds = np.random.default_rng(random_state).integers(2**31, size=len(sets))
     job = lambda a: fit_hmm(a[0], n_states, n_symbols, rho, int(a[1]), **kw)  # noqa: E731
-    if n_jobs <= 1:
-        return [job(a) for a in zip(sets, seeds)]
-    with ThreadPoolExecutor(max_workers=int(n_jobs)) as ex:
-        return list(ex.map(job, zip(sets, seeds)))
+    models = _map(job, list(zip(sets, seeds)), n_jobs)
+    if cross_init and len(sets) > 1:
+        models = cross_initialise(sets, models, rho=rho, n_jobs=n_jobs, **kw)
+    return models
+
+
+def cross_log_probabilities(sets, models) -> np.ndarray:
+    """logP[i, j] = log P(O-bar_i | lambda_j) / T-bar_i, the logarithm of :func:`cross_probabilities`."""
+    sets = [_as_set(S, "sets") for S in sets]
+    out = np.empty((len(sets), len(models)))
+    for i, S in enumerate(sets):
+        T = sum(len(x) for x in S)
+        for j, m in enumerate(models):
+            out[i, j] = m.log_likelihood(S).sum() / T
+    return out
+
+
+def _param_key(m) -> bytes:
+    """An order-free tie-break between models: a hash of their parameters."""
+    h = hashlib.blake2b(digest_size=8)
+    for x in (m.startprob_, m.transmat_, m.emissionprob_):
+        h.update(np.ascontiguousarray(x, dtype=np.float64).tobytes())
+    return h.digest()
+
+
+def cross_initialise(sets, models, rho: float | None = 1e-4, n_jobs: int = 2, max_rounds: int = 10,
+                     **hmm_kw) -> list:
+    """Give each data set the model that fits it best among its own and continuations from the others.
+
+    sigma <= 1 (eqs 6-20..6-22) rests on P(O_i | lambda_i) >= P(O_i | lambda_j) for every j:
+    each model fits its own data best.  Baum-Welch from one random start (section 6.2.8)
+    only finds a local optimum, and where model j fits set i better than model i does,
+    sigma between them can exceed one.
+
+    The repair works on a *pool* of models, at first the given ones.  Every set i whose
+    best model in the pool was not trained on set i gets a new one: Baum-Welch on set i
+    continued from that best model (then floored with ``rho``), added to the pool; this is
+    repeated while some set's best pool model was trained on another set, at most
+    ``max_rounds`` times.  Finally every set takes the pool model that fits it best
+    (ties: its own model first).  As every set's final model is in the common pool, no
+    final model fits set i better than set i's own: P_ii >= P_ij for all i, j, hence
+    sigma <= 1, after any number of rounds.  Where that already held for the given
+    models, nothing is trained and every set keeps its own model.  All sets of a round
+    are treated alike, so the result does not depend on the order of the sets.
+
+    Returns a new list of models: a set's own model where it is kept (the same object);
+    otherwise a new one with ``init_from_`` (the index of the set whose model the
+    continued run started from) and ``trained_on_`` (the set whose data it was
+    continued on; it may differ from the set it ends with); its ``history_`` and
+    ``n_iter_`` are those of the continued Baum-Welch run.
+    """
+    sets = [_as_set(S, "sets") for S in sets]
+    models = list(models)
+    if len(models) != len(sets):
+        raise ValueError(f"give one model per set: {len(sets)} sets, {len(models)} models")
+    if not all(isinstance(m, DiscreteHMM) for m in models):
+        raise TypeError("models must be DiscreteHMM instances")
+    if len({(m.n_states, m.n_symbols) for m in models}) > 1:
+        raise ValueError("all models must have the same n_states and n_symbols (eq 6-16)")
+    _check_rho(rho)
+    n_jobs = check_int("n_jobs", n_jobs)
+    max_rounds = check_int("max_rounds", max_rounds, low=0)
+    n = len(sets)
+    n_states, n_symbols = models[0].n_states, models[0].n_symbols
+    pool = list(models)
+    trained_on = list(range(n))                 # the set each pool model's last Baum-Welch run used
+    LL = cross_log_probabilities(sets, pool)    # LL[i, p] = log P(O_i | pool[p]) / T_i
+
+    def best(i):
+        # highest likelihood on set i; ties: the set's own model, then one trained on it, then by parameters
+        return max(range(len(pool)), key=lambda p: (LL[i, p], p == i, trained_on[p] == i, _param_key(pool[p])))
+
+    def continued(a):
+        i, src, origin = a
+        m = DiscreteHMM(n_states, n_symbols, **hmm_kw)
+        m.startprob_, m.transmat_, m.emissionprob_ = (src.startprob_.copy(), src.transmat_.copy(),
+                                                      src.emissionprob_.copy())
+        m.fit(sets[i], init=False)
+        if rho is not None:
+            m.floor(rho)
+        m.init_from_, m.trained_on_ = origin, i
+        return m
+
+    for _ in range(max_rounds):
+        todo = [(i, best(i)) for i in range(n)]
+        todo = [(i, pool[p], trained_on[p]) for i, p in todo if trained_on[p] != i]
+        if not todo:
+            break
+        new = _map(continued, todo, n_jobs)
+        pool += new
+        trained_on += [a[0] for a in todo]
+        LL = np.concatenate([LL, cross_log_probabilities(sets, new)], axis=1)
+    choice = [best(i) for i in range(n)]
+    out, used = [], set()
+    for p in choice:
+        out.append(copy.deepcopy(pool[p]) if p in used else pool[p])
+        used.add(p)
+    final = LL[:, choice]
+    assert np.all(final.diagonal()[:, None] >= final), "each set's model must fit it at least as well as the others"
+    return out
 
 
 def normalized_probability(model: DiscreteHMM, sequences) -> float:
@@ -121,40 +271,85 @@ def normalized_probability(model: DiscreteHMM, sequences) -> float:
     return float(np.exp(lls.sum() / T))
 
 
+#: Probabilities at least this large take the direct products of eq 6-15 (no underflow);
+#: smaller ones are combined in logs.
+_P_DIRECT = 1e-150
+
+
+def sigma_from_log_p(logP) -> float:
+    """sigma of eq 6-15 from a 2 x 2 table of log probabilities, logP[i, j] = log P_ij.
+
+    log sigma = ((l_12 - l_11) + (l_21 - l_22)) / 2, so sigma <= 1 exactly when
+    l_11 >= l_12 and l_22 >= l_21, and swapping the two sides gives the same number.
+    """
+    L = np.asarray(logP, dtype=np.float64)
+    if L.shape != (2, 2) or np.any(np.isnan(L)) or np.any(L == np.inf):
+        raise ValueError(f"logP must be a 2 x 2 table of log probabilities (not NaN or +inf), got {L}")
+    if np.any(L == -np.inf):
+        raise ValueError("logP contains -inf (a probability of zero): sigma is undefined; floor the models")
+    return float(np.exp(0.5 * ((L[0, 1] - L[0, 0]) + (L[1, 0] - L[1, 1]))))
+
+
 def sigma_from_p(P) -> float:
-    """sigma = sqrt(P21 P12 / (P11 P22)) (eq 6-15) from a 2 x 2 table P[i, j] = P_ij."""
+    """sigma = sqrt(P21 P12 / (P11 P22)) (eq 6-15) from a 2 x 2 table P[i, j] = P_ij.
+
+    Probabilities of ordinary size use the products directly; tiny or huge ones are
+    combined in logs (:func:`sigma_from_log_p`), so that nothing underflows.
+    """
     P = np.asarray(P, dtype=np.float64)
     if P.shape != (2, 2) or np.any(P <= 0) or not np.all(np.isfinite(P)):
-        raise ValueError(f"P must be a 2 x 2 table of positive probabilities, got {P}")
-    return float(np.sqrt(P[1, 0] * P[0, 1] / (P[0, 0] * P[1, 1])))
+        raise ValueError(f"P must be a 2 x 2 table of positive finite probabilities, got {P}")
+    if np.all((P >= _P_DIRECT) & (P <= 1 / _P_DIRECT)):
+        return float(np.sqrt(P[1, 0] * P[0, 1] / (P[0, 0] * P[1, 1])))
+    return sigma_from_log_p(np.log(P))
+
+
+def sigma_table(logP) -> np.ndarray:
+    """sigma for every pair of sets from a table logP[a, b] = log P(O_a | lambda_b) / T_a (eq 6-15).
+
+    Computed in logs: exactly symmetric, and <= 1 wherever each row's maximum is on the
+    diagonal (as :func:`cross_initialise` ensures).
+    """
+    L = np.asarray(logP, dtype=np.float64)
+    if L.ndim != 2 or L.shape[0] != L.shape[1] or not np.all(np.isfinite(L)):
+        raise ValueError(f"logP must be a finite square table, got shape {L.shape}")
+    d = np.diag(L)
+    A = L - d[:, None]
+    return np.exp(0.5 * (A + A.T))
 
 
 @dataclass
 class SimilarityResult:
-    """sigma with what it was made of: ``P[i, j]`` = P_ij (eq 6-14) and the two models."""
+    """sigma with what it was made of: ``P[i, j]`` = P_ij (eq 6-14), its logarithm, and the two models."""
 
     sigma: float
     P: np.ndarray
     models: tuple
+    log_P: np.ndarray | None = None
 
     @property
     def distance(self) -> float:
         """d = -log sigma (eq 6-28)."""
+        if self.log_P is not None and not self.sigma > 1e-300:
+            L = self.log_P
+            return float(-0.5 * ((L[0, 1] - L[0, 0]) + (L[1, 0] - L[1, 1])))
         return float(-np.log(self.sigma))
 
     @property
     def one_sided(self) -> tuple:
         """(sigma~(lambda_1, O_2), sigma~(lambda_2, O_1)) = (P21/P11, P12/P22), eq 7-24."""
-        P = self.P
-        return float(P[1, 0] / P[0, 0]), float(P[0, 1] / P[1, 1])
+        P, L = self.P, self.log_P
+        if L is None or np.all(P >= _P_DIRECT):
+            return float(P[1, 0] / P[0, 0]), float(P[0, 1] / P[1, 1])
+        return float(np.exp(L[1, 0] - L[0, 0])), float(np.exp(L[0, 1] - L[1, 1]))
 
     def __float__(self):
         return self.sigma
 
 
 def similarity(O1, O2, n_states: int = 8, n_symbols: int | None = None, rho: float | None = 1e-4,
-               random_state=None, models=None, **hmm_kw) -> SimilarityResult:
-    """The stochastic similarity sigma(O1, O2) of eq 6-15.
+               random_state=None, models=None, cross_init: bool = True, **hmm_kw) -> SimilarityResult:
+    """The stochastic similarity sigma(O1, O2) of eq 6-15, in [0, 1].
 
     Parameters
     ----------
@@ -168,27 +363,58 @@ def similarity(O1, O2, n_states: int = 8, n_symbols: int | None = None, rho: flo
         Flooring after training (section 6.2.7); ``None`` disables it (then a
         symbol seen on one side only makes the comparison fail with a clear error).
     random_state : int, optional
-        Seed of both models' random initialisation.
+        Seed of both models' random initialisation (the first model gets the first
+        seed drawn from it).  Without it, each model's seed is :func:`data_seed` of
+        its own data: sigma is then a function of the data alone, the same on every
+        call, and sigma(O1, O2) == sigma(O2, O1) exactly.
     models : (DiscreteHMM, DiscreteHMM), optional
-        Already trained lambda_1, lambda_2 (then no training happens).
+        Already trained lambda_1, lambda_2 (then no training happens).  Each must fit
+        its own data at least as well as the other does, or sigma would exceed one:
+        a ValueError says so.
+    cross_init : bool
+        After training, repair a model that fits its own data worse than the other
+        model does (:func:`cross_initialise`; changes nothing where each already fits
+        its own data best).  ``False`` keeps the single random start of section 6.2.8,
+        with which sigma can exceed one (it is then returned as computed).
     **hmm_kw
         Passed to :class:`hcs_lib.validation.hmm.DiscreteHMM` (``max_iter``, ``tol``, ...).
     """
     S1, S2 = _as_set(O1, "O1"), _as_set(O2, "O2")
     o1, _ = check_sequences(S1, name="O1")
     o2, _ = check_sequences(S2, name="O2")
-    L = int(max(o1.max(), o2.max())) + 1 if n_symbols is None else int(n_symbols)
+    _check_rho(rho)
+    L = int(max(o1.max(), o2.max())) + 1 if n_symbols is None else check_int("n_symbols", n_symbols)
     if models is None:
-        rng = np.random.default_rng(random_state)
-        seeds = rng.integers(2**31, size=2)
+        if random_state is None:
+            seeds = [data_seed(S1), data_seed(S2)]
+        else:
+            seeds = np.random.default_rng(random_state).integers(2**31, size=2)
         m1 = fit_hmm(S1, n_states, L, rho, int(seeds[0]), **hmm_kw)
         m2 = fit_hmm(S2, n_states, L, rho, int(seeds[1]), **hmm_kw)
+        if cross_init:
+            m1, m2 = cross_initialise([S1, S2], [m1, m2], rho=rho, n_jobs=1, **hmm_kw)
     else:
+        if not (isinstance(models, (tuple, list)) and len(models) == 2
+                and all(isinstance(m, DiscreteHMM) for m in models)):
+            raise TypeError("models must be a pair (lambda_1, lambda_2) of DiscreteHMM")
         m1, m2 = models
         if m1.n_states != m2.n_states:
             raise ValueError("both HMMs must have the same number of states (eq 6-16)")
-    P = np.array([[normalized_probability(m, S) for m in (m1, m2)] for S in (S1, S2)])
-    return SimilarityResult(sigma_from_p(P), P, (m1, m2))
+    sets = (S1, S2)
+    logP = cross_log_probabilities(sets, (m1, m2))
+    P = np.array([[normalized_probability(m, S) for m in (m1, m2)] for S in sets])
+    own_best = logP[0, 0] >= logP[0, 1] and logP[1, 1] >= logP[1, 0]
+    if models is not None and not own_best:
+        who = "lambda_2 fits O1 better than lambda_1" if logP[0, 1] > logP[0, 0] else \
+            "lambda_1 fits O2 better than lambda_2"
+        raise ValueError(f"models: {who}, so sigma would exceed one (eqs 6-20..6-22 need each model to "
+                         "fit its own data best); train them here (models=None) or with cross_initialise")
+    assert own_best or not cross_init, "cross_initialise guarantees P11 >= P12 and P22 >= P21"
+    if np.all(P >= _P_DIRECT) and P[0, 0] >= P[0, 1] and P[1, 1] >= P[1, 0]:
+        sigma = float(np.sqrt(P[1, 0] * P[0, 1] / (P[0, 0] * P[1, 1])))
+    else:
+        sigma = sigma_from_log_p(logP)
+    return SimilarityResult(sigma, P, (m1, m2), logP)
 
 
 def cross_probabilities(sets, models) -> np.ndarray:
@@ -267,6 +493,7 @@ class GaussianBayes(Estimator):
 # ------------------------------------------------------------------ spectral similarity
 def spectral_features(X, s, length: int = 2**16) -> np.ndarray:
     """v* of eqs 7-16..7-18: each normalised column zero-padded to ``length``, its Fourier PSD, concatenated."""
+    length = check_int("length", length, low=2)
     U = normalize(X, s)
     if U.shape[0] > length:
         raise ValueError(f"a run of {U.shape[0]} samples does not fit a frame of {length}; raise length")
@@ -277,9 +504,24 @@ def spectral_features(X, s, length: int = 2**16) -> np.ndarray:
 
 def spectral_similarity(v1, v2, length: int = 2**16) -> float:
     """sigma_s = 10^(-d_s), d_s = sqrt(|v1 - v2|^2 / 2^16) (eqs 7-19/7-20)."""
+    length = check_int("length", length)
     v1 = np.asarray(v1, dtype=np.float64)
     v2 = np.asarray(v2, dtype=np.float64)
-    if v1.shape != v2.shape or v1.ndim != 1:
-        raise ValueError("v1 and v2 must be 1-D feature vectors of equal length")
-    d = np.sqrt(np.sum((v1 - v2) ** 2) / length)
-    return float(10.0 ** (-d))
+    if v1.shape != v2.shape or v1.ndim != 1 or v1.size == 0:
+        raise ValueError(f"v1 and v2 must be non-empty 1-D feature vectors of equal length, got shapes "
+                         f"{v1.shape} and {v2.shape}")
+    if not (np.all(np.isfinite(v1)) and np.all(np.isfinite(v2))):
+        raise ValueError("v1 and v2 must be finite (spectral_features of finite data are)")
+    with np.errstate(over="ignore"):
+        diff = v1 - v2
+    m = float(np.max(np.abs(diff)))
+    if m == 0.0 or 1e-150 <= m <= 1e150:
+        d = np.sqrt(np.sum(diff ** 2) / length)
+    else:
+        # the squared distance would overflow or underflow: scale it (halves keep v1 - v2 finite)
+        h = 0.5 * v1 - 0.5 * v2
+        mh = float(np.max(np.abs(h)))
+        with np.errstate(over="ignore"):
+            d = 2.0 * mh * np.sqrt(np.sum((h / mh) ** 2) / length)
+    with np.errstate(under="ignore"):
+        return float(10.0 ** (-d))
