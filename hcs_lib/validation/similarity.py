@@ -315,7 +315,8 @@ def sigma_table(logP) -> np.ndarray:
         raise ValueError(f"logP must be a finite square table, got shape {L.shape}")
     d = np.diag(L)
     A = L - d[:, None]
-    return np.exp(0.5 * (A + A.T))
+    with np.errstate(over="ignore"):     # only where a row's maximum is off the diagonal
+        return np.exp(0.5 * (A + A.T))
 
 
 @dataclass

@@ -74,7 +74,9 @@ def normalize(X, s) -> np.ndarray:
     s = np.asarray(s, dtype=np.float64)
     if s.shape != (X.shape[1],) or np.any(~np.isfinite(s)) or np.any(s <= 0):
         raise ValueError(f"s must be {X.shape[1]} positive finite scales, got {s}")
-    return _finite_result(X / s, "X / s")
+    with np.errstate(over="ignore"):
+        U = X / s
+    return _finite_result(U, "X / s")
 
 
 def hamming(k: int) -> np.ndarray:
@@ -99,13 +101,15 @@ def fourier_psd(Y, window: bool = True) -> np.ndarray:
     Y = _frames_2d(Y)
     k = _check_frame_length(Y.shape[1])
     H = hamming(k) if window else np.ones(k)
-    f = np.fft.fft(Y * H, axis=1)     # |F_p| is the same for e^{+i} (eq 6-45) and e^{-i}
-    p2 = np.abs(f) ** 2
-    out = np.empty((Y.shape[0], k // 2 + 1))
-    out[:, 0] = p2[:, 0]
-    out[:, 1:k // 2] = p2[:, 1:k // 2] + p2[:, k - 1:k // 2:-1]
-    out[:, k // 2] = p2[:, k // 2]
-    return _finite_result(out / (k * np.sum(H ** 2)), "the Fourier PSD")
+    with np.errstate(over="ignore", invalid="ignore"):     # overflow is reported below
+        f = np.fft.fft(Y * H, axis=1)     # |F_p| is the same for e^{+i} (eq 6-45) and e^{-i}
+        p2 = np.abs(f) ** 2
+        out = np.empty((Y.shape[0], k // 2 + 1))
+        out[:, 0] = p2[:, 0]
+        out[:, 1:k // 2] = p2[:, 1:k // 2] + p2[:, k - 1:k // 2:-1]
+        out[:, k // 2] = p2[:, k // 2]
+        out = out / (k * np.sum(H ** 2))
+    return _finite_result(out, "the Fourier PSD")
 
 
 @lru_cache(maxsize=16)
@@ -124,7 +128,9 @@ def walsh_matrix(k: int) -> np.ndarray:
 def walsh_transform(Y) -> np.ndarray:
     """W_p(y) = sum_q y_q omega(q, p) in sequency order (eq 6-49), for frames in rows."""
     Y = _frames_2d(Y)
-    return _finite_result(Y @ walsh_matrix(Y.shape[1]).T, "the Walsh transform")
+    with np.errstate(over="ignore", invalid="ignore"):     # overflow is reported below
+        W = Y @ walsh_matrix(Y.shape[1]).T
+    return _finite_result(W, "the Walsh transform")
 
 
 def walsh_psd(Y) -> np.ndarray:
@@ -133,12 +139,13 @@ def walsh_psd(Y) -> np.ndarray:
     The last bin pairs nothing: it is the single highest-sequency function w_{k-1}
     (the printed w_{k/2} repeats a coefficient already counted; book/deviations.md).
     """
-    w2 = walsh_transform(Y) ** 2
-    k = w2.shape[1]
-    out = np.empty((w2.shape[0], k // 2 + 1))
-    out[:, 0] = w2[:, 0]
-    out[:, 1:k // 2] = w2[:, 1:k - 1:2] + w2[:, 2:k - 1:2]
-    out[:, k // 2] = w2[:, k - 1]
+    with np.errstate(over="ignore"):     # overflow is reported below
+        w2 = walsh_transform(Y) ** 2
+        k = w2.shape[1]
+        out = np.empty((w2.shape[0], k // 2 + 1))
+        out[:, 0] = w2[:, 0]
+        out[:, 1:k // 2] = w2[:, 1:k - 1:2] + w2[:, 2:k - 1:2]
+        out[:, k // 2] = w2[:, k - 1]
     return _finite_result(out, "the Walsh PSD")
 
 
