@@ -81,6 +81,9 @@ def stop_iteration(history, tol: float = 1e-6, n_stall: int = 5, criterion: str 
     Returns the number of iterations performed at the stop (as ``n_iter_`` of
     :meth:`DiscreteHMM.fit` reports it), or ``None`` if the rule never fires.
     """
+    check_real("tol", tol, allow_inf=True)
+    n_stall = check_int("n_stall", n_stall)
+    check_choice("criterion", criterion, ("loglik", "probability"))
     stall = 0
     for k in range(1, len(history)):
         stall = stall + 1 if relative_change(history[k - 1], history[k], criterion) < tol else 0

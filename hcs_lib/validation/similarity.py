@@ -167,8 +167,16 @@ def fit_hmms(sets, n_states: int = 8, n_symbols: int | None = None, rho: float |
     return models
 
 
+def _check_models(models):
+    models = list(models)
+    if not models or not all(isinstance(m, DiscreteHMM) for m in models):
+        raise TypeError("models must be a non-empty list of DiscreteHMM instances")
+    return models
+
+
 def cross_log_probabilities(sets, models) -> np.ndarray:
     """logP[i, j] = log P(O-bar_i | lambda_j) / T-bar_i, the logarithm of :func:`cross_probabilities`."""
+    models = _check_models(models)
     sets = [_as_set(S, "sets") for S in sets]
     out = np.empty((len(sets), len(models)))
     for i, S in enumerate(sets):
@@ -196,28 +204,28 @@ def cross_initialise(sets, models, rho: float | None = 1e-4, n_jobs: int = 2, ma
     sigma between them can exceed one.
 
     The repair works on a *pool* of models, at first the given ones.  Every set i whose
-    best model in the pool was not trained on set i gets a new one: Baum-Welch on set i
-    continued from that best model (then floored with ``rho``), added to the pool; this is
-    repeated while some set's best pool model was trained on another set, at most
-    ``max_rounds`` times.  Finally every set takes the pool model that fits it best
-    (ties: its own model first).  As every set's final model is in the common pool, no
-    final model fits set i better than set i's own: P_ii >= P_ij for all i, j, hence
-    sigma <= 1, after any number of rounds.  Where that already held for the given
-    models, nothing is trained and every set keeps its own model.  All sets of a round
-    are treated alike, so the result does not depend on the order of the sets.
+    best model in the pool was trained on other data gets a new one: Baum-Welch on set i
+    continued from that best model (then floored with ``rho``), added to the pool.  This
+    is repeated while some set's best pool model was trained on other data, at most
+    ``max_rounds`` times (sets holding identical data count as one).  Finally every set
+    takes the pool model that fits it best (ties: its own model first).  As every set's
+    final model is in the common pool, no final model fits set i better than set i's
+    own: P_ii >= P_ij for all i, j, hence sigma <= 1, after any number of rounds.  Where
+    that already held for the given models, nothing is trained and every set keeps its
+    own model.  All sets of a round are treated alike, so the result does not depend on
+    the order of the sets.
 
     Returns a new list of models: a set's own model where it is kept (the same object);
-    otherwise a new one with ``init_from_`` (the index of the set whose model the
-    continued run started from) and ``trained_on_`` (the set whose data it was
-    continued on; it may differ from the set it ends with); its ``history_`` and
-    ``n_iter_`` are those of the continued Baum-Welch run.
+    otherwise the pool model it takes (a copy where another set takes the same one):
+    usually a continued run, with ``init_from_`` (the set whose model it started from)
+    and ``trained_on_`` (the set whose data it was continued on), whose ``history_`` and
+    ``n_iter_`` are those of the continued Baum-Welch run; rarely another set's model
+    as it stands (identical data, or flooring costing more than the continued run gained).
     """
     sets = [_as_set(S, "sets") for S in sets]
-    models = list(models)
+    models = _check_models(models)
     if len(models) != len(sets):
         raise ValueError(f"give one model per set: {len(sets)} sets, {len(models)} models")
-    if not all(isinstance(m, DiscreteHMM) for m in models):
-        raise TypeError("models must be DiscreteHMM instances")
     if len({(m.n_states, m.n_symbols) for m in models}) > 1:
         raise ValueError("all models must have the same n_states and n_symbols (eq 6-16)")
     _check_rho(rho)
@@ -225,13 +233,17 @@ def cross_initialise(sets, models, rho: float | None = 1e-4, n_jobs: int = 2, ma
     max_rounds = check_int("max_rounds", max_rounds, low=0)
     n = len(sets)
     n_states, n_symbols = models[0].n_states, models[0].n_symbols
+    # sets with identical data count as one: a model trained on either is trained on both
+    keys = [tuple(a.tobytes() for a in check_sequences(S)[::-1]) for S in sets]
+    group = [keys.index(k) for k in keys]
     pool = list(models)
-    trained_on = list(range(n))                 # the set each pool model's last Baum-Welch run used
+    trained_on = list(group)                    # the data each pool model's last Baum-Welch run used
     LL = cross_log_probabilities(sets, pool)    # LL[i, p] = log P(O_i | pool[p]) / T_i
 
     def best(i):
         # highest likelihood on set i; ties: the set's own model, then one trained on it, then by parameters
-        return max(range(len(pool)), key=lambda p: (LL[i, p], p == i, trained_on[p] == i, _param_key(pool[p])))
+        return max(range(len(pool)),
+                   key=lambda p: (LL[i, p], p == i, trained_on[p] == group[i], _param_key(pool[p])))
 
     def continued(a):
         i, src, origin = a
@@ -246,12 +258,12 @@ def cross_initialise(sets, models, rho: float | None = 1e-4, n_jobs: int = 2, ma
 
     for _ in range(max_rounds):
         todo = [(i, best(i)) for i in range(n)]
-        todo = [(i, pool[p], trained_on[p]) for i, p in todo if trained_on[p] != i]
+        todo = [(i, pool[p], trained_on[p]) for i, p in todo if trained_on[p] != group[i]]
         if not todo:
             break
         new = _map(continued, todo, n_jobs)
         pool += new
-        trained_on += [a[0] for a in todo]
+        trained_on += [group[a[0]] for a in todo]
         LL = np.concatenate([LL, cross_log_probabilities(sets, new)], axis=1)
     choice = [best(i) for i in range(n)]
     out, used = [], set()
@@ -420,6 +432,7 @@ def similarity(O1, O2, n_states: int = 8, n_symbols: int | None = None, rho: flo
 
 def cross_probabilities(sets, models) -> np.ndarray:
     """P[i, j] = P(O-bar_i | lambda_j)^(1/T-bar_i) for every set of sequences and every model."""
+    models = _check_models(models)
     return np.array([[normalized_probability(m, S) for m in models] for S in sets])
 
 
@@ -458,8 +471,8 @@ class GaussianBayes(Estimator):
             self.covs_.append(cov + self.reg * np.trace(cov) / D * np.eye(D))
         n = len(classes)
         pri = np.full(n, 1.0 / n) if self.priors is None else np.asarray(self.priors, dtype=np.float64)
-        if pri.shape != (n,) or np.any(pri <= 0):
-            raise ValueError(f"priors must be {n} positive numbers")
+        if pri.shape != (n,) or not np.all(np.isfinite(pri)) or np.any(pri <= 0):
+            raise ValueError(f"priors must be {n} positive finite numbers, got {self.priors!r}")
         self.log_priors_ = np.log(pri / pri.sum())
         return self
 
