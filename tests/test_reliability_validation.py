@@ -178,6 +178,16 @@ def test_SI1_cross_initialise_changes_nothing_where_each_model_fits_best():
     assert all(a is b for a, b in zip(out, models))
 
 
+def test_SI1_cross_initialise_without_flooring():
+    sets = [[np.array([0, 1, 0, 1, 1, 0])], [np.array([2, 2, 1, 2, 1, 2])], [np.array([0, 1, 1, 0, 1, 0, 0])]]
+    models = fit_hmms(sets, n_states=2, n_symbols=3, rho=None, random_state=0, n_jobs=1)
+    LL = cross_log_probabilities(sets, models, zero_ok=True)
+    assert np.all(np.isfinite(LL.diagonal())) and np.all(LL.diagonal()[:, None] >= LL)
+    assert LL[0, 1] == -np.inf
+    with pytest.raises(ValueError, match="floor"):
+        cross_log_probabilities(sets, models)
+
+
 def test_SI2_sigma_in_logs():
     assert sigma_from_p([[1e-300, 1e-300], [1e-300, 1e-300]]) == 1.0
     P = np.array([[1e-300, 1e-310], [1e-305, 1e-299]])

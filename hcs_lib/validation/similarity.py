@@ -18,7 +18,7 @@ import numpy as np
 from scipy.special import logsumexp
 
 from .._estimator import Estimator, check_fitted, check_int, check_real
-from .hmm import DiscreteHMM, check_sequences
+from .hmm import DiscreteHMM, ZeroProbabilityError, check_sequences
 from .spectral import feature_matrix, fourier_psd, normalize, scale_vector
 from .vq import LBGQuantizer
 
@@ -174,15 +174,24 @@ def _check_models(models):
     return models
 
 
-def cross_log_probabilities(sets, models) -> np.ndarray:
-    """logP[i, j] = log P(O-bar_i | lambda_j) / T-bar_i, the logarithm of :func:`cross_probabilities`."""
+def cross_log_probabilities(sets, models, zero_ok: bool = False) -> np.ndarray:
+    """logP[i, j] = log P(O-bar_i | lambda_j) / T-bar_i, the logarithm of :func:`cross_probabilities`.
+
+    A set of probability zero under a model raises :class:`ZeroProbabilityError`, or gives
+    ``-inf`` with ``zero_ok``.
+    """
     models = _check_models(models)
     sets = [_as_set(S, "sets") for S in sets]
     out = np.empty((len(sets), len(models)))
     for i, S in enumerate(sets):
         T = sum(len(x) for x in S)
         for j, m in enumerate(models):
-            out[i, j] = m.log_likelihood(S).sum() / T
+            try:
+                out[i, j] = m.log_likelihood(S).sum() / T
+            except ZeroProbabilityError:
+                if not zero_ok:
+                    raise
+                out[i, j] = -np.inf
     return out
 
 
@@ -238,7 +247,7 @@ def cross_initialise(sets, models, rho: float | None = 1e-4, n_jobs: int = 2, ma
     group = [keys.index(k) for k in keys]
     pool = list(models)
     trained_on = list(group)                    # the data each pool model's last Baum-Welch run used
-    LL = cross_log_probabilities(sets, pool)    # LL[i, p] = log P(O_i | pool[p]) / T_i
+    LL = cross_log_probabilities(sets, pool, zero_ok=True)    # LL[i, p] = log P(O_i | pool[p]) / T_i
 
     def best(i):
         # highest likelihood on set i; ties: the set's own model, then one trained on it, then by parameters
@@ -264,7 +273,7 @@ def cross_initialise(sets, models, rho: float | None = 1e-4, n_jobs: int = 2, ma
         new = _map(continued, todo, n_jobs)
         pool += new
         trained_on += [group[a[0]] for a in todo]
-        LL = np.concatenate([LL, cross_log_probabilities(sets, new)], axis=1)
+        LL = np.concatenate([LL, cross_log_probabilities(sets, new, zero_ok=True)], axis=1)
     choice = [best(i) for i in range(n)]
     out, used = [], set()
     for p in choice:
