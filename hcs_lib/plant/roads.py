@@ -12,7 +12,14 @@ the median's tangent is ``(sin psi, cos psi)`` and its right normal
 ``(cos psi, -sin psi)``; ``d_xi > 0`` means the car is right of the median.
 
 Roads cross themselves (sweeps reach 180 deg), so a car is projected onto the
-road only within a local arc-length window around its previous projection.
+road within a local arc-length window around its previous projection.  Where that
+window cannot hold the answer (the car is farther from the road than the window, or
+the nearest point of the window lies on its edge, or the hint lies off the road) the
+projection falls back to an exact global search of the whole table, and a trajectory
+(:meth:`Road.track`) starts from the global nearest point of its own first sample, so
+runs that start mid-road are tracked as well as those that start at the road's start.
+Every index the compiled kernels read is bounds-checked; beyond its ends the median
+continues straight along its end tangents.
 """
 from __future__ import annotations
 
@@ -21,17 +28,21 @@ from dataclasses import dataclass, field
 import numba as nb
 import numpy as np
 
+from .._estimator import check_int, check_real
+
 __all__ = [
     "Road",
     "Segment",
     "generate_segments",
     "make_road",
     "s_curve",
+    "road_views",
     "ROAD_SEEDS",
     "ROAD_LENGTH",
     "ROAD_WIDTH",
     "HORIZON",
     "OFFROAD_DXI",
+    "MAX_LENGTH",
 ]
 
 #: Road width (m) and the car's half-width is 1 m (section 2.2.2).
@@ -45,6 +56,11 @@ OFFROAD_DXI = 5.0
 ROAD_LENGTH = 20000.0
 #: Fixed seeds of roads #1..#5.
 ROAD_SEEDS = {1: 101, 2: 202, 3: 303, 4: 404, 5: 505}
+#: Longest road :func:`make_road` and :func:`generate_segments` build (m): 1000 km, fifty
+#: times the thesis's roads (its table is 4 million rows of 32 bytes).
+MAX_LENGTH = 1e6
+#: Most rows a road's table may have (a longer road needs a coarser ``ds``).
+MAX_TABLE_ROWS = 40_000_000
 
 # Bounds of eq 2-22.
 L_MIN, L_MAX = 100.0, 200.0
@@ -53,14 +69,37 @@ B_MIN, B_MAX = np.deg2rad(20.0), np.deg2rad(180.0)
 P_CURVE_TO_STRAIGHT = 0.4
 
 
+def _scalar(name, v):
+    """A finite real number (Python or NumPy, or a 0-d array) as a float; TypeError/ValueError naming ``name``."""
+    if isinstance(v, np.ndarray) and v.ndim == 0:
+        v = v.item()
+    return check_real(name, v)
+
+
 @dataclass(frozen=True)
 class Segment:
-    """One road segment: ``kind`` 'S' (straight, ``length``) or 'C' (arc of ``radius``, signed ``sweep`` rad)."""
+    """One road segment: ``kind`` 'S' (straight, ``length``) or 'C' (arc of ``radius``, signed ``sweep`` rad).
+
+    ``length`` (m, > 0) is the segment's extent along the median; an arc's ``radius``
+    (m, > 0) and the sign of its ``sweep`` (< 0 left, > 0 right, never 0) give its
+    curvature.  Invalid segments raise ``ValueError``/``TypeError`` here, so a road's
+    table is always finite.
+    """
 
     kind: str
     length: float
     radius: float = np.inf
     sweep: float = 0.0
+
+    def __post_init__(self):
+        if not isinstance(self.kind, str) or self.kind not in ("S", "C"):
+            raise ValueError(f"Segment.kind must be 'S' (a straight) or 'C' (an arc), got {self.kind!r}")
+        check_real("Segment.length", self.length, low=0.0, low_open=True)
+        if self.kind == "C":
+            check_real("Segment.radius", self.radius, low=0.0, low_open=True)
+            if check_real("Segment.sweep", self.sweep) == 0.0:
+                raise ValueError("Segment.sweep of an arc must be non-zero (rad, < 0 left, > 0 right); "
+                                 "a segment without a turn is kind 'S'")
 
     @property
     def curvature(self) -> float:
@@ -76,15 +115,19 @@ def _arc(radius, sweep):
 
 
 def generate_segments(length: float, rng: np.random.Generator, start=()) -> list[Segment]:
-    """Random segments of eq 2-22 until their total length reaches ``length`` (m).
+    """Random segments of eq 2-22 until their total length reaches ``length`` (m, at most :data:`MAX_LENGTH`).
 
     The road opens with a straight unless ``start`` gives the opening segments.
     After a curve: a straight with probability 0.4, else a curve of the opposite
     direction; after a straight: a left or right curve with equal probability.
     """
-    if not (np.isfinite(length) and length > 0):
-        raise ValueError(f"length must be a positive number of metres, got {length!r}")
+    length = check_real("length", length, low=0.0, high=MAX_LENGTH + HORIZON + 1.0, low_open=True)
+    if not isinstance(rng, np.random.Generator):
+        raise TypeError(f"rng must be a numpy.random.Generator (np.random.default_rng(seed)), got {type(rng).__name__}")
     segs = list(start) if start else [_straight(rng.uniform(L_MIN, L_MAX))]
+    for i, seg in enumerate(segs):
+        if not isinstance(seg, Segment):
+            raise TypeError(f"start[{i}] must be a Segment, got {type(seg).__name__}")
     total = sum(s.length for s in segs)
     while total < length:
         prev = segs[-1]
@@ -125,11 +168,19 @@ class Road:
     kappa: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self):
+        if isinstance(self.segments, (str, bytes, Segment)) or not hasattr(self.segments, "__iter__"):
+            raise TypeError(f"segments must be a list of Segment, got {type(self.segments).__name__}")
+        self.segments = list(self.segments)
         if not self.segments:
             raise ValueError("a road needs at least one segment")
-        if not (np.isfinite(self.ds) and 0 < self.ds <= 5):
-            raise ValueError(f"ds must be in (0, 5] m, got {self.ds!r}")
+        for i, seg in enumerate(self.segments):
+            if not isinstance(seg, Segment):
+                raise TypeError(f"segments[{i}] must be a Segment, got {type(seg).__name__}")
+        check_real("ds", self.ds, low=0.0, high=5.0, low_open=True)
         ends = np.cumsum([seg.length for seg in self.segments])
+        if not np.isfinite(ends[-1]) or ends[-1] / self.ds >= MAX_TABLE_ROWS:
+            raise ValueError(f"a road of {ends[-1]:.6g} m at ds={self.ds} m needs more than {MAX_TABLE_ROWS} table "
+                             "rows: use a shorter road or a larger ds")
         n = int(np.floor(ends[-1] / self.ds)) + 1
         s = np.arange(n) * self.ds
         x = np.empty(n)
@@ -138,8 +189,12 @@ class Road:
         kap = np.empty(n)
         x0 = y0 = p0 = 0.0
         start = 0.0
-        for seg, end in zip(self.segments, ends):
-            sel = (s >= start) & (s <= end) if end == ends[-1] else (s >= start) & (s < end)
+        last = len(self.segments) - 1
+        for j, (seg, end) in enumerate(zip(self.segments, ends)):
+            # the grid points of this segment: s in [start, end), the last segment's end included
+            # (s is sorted, so a binary search finds them: building the table is linear in its length)
+            sel = slice(int(np.searchsorted(s, start, "left")),
+                        int(np.searchsorted(s, end, "right" if j == last else "left")))
             u = s[sel] - start
             k = seg.curvature
             if k == 0.0:
@@ -177,103 +232,125 @@ class Road:
         """Arc length at which a run ends: the view of ``HORIZON`` metres must still fit."""
         return max(self.length - HORIZON, 0.0)
 
-    def _check_s(self, s):
-        s = np.asarray(s, dtype=np.float64)
+    def _check_s(self, s, name="s"):
+        try:
+            s = np.asarray(s, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise TypeError(f"arc length {name} must be a number or an array of numbers, got {s!r}") from None
         if not np.all(np.isfinite(s)):
-            raise ValueError("arc length s contains NaN or infinite values")
+            raise ValueError(f"arc length {name} contains NaN or infinite values")
         return s
 
+    def _cell(self, s):
+        """Grid index of each arc length (clamped to the table before any conversion to int)."""
+        return np.floor(np.clip(s / self.ds, 0, self.s.size - 1)).astype(np.int64)
+
     def position(self, s):
-        """Median point(s) ``(x, y)`` at arc length(s) ``s`` (clipped to the road)."""
+        """Median point(s) ``(x, y)`` at arc length(s) ``s``; beyond its ends the median continues straight."""
         s = self._check_s(s)
-        out = np.empty(s.shape + (2,))
-        tab = self.table
-        flat = out.reshape(-1, 2)
-        for i, si in enumerate(s.ravel()):
-            flat[i] = point_at(tab, self.ds, si)
-        return out
+        flat = positions(self.table, self.ds, np.ascontiguousarray(s.reshape(-1)))
+        return flat.reshape(s.shape + (2,))
 
     def heading(self, s):
-        """Median heading (rad, clockwise from +y) at arc length(s) ``s``."""
+        """Median heading (rad, clockwise from +y) at arc length(s) ``s`` (constant beyond the ends)."""
         s = self._check_s(s)
-        idx = np.clip(np.floor(s / self.ds).astype(np.int64), 0, self.s.size - 1)
-        return self.psi[idx] + self.kappa[idx] * (s - self.s[idx])
+        idx = self._cell(s)
+        k = np.where((s < 0) | (s > self.length), 0.0, self.kappa[idx])
+        return self.psi[idx] + k * (s - self.s[idx])
 
     def curvature(self, s):
-        """Signed curvature (1/m, > 0 to the right) at arc length(s) ``s``."""
+        """Signed curvature (1/m, > 0 to the right) at arc length(s) ``s`` (the end cells' beyond the ends)."""
         s = self._check_s(s)
-        idx = np.clip(np.floor(s / self.ds + 1e-9).astype(np.int64), 0, self.s.size - 1)
+        idx = np.floor(np.clip(s / self.ds + 1e-9, 0, self.s.size - 1)).astype(np.int64)
         return self.kappa[idx]
 
     # ------------------------------------------------------------ projection
-    def project(self, x, y, s_hint=0.0, window=30.0):
-        """Project a car at ``(x, y)`` onto the median near ``s_hint``.
+    def project(self, x, y, s_hint=None, window=30.0):
+        """Project a car at ``(x, y)`` onto the median: its arc length ``s`` and lateral offset ``d_xi``.
 
-        Only arc lengths within ``s_hint +- window`` metres are searched, so a
-        self-crossing road projects onto the stretch the car is driving.
+        With ``s_hint`` only arc lengths within ``s_hint +- window`` metres are searched,
+        so a self-crossing road projects onto the stretch the car is driving; where that
+        window cannot hold the answer (the point is farther than ``window`` from every
+        point of it, or its nearest point lies on the window's edge, or the window lies
+        off the road) the whole road is searched.  Without ``s_hint`` (the default) the
+        answer is the nearest point of the whole road.
 
         Returns
         -------
         s, d_xi : float
-            Arc length of the projection and signed lateral offset (m, > 0 right).
+            Arc length of the projection (in [0, length]) and signed lateral offset
+            (m, > 0 right of the median's tangent there).
         """
-        vals = np.array([x, y, s_hint, window], dtype=np.float64)
-        if not np.all(np.isfinite(vals)):
-            raise ValueError("x, y, s_hint and window must be finite")
-        if window <= 0:
-            raise ValueError(f"window must be positive, got {window!r}")
-        s, d = project_point(self.table, self.ds, float(x), float(y), float(s_hint), float(window))
+        x = _scalar("x", x)
+        y = _scalar("y", y)
+        window = check_real("window", window, low=0.0, low_open=True)
+        if s_hint is None:
+            s, d = project_global(self.table, self.ds, x, y)
+        else:
+            s, d = project_point(self.table, self.ds, x, y, _scalar("s_hint", s_hint), window)
         return float(s), float(d)
 
-    def track(self, x, y, s0=0.0, window=30.0):
+    def track(self, x, y, s0=None, window=30.0):
         """Project a whole trajectory, each sample near the previous one's projection.
 
-        Returns arrays ``s`` and ``d_xi`` of the same length as ``x``.
+        The first sample is projected near ``s0`` or, by default, onto the nearest point
+        of the whole road, so a run may start anywhere on it.  Returns arrays ``s`` and
+        ``d_xi`` of the same length as ``x``.
         """
-        x = np.asarray(x, dtype=np.float64)
-        y = np.asarray(y, dtype=np.float64)
+        x = np.ascontiguousarray(x, dtype=np.float64)
+        y = np.ascontiguousarray(y, dtype=np.float64)
         if x.shape != y.shape or x.ndim != 1:
             raise ValueError(f"x and y must be 1-D arrays of equal length, got {x.shape}, {y.shape}")
         if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
             raise ValueError("x and y contain NaN or infinite values")
-        return _track(self.table, self.ds, x, y, float(s0), float(window))
+        window = check_real("window", window, low=0.0, low_open=True)
+        start = 0.0 if s0 is None else _scalar("s0", s0)
+        return _track(self.table, self.ds, x, y, start, window, s0 is None)
 
-    def view(self, state, n_r, s_hint=0.0, horizon=HORIZON):
+    def view(self, state, n_r, s_hint=None, horizon=HORIZON):
         """Body-relative view ``z = (r_x(1..n_r), r_y(1..n_r))`` of eq 2-24.
 
         The ``n_r`` median points lie ``horizon * i / n_r`` metres (i = 1..n_r)
-        ahead of the car's projection, in body coordinates: ``r_x`` to the right,
-        ``r_y`` forward.
+        ahead of the car's projection (see :meth:`project` for ``s_hint``), in body
+        coordinates: ``r_x`` to the right, ``r_y`` forward.
         """
         st = np.asarray(state, dtype=np.float64)
         if st.shape != (6,):
             raise ValueError(f"state must be (v_xi, v_eta, omega, x, y, theta), shape (6,), got {st.shape}")
-        if int(n_r) != n_r or n_r < 1:
-            raise ValueError(f"n_r must be a positive integer, got {n_r!r}")
+        if not np.all(np.isfinite(st)):
+            raise ValueError("state contains NaN or infinite values")
+        n_r = check_int("n_r", n_r, low=1)
+        horizon = check_real("horizon", horizon, low=0.0, low_open=True)
         s, _ = self.project(st[3], st[4], s_hint)
-        out = np.empty(2 * int(n_r))
-        view_into(self.table, self.ds, s, st[3], st[4], st[5], int(n_r), float(horizon), out)
+        out = np.empty(2 * n_r)
+        view_into(self.table, self.ds, s, st[3], st[4], st[5], n_r, horizon, out)
         return out
 
 
 # ------------------------------------------------------------------ kernels
+# Every kernel below reads the table only at indices it has clamped to [0, n - 1] (arc
+# lengths are compared as floats before any conversion to int, so NaN, infinite or huge
+# arguments cannot index out of bounds) and gives finite answers for finite inputs.
 @nb.njit(cache=True)
 def point_at(tab, ds, s):
-    """Exact median point at arc length s (within the arc of the grid cell)."""
+    """Exact median point at arc length s (within the arc of the grid cell; straight beyond the ends)."""
     n = tab.shape[0]
-    if s <= 0.0:
-        i = 0
+    out = np.empty(2)
+    if n == 0:
+        out[0] = np.nan
+        out[1] = np.nan
+        return out
+    q = s / ds
+    if q > 0.0:   # False for NaN
+        i = n - 1 if q >= n - 1 else int(q)
     else:
-        i = int(s / ds)
-        if i > n - 1:
-            i = n - 1
+        i = 0
     u = s - i * ds
     x0 = tab[i, 0]
     y0 = tab[i, 1]
     p0 = tab[i, 2]
     k = tab[i, 3]
-    out = np.empty(2)
-    if abs(k) < 1e-12 or i == n - 1 and u > 0:
+    if abs(k) < 1e-12 or i == n - 1 and u > 0 or s < 0.0:
         out[0] = x0 + u * np.sin(p0)
         out[1] = y0 + u * np.cos(p0)
     else:
@@ -284,23 +361,115 @@ def point_at(tab, ds, s):
 
 
 @nb.njit(cache=True)
-def project_point(tab, ds, x, y, s_hint, window):
+def positions(tab, ds, s):
+    """:func:`point_at` for each arc length of the 1-D array ``s``: an (n, 2) array."""
+    out = np.empty((s.shape[0], 2))
+    for i in range(s.shape[0]):
+        out[i] = point_at(tab, ds, s[i])
+    return out
+
+
+@nb.njit(cache=True, inline="always")
+def _d2(tab, i, x, y):
+    dx = x - tab[i, 0]
+    dy = y - tab[i, 1]
+    return dx * dx + dy * dy
+
+
+@nb.njit(cache=True)
+def nearest_index(tab, ds, x, y):
+    """Index of the grid point nearest ``(x, y)`` over the whole table (-1 if none: empty table or NaN point).
+
+    Exact: the table is scanned in blocks of 32 points, and a block is read only if its
+    middle point, less the half block's arc length, could still beat the best so far
+    (consecutive grid points are ``ds`` of arc, so never more than ``ds`` apart).
+    Among equally near points the first.
+    """
     n = tab.shape[0]
-    i0 = int((s_hint - window) / ds)
-    i1 = int((s_hint + window) / ds) + 1
-    if i0 < 0:
-        i0 = 0
-    if i1 > n - 1:
-        i1 = n - 1
-    best = 1e300
-    ib = i0
-    for i in range(i0, i1 + 1):
-        dx = x - tab[i, 0]
-        dy = y - tab[i, 1]
-        d2 = dx * dx + dy * dy
+    if n == 0 or not (np.isfinite(x) and np.isfinite(y)):
+        return -1
+    B = 32
+    nblk = (n + B - 1) // B
+    rep = np.empty(nblk)
+    ub = np.inf
+    for b in range(nblk):
+        c = b * B + B // 2
+        if c > n - 1:
+            c = n - 1
+        rep[b] = _d2(tab, c, x, y)
+        if rep[b] < ub:
+            ub = rep[b]
+    h = (B // 2 + 1) * ds
+    ib = -1
+    best = np.inf
+    for b in range(nblk):
+        lo = np.sqrt(rep[b]) - h
+        if lo > 0.0 and lo * lo > ub:
+            continue
+        for i in range(b * B, min((b + 1) * B, n)):
+            d2 = _d2(tab, i, x, y)
+            if d2 < best:
+                best = d2
+                ib = i
+                if d2 < ub:
+                    ub = d2
+    if ib < 0:   # squared distances overflow (a point ~1e154 m away): compare unsquared ones
+        for i in range(n):
+            d = np.hypot(x - tab[i, 0], y - tab[i, 1])
+            if d < best:
+                best = d
+                ib = i
+    return ib
+
+
+@nb.njit(cache=True)
+def _refine_exact(tab, ds, x, y, ib):
+    """Nearest point of the two arc cells around grid point ``ib``: the exact foot on each, clamped to it."""
+    n = tab.shape[0]
+    best = np.inf
+    s_best = ib * ds
+    j_best = ib if ib < n - 1 else ib - 1
+    if n == 1:
+        j_best = 0
+    for j in range(ib - 1, ib + 1):
+        if j < 0 or j > n - 2:
+            continue
+        x0 = tab[j, 0]
+        y0 = tab[j, 1]
+        p0 = tab[j, 2]
+        k = tab[j, 3]
+        if abs(k) < 1e-12:
+            u = (x - x0) * np.sin(p0) + (y - y0) * np.cos(p0)
+        else:
+            r = 1.0 / k
+            ax = x - (x0 + r * np.cos(p0))   # from the centre of curvature
+            ay = y - (y0 - r * np.sin(p0))
+            sg = 1.0 if r > 0 else -1.0
+            dpsi = np.arctan2(sg * ay, -sg * ax) - p0
+            dpsi = dpsi - 2.0 * np.pi * np.floor((dpsi + np.pi) / (2.0 * np.pi))
+            u = dpsi / k
+        if not (u > 0.0):
+            u = 0.0
+        elif u > ds:
+            u = ds
+        pt = point_at(tab, ds, j * ds + u)
+        d2 = (x - pt[0]) ** 2 + (y - pt[1]) ** 2
         if d2 < best:
             best = d2
-            ib = i
+            s_best = j * ds + u
+            j_best = j
+    if s_best > (n - 1) * ds:
+        s_best = (n - 1) * ds
+    pt = point_at(tab, ds, s_best)
+    ps = tab[j_best, 2] + tab[j_best, 3] * (s_best - j_best * ds)
+    return s_best, (x - pt[0]) * np.cos(ps) - (y - pt[1]) * np.sin(ps)
+
+
+@nb.njit(cache=True)
+def _refine(tab, ds, x, y, ib):
+    """Arc length and lateral offset of ``(x, y)`` near grid point ``ib`` (0 <= ib < n)."""
+    n = tab.shape[0]
+    s_max = (n - 1) * ds
     # Refine: along the tangent at the nearest grid point, within one cell each way.
     p = tab[ib, 2]
     dx = x - tab[ib, 0]
@@ -313,28 +482,99 @@ def project_point(tab, ds, x, y, s_hint, window):
     s = ib * ds + u
     if s < 0.0:
         s = 0.0
+    elif s > s_max:
+        s = s_max
     k = tab[ib, 3]
+    du1 = 0.0
+    du = 0.0
     for _ in range(2):  # Newton refinement along the local tangent (exact on straights)
         pt = point_at(tab, ds, s)
         ps = p + k * (s - ib * ds)
+        du1 = du
         du = (x - pt[0]) * np.sin(ps) + (y - pt[1]) * np.cos(ps)
         s = s + du
         if s < 0.0:
             s = 0.0
+        elif s > s_max:
+            s = s_max
     pt = point_at(tab, ds, s)
     ps = p + k * (s - ib * ds)
     d = (x - pt[0]) * np.cos(ps) - (y - pt[1]) * np.sin(ps)
-    return s, d
+    # The tangent iteration contracts by kappa * (distance from the road) per step: for a car
+    # near the road it has converged.  Far from a curve (50 m and more) it converges slowly or
+    # diverges, and at the road's ends it stalls: then project exactly onto the arcs of the two
+    # cells around the grid point instead.
+    if abs(s - ib * ds) <= 2.0 * ds and np.isfinite(d) and abs(du) <= max(1e-9, 0.5 * abs(du1)):
+        return s, d
+    return _refine_exact(tab, ds, x, y, ib)
 
 
 @nb.njit(cache=True)
-def _track(tab, ds, x, y, s0, window):
+def project_global(tab, ds, x, y):
+    """Projection ``(s, d_xi)`` of ``(x, y)`` onto the nearest point of the whole road ((nan, nan) if NaN)."""
+    ib = nearest_index(tab, ds, x, y)
+    if ib < 0:
+        return np.nan, np.nan
+    return _refine(tab, ds, x, y, ib)
+
+
+@nb.njit(cache=True)
+def project_point(tab, ds, x, y, s_hint, window):
+    """Projection ``(s, d_xi)`` of ``(x, y)`` onto the road near ``s_hint`` (see :meth:`Road.project`).
+
+    The grid points within ``s_hint +- window`` are searched; the whole road is
+    (:func:`project_global`) when none of them is within ``window`` of the point, when the
+    nearest is not a local minimum of the distance along the road (it lies on the
+    window's edge, the road going on nearer beyond it), or when the window holds no grid
+    point.  Any arguments are safe: non-finite ones give (nan, nan) or the global answer.
+    """
+    n = tab.shape[0]
+    if n == 0 or not (np.isfinite(x) and np.isfinite(y)):
+        return np.nan, np.nan
+    a = (s_hint - window) / ds
+    if a > 0.0:   # False for NaN
+        i0 = n - 1 if a >= n - 1 else int(a)
+    else:
+        i0 = 0
+    b = (s_hint + window) / ds
+    if b >= n - 1:
+        i1 = n - 1
+    elif b > -1.0:
+        i1 = int(b) + 1
+    else:   # the window lies before the road's start (or is NaN)
+        i1 = -1
+    ib = -1
+    best = np.inf
+    for i in range(i0, i1 + 1):
+        d2 = _d2(tab, i, x, y)
+        if d2 < best:
+            best = d2
+            ib = i
+    ok = ib >= 0 and best <= window * window
+    if ok and ib == i0 and ib > 0 and _d2(tab, ib - 1, x, y) < best:
+        ok = False
+    if ok and ib == i1 and ib < n - 1 and _d2(tab, ib + 1, x, y) < best:
+        ok = False
+    if not ok:
+        ib = nearest_index(tab, ds, x, y)
+        if ib < 0:
+            return np.nan, np.nan
+    return _refine(tab, ds, x, y, ib)
+
+
+@nb.njit(cache=True)
+def _track(tab, ds, x, y, s0, window, global_start):
     n = x.shape[0]
+    if y.shape[0] != n:
+        raise ValueError("x and y must have the same length")
     s_out = np.empty(n)
     d_out = np.empty(n)
     s = s0
     for t in range(n):
-        s, d = project_point(tab, ds, x[t], y[t], s, window)
+        if t == 0 and global_start:
+            s, d = project_global(tab, ds, x[t], y[t])
+        else:
+            s, d = project_point(tab, ds, x[t], y[t], s, window)
         s_out[t] = s
         d_out[t] = d
     return s_out, d_out
@@ -352,6 +592,8 @@ def to_body(px, py, x, y, th):
 
 @nb.njit(cache=True)
 def view_into(tab, ds, s, x, y, th, n_r, horizon, out):
+    if out.shape[0] < 2 * n_r:
+        raise ValueError("view_into: out must hold 2 * n_r values")
     for i in range(n_r):
         pt = point_at(tab, ds, s + horizon * (i + 1) / n_r)
         rx, ry = to_body(pt[0], pt[1], x, y, th)
@@ -367,13 +609,18 @@ def make_road(k: int, length: float | None = None) -> Road:
     """Road #k of the thesis (k = 1..5): #1-#3 data collection, #4 cross-validation, #5 test.
 
     Each is generated from a fixed seed (``ROAD_SEEDS``) and is ``length`` metres
-    of drivable road (``ROAD_LENGTH`` by default: 20 km) plus
+    (> 0, at most :data:`MAX_LENGTH`) of drivable road (``ROAD_LENGTH`` by default: 20 km) plus
     the horizon.  Road #5 begins, by construction, with the s-curve of radii 117 m
-    and 123 m noted under Fig. 4-15.
+    and 123 m noted under Fig. 4-15.  Building a road takes time linear in its length.
     """
-    if k not in ROAD_SEEDS:
+    try:
+        known = not isinstance(k, bool) and k in ROAD_SEEDS
+    except TypeError:   # unhashable
+        known = False
+    if not known:
         raise ValueError(f"road number must be one of {sorted(ROAD_SEEDS)}, got {k!r}")
-    length = ROAD_LENGTH if length is None else float(length)
+    k = int(k)
+    length = ROAD_LENGTH if length is None else check_real("length", length, low=0.0, high=MAX_LENGTH, low_open=True)
     key = (k, length)
     if key not in _ROAD_CACHE:
         rng = np.random.default_rng(ROAD_SEEDS[k])
@@ -395,11 +642,10 @@ def s_curve(radius: float, sweep_deg: float = 90.0, lead_in: float = 100.0, lead
     Both arcs have radius ``radius`` (m) and sweep ``sweep_deg``; the thesis's
     stability profiles vary ``radius`` over 90..250 m.
     """
-    vals = (radius, sweep_deg, lead_in, lead_out)
-    if not all(np.isfinite(v) and v > 0 for v in vals):
-        raise ValueError(f"radius, sweep_deg, lead_in and lead_out must be positive, got {vals}")
-    if sweep_deg > 180:
-        raise ValueError(f"sweep_deg must be at most 180, got {sweep_deg!r}")
+    radius = check_real("radius", radius, low=0.0, high=MAX_LENGTH, low_open=True)
+    sweep_deg = check_real("sweep_deg", sweep_deg, low=0.0, high=180.0, low_open=True)
+    lead_in = check_real("lead_in", lead_in, low=0.0, high=MAX_LENGTH, low_open=True)
+    lead_out = check_real("lead_out", lead_out, low=0.0, high=MAX_LENGTH, low_open=True)
     b = np.deg2rad(sweep_deg)
     segs = [_straight(lead_in), _arc(radius, b), _arc(radius, -b), _straight(lead_out + HORIZON)]
     return Road(segs, name=f"s-curve r={radius:g} m")
@@ -408,6 +654,8 @@ def s_curve(radius: float, sweep_deg: float = 90.0, lead_in: float = 100.0, lead
 @nb.njit(cache=True)
 def _views(tab, ds, s, x, y, th, n_r, horizon):
     n = s.shape[0]
+    if x.shape[0] != n or y.shape[0] != n or th.shape[0] != n:
+        raise ValueError("x, y, theta and s must have the same length")
     out = np.empty((n, 2 * n_r))
     for t in range(n):
         view_into(tab, ds, s[t], x[t], y[t], th[t], n_r, horizon, out[t])
@@ -420,11 +668,13 @@ def road_views(road: Road, x, y, theta, s, n_r: int, horizon: float = HORIZON) -
     ``s`` is each sample's projection (from :meth:`Road.track`).  Returns an
     array of shape (T, 2 n_r): columns ``r_x(1..n_r)`` then ``r_y(1..n_r)``.
     """
+    if not isinstance(road, Road):
+        raise TypeError(f"road must be a hcs_lib.plant.roads.Road, got {type(road).__name__}")
     arrs = [np.ascontiguousarray(a, dtype=np.float64) for a in (x, y, theta, s)]
     if len({a.shape for a in arrs}) != 1 or arrs[0].ndim != 1:
         raise ValueError("x, y, theta and s must be 1-D arrays of equal length")
     if not all(np.all(np.isfinite(a)) for a in arrs):
         raise ValueError("x, y, theta and s must be finite")
-    if int(n_r) != n_r or n_r < 1:
-        raise ValueError(f"n_r must be a positive integer, got {n_r!r}")
-    return _views(road.table, road.ds, arrs[3], arrs[0], arrs[1], arrs[2], int(n_r), float(horizon))
+    n_r = check_int("n_r", n_r, low=1)
+    horizon = check_real("horizon", horizon, low=0.0, low_open=True)
+    return _views(road.table, road.ds, arrs[3], arrs[0], arrs[1], arrs[2], n_r, horizon)
