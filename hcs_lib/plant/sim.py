@@ -26,6 +26,8 @@ from dataclasses import dataclass, fields
 import numba as nb
 import numpy as np
 
+from .._estimator import check_real
+
 __all__ = [
     "VehicleParams",
     "integrate",
@@ -33,6 +35,7 @@ __all__ = [
     "pedal_step",
     "admissible_phi",
     "label_actions",
+    "check_finite_states",
     "ACTIONS",
     "DT",
 ]
@@ -82,9 +85,7 @@ class VehicleParams:
 
     def __post_init__(self):
         for f in fields(self):
-            v = getattr(self, f.name)
-            if not np.isfinite(v):
-                raise ValueError(f"VehicleParams.{f.name} must be finite, got {v!r}")
+            check_real(f"VehicleParams.{f.name}", getattr(self, f.name))   # a finite real number
         for name in ("c_f", "c_r", "mu", "m", "I", "l_f", "l_r", "g", "v_eps", "delta_max", "phi_max"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"VehicleParams.{name} must be positive, got {getattr(self, name)!r}")
@@ -180,9 +181,16 @@ def _deriv(s, delta, phi, p, out):
     out[5] = om
 
 
+#: Number of packed vehicle constants the kernels read.
+N_PARAMS = len(fields(VehicleParams))
+
+
 @nb.njit(cache=True)
 def rk4_step(s, delta, phi, p, dt, k1, k2, k3, k4, tmp, out):
     """One classical RK4 step with the controls held over the step."""
+    if (s.shape[0] < 6 or out.shape[0] < 6 or tmp.shape[0] < 6 or k1.shape[0] < 6 or k2.shape[0] < 6
+            or k3.shape[0] < 6 or k4.shape[0] < 6 or p.shape[0] < N_PARAMS):
+        raise ValueError("rk4_step: states and work arrays need 6 values, p the packed VehicleParams")
     _deriv(s, delta, phi, p, k1)
     for i in range(6):
         tmp[i] = s[i] + 0.5 * dt * k1[i]
@@ -199,7 +207,9 @@ def rk4_step(s, delta, phi, p, dt, k1, k2, k3, k4, tmp, out):
 
 @nb.njit(cache=True)
 def integrate_batch(controls, state0, p, dt):
-    n, T, _ = controls.shape
+    n, T, m = controls.shape
+    if m < 2 or state0.shape[0] != n or state0.shape[1] < 6 or p.shape[0] < N_PARAMS:
+        raise ValueError("integrate_batch: controls (N, T, 2), state0 (N, 6) and the packed VehicleParams")
     out = np.empty((n, T + 1, 6))
     k1 = np.empty(6)
     k2 = np.empty(6)
@@ -268,7 +278,29 @@ def integrate(controls, state0, params: VehicleParams | None = None, dt: float =
     if np.any(u[..., 1] < p.phi_min - tol) or np.any(u[..., 1] > p.phi_max + tol):
         raise ValueError(f"force phi outside [{p.phi_min}, {p.phi_max}] N (eq 2-19); clip it first")
     out = integrate_batch(np.ascontiguousarray(u), np.ascontiguousarray(s0), p.as_array(), float(dt))
+    check_finite_states(out, dt)
     return out[0] if single else out
+
+
+def check_finite_states(states, dt: float = DT, what: str = "the simulation", cars=None) -> None:
+    """Raise ``ValueError`` naming the first car and step at which ``states`` (N, T+1, 6) stop being finite.
+
+    RK4 with a fixed step diverges once the state or the step is extreme (a speed of
+    1e6 m/s, a yaw rate of 200 rad/s, dt = 2 s): the states then overflow to inf/NaN.
+    That is reported, never returned.  ``cars`` names the cars of the rows (default 0..N-1).
+    """
+    bad = ~np.isfinite(states).all(axis=-1)
+    if bad.any():
+        c = int(np.flatnonzero(bad.any(axis=1))[0])
+        t = int(np.argmax(bad[c]))
+        prev = states[c, t - 1] if t > 0 else states[c, 0]
+        name = c if cars is None else cars[c]
+        raise ValueError(
+            f"{what} blew up: car {name}'s state is not finite after {t} steps (t = {t * dt:.4g} s), the step from "
+            f"(v_xi, v_eta, omega, x, y, theta) = {np.array2string(prev, precision=4, max_line_width=10**6)}; "
+            f"the state0/v0, controls "
+            f"or dt = {dt} s are too extreme for RK4 (physical speeds are tens of m/s, yaw rates a few rad/s, "
+            f"dt = {DT} s)")
 
 
 def derivatives(state, control, params: VehicleParams | None = None) -> np.ndarray:
@@ -278,6 +310,8 @@ def derivatives(state, control, params: VehicleParams | None = None) -> np.ndarr
     u = np.asarray(control, dtype=np.float64)
     if s.shape != (6,) or u.shape != (2,):
         raise ValueError(f"state must have shape (6,) and control shape (2,), got {s.shape}, {u.shape}")
+    if not (np.all(np.isfinite(s)) and np.all(np.isfinite(u))):
+        raise ValueError("state and control must be finite")
     out = np.empty(6)
     _deriv(s, u[0], u[1], p.as_array(), out)
     return out
