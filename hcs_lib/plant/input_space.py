@@ -6,12 +6,14 @@ road view ``z`` (eq 2-24), and predicts the next controls ``u(k+1)`` (eq 2-23).
 """
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
-from .._estimator import Estimator, check_fitted
+from .._estimator import Estimator, check_fitted, check_int
 from .roads import Road, road_views
+from .runs import Run
 from .sim import DT
 
 __all__ = ["InputSpace", "input_vectors", "Normalizer", "offroad_keep_mask"]
@@ -32,9 +34,9 @@ class InputSpace:
     n_ry: int = 0
 
     def __post_init__(self):
-        for name, v in self.__dict__.items():
-            if int(v) != v or v < 0:
-                raise ValueError(f"InputSpace.{name} must be a non-negative integer, got {v!r}")
+        for name, v in list(self.__dict__.items()):
+            # Python or NumPy integers (not floats, not bools), stored as int
+            object.__setattr__(self, name, check_int(f"InputSpace.{name}", v, low=0))
         if self.n_rx != self.n_ry and min(self.n_rx, self.n_ry) > 0:
             raise ValueError("n_rx and n_ry must be equal when both are used (one view, eq 2-24)")
         if self.n_in == 0:
@@ -76,6 +78,11 @@ class InputSpace:
 def input_vectors(run, road: Road, space: InputSpace):
     """Input vectors zeta(k) (eq 2-26) and targets u(k+1) (eq 2-23) from a run.
 
+    ``run`` is a :class:`~hcs_lib.plant.runs.Run` or a mapping of its columns (1-D, finite,
+    all of one length).  The road view follows the run's own track along ``road``
+    (:meth:`Road.track`), found from its first sample by a global search, so a run may
+    start anywhere on the road: the rows of a run cut from a longer one equal that run's rows.
+
     Returns
     -------
     X : ndarray, shape (K, n_in)
@@ -86,8 +93,28 @@ def input_vectors(run, road: Road, space: InputSpace):
         raise TypeError(f"space must be an InputSpace, got {type(space).__name__}")
     if not isinstance(road, Road):
         raise TypeError(f"road must be a hcs_lib.plant.roads.Road, got {type(road).__name__}")
-    cols = {c: np.asarray(run[c], dtype=np.float64)
-            for c in _HIST + ("x", "y", "theta")}
+    need = _HIST + ("x", "y", "theta")
+    if isinstance(run, Run):
+        run = run.columns
+    elif not isinstance(run, Mapping):
+        raise TypeError(f"run must be a Run or a mapping of its columns, got {type(run).__name__}")
+    missing = [c for c in need if c not in run]
+    if missing:
+        raise ValueError(f"run is missing column(s) {missing}; input vectors need {list(need)}")
+    cols = {}
+    for c in need:
+        try:
+            a = np.asarray(run[c], dtype=np.float64)
+        except (TypeError, ValueError):
+            raise TypeError(f"run column {c!r} must be numbers") from None
+        if a.ndim != 1:
+            raise ValueError(f"run column {c!r} must be 1-D, got shape {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"run column {c!r} contains NaN or infinite values")
+        cols[c] = a
+    lengths = {c: a.size for c, a in cols.items()}
+    if len(set(lengths.values())) > 1:
+        raise ValueError(f"run columns must all have one length, got {lengths}")
     T = cols["v_xi"].size
     h = space.history
     if T < h + 1:
@@ -123,9 +150,15 @@ class Normalizer(Estimator):
             raise ValueError("X contains NaN or infinite values")
         self.min_ = X.min(axis=0)
         self.max_ = X.max(axis=0)
-        span = self.max_ - self.min_
-        self.scale_ = np.where(span > 0, span / 2.0, 1.0)
-        self.center_ = (self.max_ + self.min_) / 2.0
+        # (max - min) / 2 and (max + min) / 2, halved first where the sum or the difference would
+        # overflow (data near the largest floats, 1e308; halving is exact there); a span too small
+        # to halve exactly (below 2**-1021, subnormal) counts as a constant column
+        with np.errstate(over="ignore", invalid="ignore"):
+            span = self.max_ - self.min_
+            mid = self.max_ + self.min_
+        half = np.where(np.isfinite(span), span / 2.0, self.max_ / 2.0 - self.min_ / 2.0)
+        self.scale_ = np.where(half >= 2.0 ** -1022, half, 1.0)
+        self.center_ = np.where(np.isfinite(mid), mid / 2.0, self.max_ / 2.0 + self.min_ / 2.0)
         return self
 
     def _check(self, X):
