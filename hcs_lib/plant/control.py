@@ -14,7 +14,9 @@ controller per car, each car on its own road — with the per-car work (assembli
 zeta, the road view, the RK4 step, the projection onto the road) in compiled
 kernels, so that the Python loop does one call of each controller per step.
 Controls are clipped to eqs 2-18/2-19; as in the recorded runs, u(k) acts from k to
-k+1 and the answer u(k+1) acts on the next step.  :func:`stability_profile` is the
+k+1 and the answer u(k+1) acts on the next step.  A car may start anywhere on its road
+(``state0``): its arc length is found by a global search of the road, then tracked.  A
+simulator blow-up (non-finite state) raises ``ValueError``.  :func:`stability_profile` is the
 s-curve experiment of Figs 4-11..4-15 as one such batch.
 """
 from __future__ import annotations
@@ -22,11 +24,12 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from .._estimator import check_int, check_real
 from . import subjects as _subjects
 from .input_space import InputSpace
 from .roads import HORIZON, Road, project_point, s_curve, view_into
 from .runs import MPH_TO_MPS, Run
-from .sim import DT, VehicleParams, rk4_step
+from .sim import DT, VehicleParams, check_finite_states, rk4_step
 
 __all__ = ["Controller", "PolicyController", "ReplayController", "SubjectController", "drive", "drive_policy",
            "stability_profile"]
@@ -85,11 +88,27 @@ class PolicyController(Controller):
         self.vectorised = bool(vectorised)
 
     def act(self, zeta, k):
+        n = len(zeta)
         if self.vectorised:
-            out = np.asarray(self.policy(zeta), dtype=np.float64)
+            out = _numbers(self.policy(zeta), k)
         else:
-            out = np.array([np.asarray(self.policy(z), dtype=np.float64).reshape(-1) for z in zeta])
-        return out.reshape(len(zeta), -1)
+            rows = [_numbers(self.policy(z), k).reshape(-1) for z in zeta]
+            if len({r.size for r in rows}) > 1:
+                raise ValueError(f"the policy returned {[r.size for r in rows]} values for the {n} cars at step {k}: "
+                                 "it must return (delta, phi) (or delta with a held pedal) for each")
+            out = np.array(rows)
+        if out.size == 0 or out.size % n:
+            raise ValueError(f"the policy must return (delta, phi) per car (or delta with a held pedal): got "
+                             f"{out.size} value(s) for {n} car(s) at step {k} (shape {out.shape})")
+        return out.reshape(n, -1)
+
+
+def _numbers(raw, k):
+    """A policy's or controller's answer as a float array (TypeError if it is not numbers)."""
+    try:
+        return np.asarray(raw, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise TypeError(f"the controls must be numbers, (delta, phi) or delta, at step {k}; got {raw!r}") from None
 
 
 class ReplayController(Controller):
@@ -210,7 +229,11 @@ def _observe(tabs, lens, ds, ridx, states, u, s_arr, k, cars, counts, horizon, o
 
 @nb.njit(cache=True)
 def _advance(tabs, lens, ds, ridx, s_end, states, u, s_arr, d_arr, k, p, dt, active, stop_off, k_end):
-    """One RK4 step under u(k) for every active car, its projection, and the end-of-run test."""
+    """One RK4 step under u(k) for every active car, its projection, and the end-of-run test.
+
+    Returns the number of cars still active, or ``-1 - c`` as soon as car ``c``'s new state
+    is not finite (the simulator blew up).
+    """
     k1 = np.empty(6)
     k2 = np.empty(6)
     k3 = np.empty(6)
@@ -221,6 +244,9 @@ def _advance(tabs, lens, ds, ridx, s_end, states, u, s_arr, d_arr, k, p, dt, act
         if not active[c]:
             continue
         rk4_step(states[c, k], u[c, k, 0], u[c, k, 1], p, dt, k1, k2, k3, k4, tmp, states[c, k + 1])
+        for i in range(6):
+            if not np.isfinite(states[c, k + 1, i]):
+                return -1 - c
         r = ridx[c]
         s, d = project_point(tabs[r, :lens[r]], ds[r], states[c, k + 1, 3], states[c, k + 1, 4], s_arr[c, k], 30.0)
         s_arr[c, k + 1] = s
@@ -242,6 +268,32 @@ def _as_list(x, name):
     return [x]
 
 
+def _per_car(a, name, n, m, what):
+    """``a`` as an (n, m) float array: one row for all cars or one per car; finite."""
+    try:
+        arr = np.asarray(a, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name} must be numbers {what}, got {a!r}") from None
+    if arr.shape not in ((m,), (n, m)):
+        raise ValueError(f"{name} must have shape ({m},) or ({n}, {m}) of {what}, got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite, got {arr.tolist()}")
+    return np.broadcast_to(arr, (n, m))
+
+
+def _controls(raw, n, steer_only, k):
+    """A controller's answer as an (n, 2) array, or (n, 1) or (n, 2) with a held pedal."""
+    want = "delta per car (or (delta, phi))" if steer_only else "(delta, phi) per car"
+    out = _numbers(raw, k)
+    if out.size == 0 or out.size % n:
+        raise ValueError(f"the controller must return {want}: an array of shape ({n}, 2), got {out.size} "
+                         f"value(s) for {n} car(s) at step {k} (shape {out.shape})")
+    out = out.reshape(n, -1)
+    if out.shape[1] != 2 and not (steer_only and out.shape[1] == 1):
+        raise ValueError(f"the controller must return {want}, got shape {out.shape} at step {k}")
+    return out
+
+
 def drive(controllers, roads, n_steps: int, v0=15.0, fixed_phi: float | None = None,
           params: VehicleParams | None = None, stop_offroad: float | None = None, state0=None, u0=None) -> list:
     """Drive N cars in closed loop, each from the start of its road, for at most ``n_steps`` steps.
@@ -259,13 +311,16 @@ def drive(controllers, roads, n_steps: int, v0=15.0, fixed_phi: float | None = N
     v0 : float or array_like (N,)
         Initial forward speed (m/s); histories before the start hold the initial values.
     fixed_phi : float, optional
-        Hold phi at this force; the controllers then steer only (their first output is delta).
+        Hold phi at this force (in [phi_min, phi_max] of eq 2-19); the controllers then steer
+        only (their first output is delta).
     params : VehicleParams, optional
     stop_offroad : float, optional
     state0 : array_like (6,) or (N, 6), optional
-        Initial states (default: on the median at the road's start, heading along it, at ``v0``).
+        Initial states (default: on the median at the road's start, heading along it, at ``v0``);
+        anywhere on (or off) the road: the car's arc length is found by a global search.
     u0 : array_like (2,) or (N, 2), optional
-        Controls acting over the first step (default: delta = 0, phi = ``fixed_phi`` or 0).
+        Controls acting over the first step (default: delta = 0, phi = ``fixed_phi`` or 0), within
+        eqs 2-18/2-19 (a controller's own initial controls are clipped to them, as all its controls).
 
     Returns
     -------
@@ -274,9 +329,7 @@ def drive(controllers, roads, n_steps: int, v0=15.0, fixed_phi: float | None = N
         ``t, v_xi, v_eta, omega, x, y, theta, delta, phi, d_xi`` and ``s``); ``run.finished``
         tells whether it reached the end of its road.
     """
-    if int(n_steps) != n_steps or n_steps < 1:
-        raise ValueError(f"n_steps must be a positive integer, got {n_steps!r}")
-    n_steps = int(n_steps)
+    n_steps = check_int("n_steps", n_steps, low=1)
     ctrls = _as_list(controllers, "controllers")
     rlist = _as_list(roads, "roads")
     for c in ctrls:
@@ -286,15 +339,26 @@ def drive(controllers, roads, n_steps: int, v0=15.0, fixed_phi: float | None = N
     for r in rlist:
         if not isinstance(r, Road):
             raise TypeError(f"roads must be hcs_lib.plant.roads.Road objects, got {type(r).__name__}")
-    v0 = np.atleast_1d(np.asarray(v0, dtype=np.float64))
+    try:
+        v0 = np.atleast_1d(np.asarray(v0, dtype=np.float64))
+    except (TypeError, ValueError):
+        raise TypeError(f"v0 must be a speed in m/s or one per car, got {v0!r}") from None
+    if v0.ndim != 1 or v0.size == 0 or not np.all(np.isfinite(v0)):
+        raise ValueError(f"v0 must be a finite speed in m/s or a 1-D array of one per car, got {v0!r}")
     sizes = {len(x) for x in (ctrls, rlist, v0) if len(x) > 1}
     if state0 is not None and np.ndim(state0) == 2:
         sizes.add(len(state0))
     if len(sizes) > 1:
         raise ValueError(f"controllers, roads, v0 and state0 give different numbers of cars: {sorted(sizes)}")
     N = sizes.pop() if sizes else 1
+    if params is not None and not isinstance(params, VehicleParams):
+        raise TypeError(f"params must be a VehicleParams or None, got {type(params).__name__}")
     vp = params if params is not None else VehicleParams()
     p = vp.as_array()
+    lo = np.array([-vp.delta_max, vp.phi_min])
+    hi = np.array([vp.delta_max, vp.phi_max])
+    if fixed_phi is not None:
+        fixed_phi = check_real("fixed_phi", fixed_phi, low=vp.phi_min, high=vp.phi_max)
 
     # roads: one padded table per distinct road, an index per car
     uniq, ridx = [], np.empty(N, dtype=np.int64)
@@ -321,18 +385,19 @@ def drive(controllers, roads, n_steps: int, v0=15.0, fixed_phi: float | None = N
             r = uniq[ridx[c]]
             states[c, 0] = [0.0, v0[c if len(v0) > 1 else 0], 0.0, r.x[0], r.y[0], r.psi[0]]
     else:
-        states[:, 0] = np.broadcast_to(np.asarray(state0, dtype=np.float64), (N, 6))
+        states[:, 0] = _per_car(state0, "state0", N, 6, "(v_xi, v_eta, omega, x, y, theta)")
     if u0 is None:
         u[:, 0] = [0.0, 0.0 if fixed_phi is None else fixed_phi]
     else:
-        u[:, 0] = np.broadcast_to(np.asarray(u0, dtype=np.float64), (N, 2))
-    if not (np.all(np.isfinite(states[:, 0])) and np.all(np.isfinite(u[:, 0]))):
-        raise ValueError("state0 and u0 must be finite")
+        u[:, 0] = _per_car(u0, "u0", N, 2, "(delta, phi)")
+        if np.any(u[:, 0] < lo) or np.any(u[:, 0] > hi):
+            raise ValueError(f"u0 must obey eqs 2-18/2-19: |delta| <= {vp.delta_max} rad and phi in "
+                             f"[{vp.phi_min}, {vp.phi_max}] N, got {np.asarray(u0).tolist()}")
     s_arr = np.full((N, n_steps + 1), np.nan)
     d_arr = np.full((N, n_steps + 1), np.nan)
-    for c in range(N):
+    for c in range(N):   # the car's own place on its road: the nearest point of the whole road
         r = uniq[ridx[c]]
-        s_arr[c, 0], d_arr[c, 0] = r.project(states[c, 0, 3], states[c, 0, 4], 0.0)
+        s_arr[c, 0], d_arr[c, 0] = r.project(states[c, 0, 3], states[c, 0, 4])
 
     # groups: (controller, its cars, counts of its input space)
     if len(ctrls) == 1:
@@ -348,12 +413,11 @@ def drive(controllers, roads, n_steps: int, v0=15.0, fixed_phi: float | None = N
         for ctrl, cars, _, _ in groups:
             init = ctrl.initial_controls()
             if init is not None:
-                u[cars, 0] = np.broadcast_to(np.asarray(init, dtype=np.float64), (len(cars), 2))
+                init = _per_car(init, f"{type(ctrl).__name__}.initial_controls()", len(cars), 2, "(delta, phi)")
+                u[cars, 0] = np.clip(init, lo, hi)   # as every control of a controller (eqs 2-18/2-19)
     active = np.ones(N, dtype=np.bool_)
     k_end = np.full(N, n_steps, dtype=np.int64)
-    lo = np.array([-vp.delta_max, vp.phi_min])
-    hi = np.array([vp.delta_max, vp.phi_max])
-    stop = -1.0 if stop_offroad is None else float(stop_offroad)
+    stop = -1.0 if stop_offroad is None else check_real("stop_offroad", stop_offroad, low=0.0, low_open=True)
     cur = groups
     n_active = N
     for k in range(n_steps):
@@ -365,10 +429,8 @@ def drive(controllers, roads, n_steps: int, v0=15.0, fixed_phi: float | None = N
                 raw = ctrl.act(buf, k, world)
             else:
                 raw = ctrl.act(buf, k)
-            out = np.asarray(raw, dtype=np.float64).reshape(len(cars), -1)
+            out = _controls(raw, len(cars), fixed_phi is not None, k)
             if fixed_phi is None:
-                if out.shape[1] != 2:
-                    raise ValueError(f"the controller must return (delta, phi) per car, got shape {out.shape}")
                 new = out
             else:
                 new = np.column_stack([out[:, 0], np.full(len(cars), float(fixed_phi))])
@@ -376,6 +438,10 @@ def drive(controllers, roads, n_steps: int, v0=15.0, fixed_phi: float | None = N
                 raise ValueError(f"the controller returned a non-finite control at step {k}")
             u[cars, k + 1] = np.clip(new, lo, hi)
         n_now = _advance(tabs, lens, ds, ridx, s_end, states, u, s_arr, d_arr, k, p, DT, active, stop, k_end)
+        if n_now < 0:
+            c = -1 - n_now
+            check_finite_states(states[c:c + 1, :k + 2], DT, what="the closed-loop drive", cars=[c])
+            raise ValueError(f"the closed-loop drive blew up at step {k}: car {c}'s state is not finite")
         if n_now == 0:
             break
         if n_now != n_active:   # some cars finished: drop them from their groups

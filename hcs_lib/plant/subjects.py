@@ -36,7 +36,7 @@ from dataclasses import asdict, dataclass, fields, replace
 import numba as nb
 import numpy as np
 
-from .roads import HORIZON, Road, point_at, project_point, to_body
+from .roads import HORIZON, Road, point_at, project_global, project_point, to_body
 from .runs import Run
 from .sim import DT, VP_INDEX, VehicleParams, rk4_step
 
@@ -417,7 +417,7 @@ def _drive(tab, ds, s_end, sp, vp, dt, state0, phi0, noise, unif, max_steps, hol
     tmp = np.empty(6)
     for i in range(6):
         states[0, i] = state0[i]
-    s, d = project_point(tab, ds, state0[3], state0[4], 0.0, 30.0)
+    s, d = project_global(tab, ds, state0[3], state0[4])   # where the car starts on the road
     delta = 0.0
     phi = phi0
     ou_v = 0.0
