@@ -1,8 +1,11 @@
 """Verdicts are code: every judgement of a thesis claim in Chapters 3, 4 and 7 comes from a
 function tested here on plain synthetic numbers, once where the claim clearly holds and once
 where it clearly fails (so that each test can fail), and in quick mode, where nothing is judged."""
+import numpy as np
 import pytest
 
+from hcs_lib import thesis
+from hcs_lib.experiments import ch03, verdicts
 from hcs_lib.experiments.verdicts import NOT_JUDGED, Verdict, compare, judge, listing, relation, spell, tally
 
 
@@ -53,3 +56,92 @@ def test_compare_and_tally():
     assert t.holds is False and t.text == "1 of 2 hold (claim 1)"
     assert tally({"a": yes, "b": Verdict(NOT_JUDGED, None)}, quick=False).holds is None
     assert tally({"a": yes}, quick=True).text == NOT_JUDGED
+
+
+# ---------------------------------------------------------------------------- Chapter 3
+
+def _means(ck_better: bool):
+    """Table 3-2-shaped means: Ck below (or above) every rival on every problem."""
+    f = 0.5 if ck_better else 2.0
+    return {p: {"Ck": f * 10.0, "Fk": 10.0, "Cq": 10.0, "Fq": 10.0, "Adam": 20.0 if ck_better else 1.0,
+                "LBFGS": 20.0 if ck_better else 1.0} for p in "ABCDE"}
+
+
+def test_mean_rms():
+    res = {("A", "Ck"): {"rms": np.array([1.0, 3.0])}, ("A", "Fk"): {"rms": np.array([4.0])}}
+    assert ch03.mean_rms(res, 1e3) == {"A": {"Ck": 2000.0, "Fk": 4000.0}}
+
+
+def test_cost_bound_verdict():
+    flips(lambda good, q: ch03.cost_bound_verdict(60.0 if good else 140.0, quick=q))
+
+
+def test_ck_beats_verdict():
+    yes, no = flips(lambda good, q: ch03.ck_beats_verdict(_means(good), "Fk", quick=q))
+    assert "all 5 problems" in yes and "does not survive" in no and "0 of the 5" in no
+    # a problem one method was not run on is left out
+    m = _means(True)
+    del m["A"]["Fq"], m["C"]["Fq"]
+    assert ch03.ck_beats_verdict(m, "Fq", quick=False)["n"] == 3
+
+
+def test_thesis_rms_verdict():
+    table = thesis.TABLE_3_2
+    close = {p: {"Ck": table[p]["Ck"][0] * 1.1} for p in "ABCDE"}
+    far = {p: {"Ck": table[p]["Ck"][0] * (3.0 if p in "CDE" else 1.0)} for p in "ABCDE"}
+    yes, no = flips(lambda good, q: ch03.thesis_rms_verdict(close if good else far, table, "Ck", quick=q))
+    assert no == "within 25 % of the thesis's on (A) and (B); higher than the thesis's on (C), (D) and (E)"
+    fq = ch03.thesis_rms_verdict({p: {"Fq": 1.0} for p in "BDE"}, table, "Fq", quick=False)
+    assert fq.holds is False and fq["n"] == 3 and "lower" in fq.text
+
+
+def test_fk_minima_verdict():
+    ck = [40.0, 42.0, 44.0]
+    yes, no = flips(lambda good, q: ch03.fk_minima_verdict([40.0, 45.0, 300.0] if good else [41.0, 43.0, 60.0],
+                                                           ck, quick=q))
+    assert "in 1 of its 3 trials" in yes
+
+
+def test_covariance_verdict():
+    flips(lambda good, q: ch03.covariance_verdict([0.1, 0.5, 1.2] if good else [1.2, 0.5, 0.1], quick=q))
+    assert ch03.covariance_verdict([np.nan], quick=False).holds is None
+
+
+def _noisy(ck_better: bool, shrinking: bool, levels=(0.01, 0.02, 0.05)):
+    out = {}
+    for p in "ABCDE":
+        for i, s in enumerate(levels):
+            margin = (1.0 - 0.4 * i) if shrinking else (0.2 + 0.4 * i)      # other / Ck - 1
+            out[(p, "Ck", s)] = 1.0
+            for o in ("Fk", "Cq"):
+                out[(p, o, s)] = 1.0 + margin if ck_better else 1.0 / (1.0 + margin)
+    return out
+
+
+def test_noisy_beats_verdict():
+    flips(lambda good, q: ch03.noisy_beats_verdict(_noisy(good, True), "Fk", quick=q))
+    # Cq: judged outside (B) only
+    m = _noisy(True, True)
+    m[("B", "Cq", 0.01)] = 0.5
+    v = ch03.noisy_beats_verdict(m, "Cq", exempt=("B",), quick=False)
+    assert v.holds is True and v["n"] == 12 and "outside (B)" in v.text
+
+
+def test_noisy_margins_verdict():
+    yes, no = flips(lambda good, q: ch03.noisy_margins_verdict(_noisy(True, good), quick=q))
+    assert "shrink" in yes and "from 100 % to 20 % for Fk" in yes and "do not shrink for Fk and Cq" in no
+    assert ch03.noisy_margins_verdict(_noisy(True, True, (0.05,)), noise_levels=(0.05,), quick=False).holds is None
+
+
+def test_modern_baseline_verdict():
+    flips(lambda good, q: ch03.modern_baseline_verdict(_means(not good), quick=q))
+
+
+def test_every_verdict_function_is_tested():
+    """A new verdict function must get a test above."""
+    src = open(__file__).read()
+    for mod in (ch03,):
+        for name in mod.__all__:
+            if name.endswith("_verdict"):
+                assert f"{mod.__name__.rsplit('.', 1)[1]}.{name}(" in src, f"{mod.__name__}.{name} has no test"
+    assert verdicts.NOT_JUDGED == "not judged in quick mode"
