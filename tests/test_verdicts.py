@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from hcs_lib import thesis
-from hcs_lib.experiments import ch03, verdicts
+from hcs_lib.experiments import ch03, ch04, verdicts
 from hcs_lib.experiments.verdicts import NOT_JUDGED, Verdict, compare, judge, listing, relation, spell, tally
 
 
@@ -137,10 +137,72 @@ def test_modern_baseline_verdict():
     flips(lambda good, q: ch03.modern_baseline_verdict(_means(not good), quick=q))
 
 
+# ---------------------------------------------------------------------------- Chapter 4
+
+def test_profile_roughness():
+    flat = {"max_dxi": np.full((3, 4), 2.0)}
+    assert ch04.profile_roughness(flat) == 0.0
+    ramp = {"max_dxi": np.add.outer(np.arange(3.0), np.arange(4.0))}
+    assert ch04.profile_roughness(ramp) == pytest.approx(1.0)
+    capped = {"max_dxi": np.array([[0.0, 1e6]])}
+    assert ch04.profile_roughness(capped) == pytest.approx(ch04.LOST)
+
+
+def test_hidden_unit_verdict():
+    yes, no = flips(lambda good, q: ch04.hidden_unit_verdict(30.0, 60.0 if good else 20.0, 0.10, 0.10, quick=q))
+    assert "does not add" in no
+    gain = ch04.hidden_unit_verdict(30.0, 60.0, 0.10, 0.05, quick=False)
+    assert gain.holds is False and "lowers the test error" in gain.text
+
+
+def test_input_space_verdicts():
+    flat, steep = {"Larry": 1.0, "Moe": 3.0}, {"Larry": 1.0, "Moe": 12.0}
+    yes, no = flips(lambda good, q: ch04.fig45_flat_verdict(flat if good else steep, quick=q))
+    assert "Moe" in no and "12.0 m" in no
+    flips(lambda good, q: ch04.claim3_verdict(flat if good else steep, quick=q))
+    flips(lambda good, q: ch04.rms_flat_verdict({"Larry": 0.02, "Moe": 0.05 if good else 0.4}, quick=q))
+
+
+def test_smoothness_verdict():
+    lin = {"Larry": 0.5, "Moe": 0.6, "Groucho": 0.4, "Harpo": 0.7}
+    yes, no = flips(lambda good, q: ch04.smoothness_verdict(lin, {s: v * (3 if good else 0.5) for s, v in lin.items()},
+                                                            quick=q))
+    assert "all four runs" in yes and "none of the four" in no
+
+
+def test_harpo20_verdict():
+    yes, no = flips(lambda good, q: ch04.harpo20_verdict(0.8, 0.0 if good else 0.3, 0.82, quick=q))
+    assert "ours is" in no
+    assert ch04.harpo20_verdict(0.2, 0.0, 0.82, quick=False).holds is False
+
+
+def test_eigen_verdict():
+    flips(lambda good, q: ch04.eigen_verdict([1.0, 0.4, 0.03 if good else 0.3], thesis.CH4_EIG_RATIOS, quick=q))
+
+
+def test_cq_noise_verdict():
+    ck = {"Larry": 10.0, "Moe": 10.0, "Groucho": 10.0, "Harpo": 10.0}
+    yes, no = flips(lambda good, q: ch04.cq_noise_verdict({s: 20.0 if good else 5.0 for s in ck}, ck, quick=q))
+    assert "none of the four" in no
+    assert "3 of four runs only" in ch04.cq_noise_verdict({**{s: 20.0 for s in ck}, "Moe": 1.0}, ck, quick=False).text
+
+
+def test_claim_verdicts():
+    yes, no = flips(lambda good, q: ch04.claim1_verdict(50, 5000 if good else 200, 4, quick=q))
+    assert (yes, no) == ("holds", "does not hold")
+    assert (ch04.claim1_verdict(50, 5000, 2, quick=False).text
+            == "holds for speed; for reliability in 2 of four runs only")
+    assert ch04.claim1_verdict(50, 5000, 0, quick=False).text == "holds for speed; for reliability it does not"
+    flips(lambda good, q: ch04.claim2_verdict(4 if good else 0, quick=q))
+    assert ch04.claim2_verdict(3, quick=False).text == "holds in 3 of four runs only"
+    flips(lambda good, q: ch04.claim4_verdict(11 if good else 2, quick=q))
+    assert ch04.claim4_verdict(9, quick=False).holds is True and ch04.claim4_verdict(8, quick=False).holds is False
+
+
 def test_every_verdict_function_is_tested():
     """A new verdict function must get a test above."""
     src = open(__file__).read()
-    for mod in (ch03,):
+    for mod in (ch03, ch04):
         for name in mod.__all__:
             if name.endswith("_verdict"):
                 assert f"{mod.__name__.rsplit('.', 1)[1]}.{name}(" in src, f"{mod.__name__}.{name} has no test"
