@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from hcs_lib import thesis
-from hcs_lib.experiments import ch03, ch04, verdicts
+from hcs_lib.experiments import ch03, ch04, ch07, verdicts
 from hcs_lib.experiments.verdicts import NOT_JUDGED, Verdict, compare, judge, listing, relation, spell, tally
 
 
@@ -199,10 +199,82 @@ def test_claim_verdicts():
     assert ch04.claim4_verdict(9, quick=False).holds is True and ch04.claim4_verdict(8, quick=False).holds is False
 
 
+# ---------------------------------------------------------------------------- Chapter 7
+
+def test_overlap_verdict():
+    rng = np.random.default_rng(0)
+    overlapping = rng.normal(size=(6, 3, 2))                                   # every driver alike
+    apart = overlapping.copy()
+    apart[:, :, 1] = np.arange(6)[:, None] * 10 + 0.1 * rng.normal(size=(6, 3))  # the second one separates all
+    yes, no = flips(lambda good, q: ch07.overlap_verdict(overlapping if good else apart, ["a", "b"], quick=q))
+    assert "b alone separates all six" in no
+
+
+def test_single_signal_verdict():
+    base = {"v_xi": 60.0, "v_eta": 50.0, "omega": 55.0, "delta": 40.0, "phi": 70.0}
+    yes, no = flips(lambda good, q: ch07.single_signal_verdict({**base, "d_xi": 30.0 if good else 80.0}, quick=q))
+    assert "worse than all 5" in yes and "better than 5 of the 5" in no
+
+
+def test_time_history_verdict():
+    flips(lambda good, q: ch07.time_history_verdict(10, 12 if good else 3, 3, quick=q))
+
+
+def test_spectral_scale_verdict():
+    yes, no = flips(lambda good, q: ch07.spectral_scale_verdict([0.5, 0.6] if good else [0.999, 0.9999],
+                                                                thesis.CH7_SIGMA_S_RANGE, quick=q))
+    assert "above" in no
+
+
+def test_practice_verdicts():
+    yes, no = flips(lambda good, q: ch07.practice_speed_verdict(62.0, 68.0 if good else 60.0, 65.9, 71.9, quick=q))
+    assert "slower than the thesis's" in yes
+    flips(lambda good, q: ch07.drift_verdict(6 if good else 1, 5, quick=q))
+
+
+def test_speaker_verdicts():
+    flips(lambda good, q: ch07.published_range_verdict({"the HMM classifier": 96.0 if good else 80.0,
+                                                        "the Bayes classifier": 95.0}, 94.1, 99.0, quick=q))
+    v = ch07.published_range_verdict({"a": 96.0, "b": 95.0}, 94.1, 99.0, quick=False)
+    assert v.text == "a and b are within it"
+    flips(lambda good, q: ch07.hmm_vs_bayes_verdict(98.0 if good else 90.0, 95.0, quick=q))
+
+
+def test_preprocessing_verdict():
+    yes, no = flips(lambda good, q: ch07.preprocessing_verdict(0.3, *((0.1, 0.01) if good else (0.5, 0.4)), quick=q))
+    assert "agrees" in yes and "better, not worse" in no
+    assert "in part" in ch07.preprocessing_verdict(0.3, 0.5, 0.01, quick=False).text
+
+
+def test_states_verdict():
+    flips(lambda good, q: ch07.states_verdict([1, 2, 4, 8], [0.1, 0.2, 0.3, 0.25] if good else [0.3, 0.2, 0.1, 0.1],
+                                              quick=q))
+
+
+def test_identification_verdict():
+    yes, no = flips(lambda good, q: ch07.identification_verdict([36, 36, 36, 36] if good else [36, 30, 33, 36],
+                                                                quick=q))
+    assert "30 at worst" in no
+
+
+def test_ranking_verdicts():
+    good = {"σ": 36.0, "one-sided σ~": 32.0, "Bayes ζ": 20.0, "spectral σ_s": 25.0, "DTW 1-NN": 15.0}
+    yes, no = flips(lambda ok, q: ch07.ranking_verdict(good if ok else {**good, "DTW 1-NN": 36.5}, quick=q))
+    assert "DTW has the highest" in no
+    mixed = ch07.ranking_verdict({**good, "Bayes ζ": 33.0}, quick=False)
+    assert mixed.holds is False and "not come in the thesis's order" in mixed.text
+    th = {"one-sided σ~": 32, "Bayes ζ": 27, "spectral σ_s": 21}
+    yes, no = flips(lambda ok, q: ch07.rivals_vs_thesis_verdict(
+        {k: v + 0.5 for k, v in th.items()} if ok else {"one-sided σ~": 32.0, "Bayes ζ": 20.0, "spectral σ_s": 30.0},
+        th, quick=q))
+    assert no == ("about the same for the one-sided σ̃ (32.0 against 32); lower for the Bayes classifier (20.0 against "
+                  "27); higher for the whole-run spectra (30.0 against 21)")
+
+
 def test_every_verdict_function_is_tested():
     """A new verdict function must get a test above."""
     src = open(__file__).read()
-    for mod in (ch03, ch04):
+    for mod in (ch03, ch04, ch07):
         for name in mod.__all__:
             if name.endswith("_verdict"):
                 assert f"{mod.__name__.rsplit('.', 1)[1]}.{name}(" in src, f"{mod.__name__}.{name} has no test"
