@@ -53,7 +53,7 @@ def test_compare_and_tally():
     yes, no = Verdict("y", True), Verdict("n", False)
     assert tally({"claim 1": yes, "claim 2": yes}, quick=False).holds is True
     t = tally({"claim 1": yes, "claim 2": no}, quick=False)
-    assert t.holds is False and t.text == "1 of 2 hold (claim 1)"
+    assert t.holds is False and t.text == "1 of 2 holds (claim 1)"
     assert tally({"a": yes, "b": Verdict(NOT_JUDGED, None)}, quick=False).holds is None
     assert tally({"a": yes}, quick=True).text == NOT_JUDGED
 
@@ -269,6 +269,17 @@ def test_ranking_verdicts():
         th, quick=q))
     assert no == ("about the same for the one-sided σ̃ (32.0 against 32); lower for the Bayes classifier (20.0 against "
                   "27); higher for the whole-run spectra (30.0 against 21)")
+
+
+def test_one_sided_example_verdicts():
+    th = thesis.CH7_ONE_SIDED_EXAMPLE
+    yes, no = flips(lambda good, q: ch07.worked_example_verdict(np.array(th) + (0.0004 if good else 0.02), th, quick=q))
+    assert "6 of the thesis's 6" in no
+    with pytest.raises(ValueError):
+        ch07.worked_example_verdict([1.0], th, quick=False)
+    yes, no = flips(lambda good, q: ch07.one_sided_properties_verdict(1.185 if good else 0.7, 0.644, quick=q))
+    assert "exceeds one" in yes and "stays below one" in no
+    assert ch07.one_sided_properties_verdict(0.9, 0.9, quick=False).holds is False
 
 
 def test_every_verdict_function_is_tested():

@@ -184,7 +184,7 @@ def _label(problems) -> list:
 def cost_bound_verdict(max_ratio: float, bound: float = 100.0, quick: bool | None = None) -> Verdict:
     """Section 3.3.2: the cost ratio of a Ck pattern to a backpropagation pattern stays below ``bound``
     (the thesis: 100, for n_h > 20 and n_in < 400); ``max_ratio`` is the largest ratio over that range."""
-    return judge(max_ratio < bound, "it holds; the ratio stays below {max_ratio:.1f}",
+    return judge(max_ratio < bound, "it holds",
                  "it does not hold; the ratio reaches {max_ratio:.1f}", quick=quick,
                  max_ratio=float(max_ratio), bound=float(bound))
 

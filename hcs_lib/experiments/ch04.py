@@ -496,7 +496,7 @@ def harpo20_verdict(ck20: float, cq20: float, ck_base: float, tol: float = 0.05,
     and the Cq model is stable in no cell.  Shares of profile cells kept within 5 m (0..1);
     "as stable" allows ``tol`` less than ``ck_base``."""
     ck_ok, cq_none = ck20 >= ck_base - tol, cq20 == 0
-    ck = (f"as in the thesis, the Ck model stays about as stable as with its own input space "
+    ck = (f"as in the thesis, the Ck model is at least about as stable as with its own input space "
           f"({100 * ck20:.0f} % against {100 * ck_base:.0f} %)" if ck_ok else
           f"unlike the thesis's, the Ck model is less stable than with its own input space "
           f"({100 * ck20:.0f} % against {100 * ck_base:.0f} %)")

@@ -387,7 +387,8 @@ from .verdicts import Verdict, compare, judge, listing, relation, spell  # noqa:
 __all__ += ["overlap_verdict", "single_signal_verdict", "time_history_verdict", "spectral_scale_verdict",
             "practice_speed_verdict", "drift_verdict", "published_range_verdict", "hmm_vs_bayes_verdict",
             "preprocessing_verdict", "states_verdict", "identification_verdict", "ranking_verdict",
-            "rivals_vs_thesis_verdict", "MEASURE_NAMES", "THESIS_TIERS"]
+            "rivals_vs_thesis_verdict", "worked_example_verdict", "one_sided_properties_verdict", "MEASURE_NAMES",
+            "THESIS_TIERS"]
 
 #: How the prose names the measures of section 7.6's robustness table.
 MEASURE_NAMES = {"σ": "σ", "one-sided σ~": "the one-sided σ̃", "Bayes ζ": "the Bayes classifier",
@@ -426,10 +427,9 @@ def single_signal_verdict(single: dict, signal: str = "d_xi", thesis_signals=SIG
     n = len(thesis_signals)
     than = f"better than only {len(beaten)} of the {n}" if beaten else f"worse than all {n}"
     return judge(2 * len(beaten) < n,
-                 f"a poor one for ours too: alone it classifies {{pct:.0f}} % of the runs, {than} signals the thesis "
-                 "used",
-                 f"not a poor one for ours: alone it classifies {{pct:.0f}} % of the runs, better than {len(beaten)} "
-                 f"of the {n} signals the thesis used", quick=quick, pct=own, n_beaten=len(beaten), n=n)
+                 f"a poor one too; alone it classifies {{pct:.0f}} % of the runs, {than} signals the thesis used",
+                 f"not a poor one; alone it classifies {{pct:.0f}} % of the runs, better than {len(beaten)} of the {n} "
+                 "signals the thesis used", quick=quick, pct=own, n_beaten=len(beaten), n=n)
 
 
 def time_history_verdict(wrong_single: int, wrong_frames: int, kappa: int, total: int = 36,
@@ -551,3 +551,27 @@ def rivals_vs_thesis_verdict(mean_counts: dict, thesis_counts: dict, names=MEASU
     theirs = {names.get(m, m): v for m, v in thesis_counts.items()}
     return compare(ours, theirs, rel_tol=rel_tol, words=("lower", "about the same", "higher"),
                    group="{word} for {names}", item="{name} ({ours:.1f} against {theirs:.0f})", quick=quick)
+
+
+def worked_example_verdict(ours, thesis_values, decimals: int = 3, quick: bool | None = None) -> Verdict:
+    """Eqs 7-28..7-33: our numbers for the thesis's worked example of the one-sided measure agree
+    with the values it prints, to the ``decimals`` it prints them with."""
+    a, b = np.asarray(ours, float), np.asarray(thesis_values, float)
+    if a.shape != b.shape:
+        raise ValueError("ours and thesis_values must have the same length")
+    off = np.abs(np.round(a, decimals) - b) > 0.5 * 10.0 ** -decimals
+    return judge(not off.any(), "our code reproduces the thesis's values to their {decimals} decimals",
+                 "our code departs from {n_off} of the thesis's {n} values (by up to {max_diff:.3f})",
+                 quick=quick, decimals=decimals, n_off=int(off.sum()), n=int(a.size),
+                 max_diff=float(np.abs(a - b).max()))
+
+
+def one_sided_properties_verdict(s12: float, s21: float, quick: bool | None = None) -> Verdict:
+    """Section 7.3.1: the one-sided measure loses sigma's properties: it is not symmetric
+    (``s12`` != ``s21``, beyond rounding) and can exceed one."""
+    asym, above = abs(s12 - s21) > 1e-9, max(s12, s21) > 1.0
+    parts = [("it is not symmetric" if asym else "it is symmetric here") + " ({s12:.3f} against {s21:.3f})",
+             "it exceeds one" if above else "it stays below one here"]
+    text = "; ".join(parts)
+    return judge(asym and above, "as the thesis shows, " + text, "unlike the thesis's example, " + text,
+                 quick=quick, s12=float(s12), s21=float(s21))

@@ -152,9 +152,10 @@ def tally(verdicts: Mapping[str, Verdict], *, quick: bool | None = None) -> Verd
         return not_judged(**figures)
     which = f" ({listing(held)})" if held else ""
     if undecided:
-        return Verdict(f"{len(held)} of {len(names)} hold{which}; {listing(undecided)} could not be judged",
+        return Verdict(f"{len(held)} of {len(names)} judged to hold{which}; {listing(undecided)} could not be judged",
                        None, figures)
     if len(held) == len(names):
         return Verdict(f"all {len(names)} hold", True, figures)
-    return Verdict(f"{len(held)} of {len(names)} hold{which}" if held else f"none of the {len(names)} holds",
+    verb = "holds" if len(held) == 1 else "hold"
+    return Verdict(f"{len(held)} of {len(names)} {verb}{which}" if held else f"none of the {len(names)} holds",
                    False, figures)
