@@ -5,8 +5,21 @@ import numpy as np
 import pytest
 
 from hcs_lib import thesis
-from hcs_lib.experiments import ch03, ch04, ch07, verdicts
-from hcs_lib.experiments.verdicts import NOT_JUDGED, Verdict, compare, judge, listing, relation, spell, tally
+from hcs_lib.experiments import verdicts
+from hcs_lib.experiments.ch04 import LOST
+from hcs_lib.experiments.verdicts import (
+    NOT_JUDGED,
+    Verdict,
+    ch03,
+    ch04,
+    ch07,
+    compare,
+    judge,
+    listing,
+    relation,
+    spell,
+    tally,
+)
 
 
 def flips(make):
@@ -145,7 +158,7 @@ def test_profile_roughness():
     ramp = {"max_dxi": np.add.outer(np.arange(3.0), np.arange(4.0))}
     assert ch04.profile_roughness(ramp) == pytest.approx(1.0)
     capped = {"max_dxi": np.array([[0.0, 1e6]])}
-    assert ch04.profile_roughness(capped) == pytest.approx(ch04.LOST)
+    assert ch04.profile_roughness(capped) == pytest.approx(LOST)
 
 
 def test_hidden_unit_verdict():

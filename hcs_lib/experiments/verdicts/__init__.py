@@ -2,8 +2,9 @@
 
 Every sentence of a chapter that says whether a claim of the thesis holds, or how our
 numbers stand next to the thesis's, is glued from a :class:`Verdict` that a tested
-function of the chapter's experiment module returns (``ch03``, ``ch04``, ``ch07``, each
-in a section headed "Verdicts").  Those functions take the numbers the chapter has
+function of the chapter's verdict module returns (:mod:`.ch03`, :mod:`.ch04`, :mod:`.ch07` of
+this package, beside the experiment modules of the same names, which they never import
+into: rewording a verdict leaves the cached results alone).  Those functions take the numbers the chapter has
 already computed; they compute nothing expensive themselves.
 
 A verdict in quick mode (:data:`hcs_lib.experiments.QUICK`, or ``quick=True``) is always
@@ -18,7 +19,7 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from .. import _config
+from ... import _config
 
 __all__ = ["NOT_JUDGED", "Verdict", "is_quick", "judge", "not_judged", "relation", "listing", "spell", "compare",
            "tally"]
