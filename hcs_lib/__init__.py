@@ -31,10 +31,12 @@
   - :mod:`~hcs_lib.experiments.ch03`  Chapter 3's learning comparison (Table 3-2, noisy runs)
   - :mod:`~hcs_lib.experiments.ch04`  Chapter 4's continuous HCS models and their tests in the loop
   - :mod:`~hcs_lib.experiments.ch07`  Chapter 7's classification of drivers
+  - :mod:`~hcs_lib.experiments.verdicts`  the chapters' judgements of the thesis's claims (one module per chapter)
 
 - at the top: :mod:`~hcs_lib.thesis` (the thesis's printed numbers), :mod:`~hcs_lib.datasets`
   (real data shipped with the book), :mod:`~hcs_lib.plotting`, and the plumbing
-  :mod:`~hcs_lib._cache` and :mod:`~hcs_lib._config`.
+  :mod:`~hcs_lib._cache`, :mod:`~hcs_lib._config` and :mod:`~hcs_lib._estimator` (the one
+  estimator contract: scikit-learn's, plus storage as plain arrays).
 
 The ``__init__`` of ``plant``, ``learning`` and ``validation`` only documents the part:
 import the module you need (``from hcs_lib.plant import roads``).  ``hcs_lib.experiments``
