@@ -82,7 +82,10 @@ def rms(pred, y) -> float:
     return float(np.sqrt(np.mean((np.asarray(pred) - np.asarray(y)) ** 2)))
 
 
-def check_xy(X, y, name="X"):
+def check_xy(X, y, name="X", y_name="y"):
+    """``X`` (n_samples, n_features) and ``y`` (n_samples, n_outputs) as float arrays, checked (``y`` may be None)."""
+    if np.iscomplexobj(X) or np.iscomplexobj(y):
+        raise TypeError(f"{name} and {y_name} must be real numbers, got complex values")
     X = np.asarray(X, dtype=np.float64)
     if X.ndim == 1:
         X = X[:, None]
@@ -96,21 +99,47 @@ def check_xy(X, y, name="X"):
     if y.ndim == 1:
         y = y[:, None]
     if y.ndim != 2 or y.shape[0] != X.shape[0]:
-        raise ValueError(f"y must be (n_samples,) or (n_samples, n_outputs) with n_samples = {X.shape[0]}, "
+        raise ValueError(f"{y_name} must be (n_samples,) or (n_samples, n_outputs) with n_samples = {X.shape[0]}, "
                          f"got shape {y.shape}")
     if not np.all(np.isfinite(y)):
-        raise ValueError("y contains NaN or infinite values")
+        raise ValueError(f"{y_name} contains NaN or infinite values")
     return X, y
 
 
 def check_fit_data(X, y, X_val, y_val):
-    """Validated (X, Y, X_val, Y_val) for ``fit``; the validation pair is optional but all or nothing."""
+    """Validated (X, Y, X_val, Y_val) for ``fit``; the validation pair is optional but all or nothing.
+
+    ``y`` is required and must have at least one output.
+    """
+    if y is None:
+        raise ValueError("y is required: give the targets, (n_samples,) or (n_samples, n_outputs)")
     X, Y = check_xy(X, y)
+    if Y.shape[1] == 0:
+        raise ValueError(f"y must have at least one output column, got shape {np.shape(y)}")
     if (X_val is None) != (y_val is None):
         raise ValueError("give both X_val and y_val, or neither")
     Y_val = None
     if X_val is not None:
-        X_val, Y_val = check_xy(X_val, y_val, "X_val")
+        X_val, Y_val = check_xy(X_val, y_val, "X_val", "y_val")
         if X_val.shape[1] != X.shape[1] or Y_val.shape[1] != Y.shape[1]:
             raise ValueError("validation data must have the training data's numbers of features and outputs")
     return X, Y, X_val, Y_val
+
+
+__all__ += ["MAX_MAGNITUDE", "check_magnitude"]
+
+#: The largest magnitude :func:`check_magnitude` accepts in training data.  Every error
+#: measure squares the data and sums the squares; beyond about 1e154 a square is infinite,
+#: so such values can only be fitted after scaling (the thesis's methods assume data
+#: scaled to about [-1, 1]).  1e100 leaves room for sums over any number of samples.
+MAX_MAGNITUDE = 1e100
+
+
+def check_magnitude(name: str, A, limit: float = MAX_MAGNITUDE) -> None:
+    """Raise ValueError if the finite array ``A`` has a value of magnitude above ``limit``."""
+    A = np.asarray(A)
+    if A.size:
+        big = float(np.max(np.abs(A)))
+        if big > limit:
+            raise ValueError(f"{name} has values of magnitude up to {big:.3g}, beyond {limit:.0e}: its squares "
+                             f"overflow in the training error; scale {name} to about [-1, 1]")
