@@ -10,7 +10,19 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["QuickpropState", "quickprop_step", "minimize"]
+from .._estimator import check_int, check_real
+
+__all__ = ["QuickpropState", "quickprop_step", "minimize", "DivergenceError"]
+
+
+class DivergenceError(ValueError, FloatingPointError):
+    """Training diverged: its error became non-finite or exploded.
+
+    Raised by the trainers of :mod:`hcs_lib.learning` instead of returning weights that
+    are NaN or worse than no fit at all.  Both a ``ValueError`` (the data or the
+    parameters must change: the thesis's methods assume inputs scaled to about [-1, 1])
+    and a ``FloatingPointError`` (what the trainers raised before).
+    """
 
 
 class QuickpropState:
@@ -51,17 +63,27 @@ def quickprop_step(w, slope, state: QuickpropState, epsilon: float, mu: float = 
 def minimize(fun_grad, w0, epsilon: float = 0.01, mu: float = 1.75, decay: float = 0.0, max_epochs: int = 1000,
              tol: float = 0.0):
     """Minimise ``fun_grad(w) -> (f, grad)`` by quickprop from ``w0``; returns (w, history of f)."""
+    epsilon = check_real("epsilon", epsilon, low=0, low_open=True)
+    mu = check_real("mu", mu, low=0, low_open=True)
+    decay = check_real("decay", decay, low=0)
+    max_epochs = check_int("max_epochs", max_epochs, low=0)
+    tol = check_real("tol", tol, low=0)
     w = np.array(w0, dtype=np.float64)
-    if not np.all(np.isfinite(w)):
-        raise ValueError("w0 must be finite")
+    if w.size == 0 or not np.all(np.isfinite(w)):
+        raise ValueError(f"w0 must be a non-empty array of finite numbers, got {w0!r}")
     st = QuickpropState(w.shape)
     hist = []
-    for _ in range(int(max_epochs)):
+    for _ in range(max_epochs):
         f, g = fun_grad(w)
         hist.append(float(f))
         if not np.isfinite(f):
-            raise FloatingPointError("the objective became non-finite; lower epsilon or mu")
+            raise DivergenceError(f"the objective became non-finite ({f}) after {len(hist) - 1} epochs; "
+                                  "lower epsilon or mu")
+        g = np.asarray(g, dtype=np.float64)
+        if g.shape != w.shape or not np.all(np.isfinite(g)):
+            raise ValueError(f"fun_grad must return a finite gradient of w's shape {w.shape}, got "
+                             f"{'shape ' + str(g.shape) if g.shape != w.shape else 'non-finite values'}")
         if np.max(np.abs(g)) <= tol:
             break
-        quickprop_step(w, np.asarray(g, dtype=np.float64), st, epsilon, mu, decay)
+        quickprop_step(w, g, st, epsilon, mu, decay)
     return w, hist
