@@ -153,6 +153,17 @@ def ndekf_update(groups, xi, eta_q):
 
 
 # ------------------------------------------------------------------ cascade kernels
+@nb.njit(cache=True)
+def _check_perms(perms, N):
+    """Every kernel reads pattern perms[e, q] for q < N: the orders must be N indices in 0..N-1 each."""
+    if perms.shape[1] != N:
+        raise ValueError("perms must have one row of N pattern indices per epoch (N = the patterns' count)")
+    for e in range(perms.shape[0]):
+        for q in range(N):
+            if perms[e, q] < 0 or perms[e, q] >= N:
+                raise ValueError("perms must hold pattern indices in 0..N-1")
+
+
 @nb.njit(cache=True, nogil=True)
 def output_epochs(Z, Y, W, perms, eta_q, eta_p):
     """NDEKF training of linear output units on fixed inputs Z (N, nz): W (n_o, nz) in place.
@@ -163,6 +174,9 @@ def output_epochs(Z, Y, W, perms, eta_q, eta_p):
     """
     N, nz = Z.shape
     n_o = Y.shape[1]
+    if Y.shape[0] != N or W.shape[0] != n_o or W.shape[1] != nz:
+        raise ValueError("output_epochs needs Z (N, nz), Y (N, n_o) and W (n_o, nz)")
+    _check_perms(perms, N)
     P = np.zeros((n_o, nz, nz))
     for o in range(n_o):
         for a in range(nz):
@@ -203,6 +217,11 @@ def candidate_epochs(Z, Y, Wc, kinds, freqs, Wout, perms, eta_q, eta_p):
     n_c = Wc.shape[0]
     n_o = Y.shape[1]
     nzo = nz + 1
+    if (Y.shape[0] != N or Wc.shape[1] != nz or kinds.shape[0] != n_c or freqs.shape[0] != n_c
+            or Wout.shape[0] != n_c or Wout.shape[1] != n_o or Wout.shape[2] != nzo):
+        raise ValueError("candidate_epochs needs Z (N, nz), Y (N, n_o), Wc (n_c, nz), kinds and freqs (n_c,) "
+                         "and Wout (n_c, n_o, nz + 1)")
+    _check_perms(perms, N)
     sse = np.zeros(n_c)
     P0 = np.empty((nz, nz))
     Po = np.empty((n_o, nzo, nzo))
@@ -337,6 +356,11 @@ def fixed_epochs(X, Y, W1, W2, W3, kind, freq, perms, eta_q, eta_p):
     h1 = W1.shape[0]
     h2 = W2.shape[0]
     n_o = W3.shape[0]
+    if (Y.shape[0] != N or Y.shape[1] != n_o or W1.shape[1] != n_in + 1 or W2.shape[1] != h1 + 1
+            or W3.shape[1] != h2 + 1):
+        raise ValueError("fixed_epochs needs X (N, n_in), Y (N, n_o), W1 (h1, n_in + 1), W2 (h2, h1 + 1) "
+                         "and W3 (n_o, h2 + 1)")
+    _check_perms(perms, N)
     P1 = np.zeros((h1, n_in + 1, n_in + 1))
     P2 = np.zeros((h2, h1 + 1, h1 + 1))
     P3 = np.zeros((n_o, h2 + 1, h2 + 1))
