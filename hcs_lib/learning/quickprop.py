@@ -12,7 +12,14 @@ import numpy as np
 
 from .._estimator import check_int, check_real
 
-__all__ = ["QuickpropState", "quickprop_step", "minimize", "DivergenceError"]
+__all__ = ["QuickpropState", "quickprop_step", "minimize", "DivergenceError", "EXPLODE"]
+
+#: The learners (:mod:`~hcs_lib.learning.networks`, :mod:`~hcs_lib.learning.mlp`) stop with
+#: :class:`DivergenceError` when a training phase ends with an RMS error above this multiple of
+#: the larger of its starting error and the error of the empty network (RMS of the targets).
+#: A healthy phase ends at or about its start or below (on the book's fits, measured: at most
+#: 1.09 times); one that ends at three times the error of predicting zero has diverged.
+EXPLODE = 3.0
 
 
 class DivergenceError(ValueError, FloatingPointError):
