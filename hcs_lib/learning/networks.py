@@ -20,17 +20,43 @@ output weights.  How candidates are trained depends on the trainer:
   which the network's own output error provides (the same choice as Cascade-2).
 
 The number of weights is eq 3-1 with the bias counted as one more input.
+
+Both trainers are tuned for inputs of about unit size (Chapter 4 normalises its input
+vectors to [-1, 1]; Chapter 3's problems lie in about [-1, 1], but for (B), x in [0, 20]):
+quickprop's step size and NDEKF's initial covariance ``1 / eta_p`` are not invariant to the
+scale of the inputs.  On inputs of magnitude ~10 quickprop's first, plain gradient step of an
+output phase overshoots: on problem (B) its secant steps recover at once, elsewhere they can
+diverge.  Training therefore watches its own error: once it becomes non-finite (checked
+after every epoch), or a training phase ends with more than :data:`EXPLODE` times the
+larger of its starting error and the error of the empty network (RMS of the targets),
+``fit`` stops with a :class:`DivergenceError` (a ``ValueError``) that says to scale the
+inputs; ``scale_inputs=True`` maps each input column onto [-1, 1] inside the network (off
+by default: the book's inputs are used as the thesis gives them).  No stage or candidate
+with non-finite weights or error is ever selected.  Training data of magnitude beyond
+:data:`hcs_lib._estimator.MAX_MAGNITUDE` (whose squares overflow) is refused at once.
+The fixed network keeps the weights of its best check, so growth after it is recovered
+from; it raises only if even those are past the limit.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from .._estimator import Regressor, check_choice, check_fit_data, check_fitted, check_int, check_real, check_xy, rms
+from .._estimator import (
+    Regressor,
+    check_choice,
+    check_fit_data,
+    check_fitted,
+    check_int,
+    check_magnitude,
+    check_real,
+    check_xy,
+    rms,
+)
 from . import ndekf as K
-from .quickprop import QuickpropState, quickprop_step
+from .quickprop import EXPLODE, DivergenceError, QuickpropState, quickprop_step
 
 __all__ = ["CascadeNetwork", "FixedNetwork", "DEFAULT_POOL", "rms", "cascade_weights", "fixed_weights",
-           "equivalent_fixed_size", "cost_ratio"]
+           "equivalent_fixed_size", "cost_ratio", "DivergenceError", "EXPLODE"]
 
 #: The default candidate pool: eight units of different activation functions (section 3.2).
 DEFAULT_POOL = (("sigmoid", 1.0), ("gaussian", 1.0), ("sin", 1.0), ("cos", 1.0), ("sin", 2.0), ("cos", 2.0),
@@ -94,6 +120,69 @@ def _perms(rng, epochs, N):
     return np.array([rng.permutation(N) for _ in range(epochs)], dtype=np.int64).reshape(epochs, N)
 
 
+#: What the compiled NDEKF kernels raise when the A-matrix of eq 3-5 (I + a positive semi-definite
+#: matrix in exact arithmetic) has become singular in floating point: the filter has diverged.
+_SINGULAR = (np.linalg.LinAlgError, ZeroDivisionError)
+
+
+def _rms0(Y) -> float:
+    """RMS of ``Y`` (the error of the empty network), computed without underflow or overflow."""
+    big = float(np.max(np.abs(Y))) if Y.size else 0.0
+    return big * float(np.sqrt(np.mean((Y / big) ** 2))) if big > 0 else 0.0
+
+
+def _scale_hint(trainer: str, fixed: bool = False) -> str:
+    """What to do about a diverged training (quickprop's step of a cascade is not a parameter)."""
+    knob = {"quickprop": ", or lower epsilon" if fixed else "", "ndekf": ", or lower eta_q or raise eta_p"}[trainer]
+    return ("the method assumes inputs (and targets) scaled to about [-1, 1], as Chapter 4 normalises them: "
+            f"scale X and y to about [-1, 1] (or pass scale_inputs=True){knob}")
+
+
+def _check_finite(trainer: str, r: float, where: str, fixed: bool = False) -> None:
+    """Raise DivergenceError if the training RMS ``r`` (checked after every epoch) is not finite."""
+    if not np.isfinite(r):
+        raise DivergenceError(f"{trainer} training diverged in {where}: the training error is not finite ({r}); "
+                              f"{_scale_hint(trainer, fixed)}")
+
+
+def _check_growth(trainer: str, r: float, start: float, ref: float, where: str, fixed: bool = False) -> None:
+    """Raise DivergenceError if a phase ends with a training RMS ``r`` past EXPLODE x max(start, ref).
+
+    Checked where a phase ends, not after every epoch: quickprop's first, plain gradient step
+    may overshoot by an order of magnitude on inputs of magnitude ~10 (Chapter 3's problem B,
+    x in [0, 20]) and its next, secant step recover at once.
+    """
+    limit = EXPLODE * max(start, ref)
+    if not (r <= limit):      # also true for NaN
+        raise DivergenceError(f"{trainer} training diverged in {where}: it ended with training RMS {r:.3g}, "
+                              f"against {max(start, ref):.3g} at its start (RMS of y: {ref:.3g}); "
+                              f"{_scale_hint(trainer, fixed)}")
+
+
+def _fit_input_scale(X):
+    """Centre and half-range of each column of X (the affine map onto [-1, 1] of section 4.1.3)."""
+    lo, hi = X.min(axis=0), X.max(axis=0)
+    span = hi - lo
+    return (hi + lo) / 2.0, np.where(span > 0, span / 2.0, 1.0)
+
+
+def _check_eta_p(eta_p):
+    eta_p = check_real("eta_p", eta_p, low=0, low_open=True)
+    if not np.isfinite(1.0 / eta_p):
+        raise ValueError(f"eta_p must be at least {1 / np.finfo(float).max:.3g} (P_0 = I / eta_p), got {eta_p!r}")
+
+
+def _check_bool(name, value):
+    if not isinstance(value, bool | np.bool_):
+        raise TypeError(f"{name} must be True or False, got {value!r} ({type(value).__name__})")
+
+
+def _check_data_scale(X, Y, X_val, Y_val):
+    for name, A in (("X", X), ("y", Y), ("X_val", X_val), ("y_val", Y_val)):
+        if A is not None:
+            check_magnitude(name, A)
+
+
 # ------------------------------------------------------------------ cascade network
 class CascadeNetwork(Regressor):
     """A cascade network trained by NDEKF (Ck) or quickprop (Cq).
@@ -116,6 +205,15 @@ class CascadeNetwork(Regressor):
     qp_max_epochs, patience : int
         Quickprop: maximum epochs per phase, and the epochs without ``threshold``
         relative improvement that end a phase (cascor's defaults: 8, 0.01 outputs / 0.03 candidates).
+    scale_inputs : bool
+        Map each input column affinely onto [-1, 1] (fitted on the training inputs) before
+        training and prediction.  Off by default, as in the thesis (and the book).
+
+    Raises
+    ------
+    DivergenceError
+        From ``fit``, when the training error becomes non-finite or explodes (see the module's
+        docstring); it says to scale the inputs to about [-1, 1].
 
     Attributes
     ----------
@@ -124,12 +222,14 @@ class CascadeNetwork(Regressor):
     stages_ : list of output weight matrices, one per number of hidden units 0..n_hidden_
     history_ : dict with ``epoch_rms`` (training RMS after every epoch), ``unit_epochs``,
         ``train_rms`` and ``val_rms`` per stage, ``p_ratio`` (eq 3-37) per stage (NDEKF)
-    best_stage_ : int, the stage with the lowest validation RMS (the one ``predict`` uses)
+    best_stage_ : int, the stage with the lowest validation RMS (the one ``predict`` uses); every
+        stage's errors are finite
+    input_center_, input_scale_ : arrays, or None without ``scale_inputs``
     """
 
     def __init__(self, trainer: str = "ndekf", n_candidates: int = 8, max_hidden: int = 15,
                  epochs_per_unit: int = 10, eta_q: float = 1e-4, eta_p: float = 1e-2, activations=DEFAULT_POOL,
-                 random_state=None, qp_max_epochs: int = 500, patience: int = 8):
+                 random_state=None, qp_max_epochs: int = 500, patience: int = 8, scale_inputs: bool = False):
         self.trainer = trainer
         self.n_candidates = n_candidates
         self.max_hidden = max_hidden
@@ -140,6 +240,7 @@ class CascadeNetwork(Regressor):
         self.random_state = random_state
         self.qp_max_epochs = qp_max_epochs
         self.patience = patience
+        self.scale_inputs = scale_inputs
 
     def _check_params(self):
         check_choice("trainer", self.trainer, ("ndekf", "quickprop"))
@@ -147,13 +248,29 @@ class CascadeNetwork(Regressor):
             check_int(name, getattr(self, name))
         check_int("max_hidden", self.max_hidden, low=0)
         check_real("eta_q", self.eta_q, low=0)
-        check_real("eta_p", self.eta_p, low=0, low_open=True)
+        _check_eta_p(self.eta_p)
+        _check_bool("scale_inputs", self.scale_inputs)
         self._activation_pool()
 
     def _activation_pool(self):
         """``activations`` as a list of (name, frequency)."""
-        acts = [(a, 1.0) if isinstance(a, str) else (a[0], float(a[1])) for a in self.activations]
-        bad = [a for a, _ in acts if a not in K.ACTIVATIONS]
+        if isinstance(self.activations, str):
+            raise TypeError(f"activations must be a sequence of names or (name, frequency) pairs, "
+                            f"got the string {self.activations!r}")
+        try:
+            pool = list(self.activations)
+        except TypeError:
+            raise TypeError(f"activations must be a sequence of names or (name, frequency) pairs, "
+                            f"got {self.activations!r}") from None
+        acts = []
+        for i, a in enumerate(pool):
+            if isinstance(a, str):
+                acts.append((a, 1.0))
+            elif isinstance(a, tuple | list) and len(a) == 2:
+                acts.append((a[0], check_real(f"activations[{i}]'s frequency", a[1])))
+            else:
+                raise TypeError(f"activations[{i}] must be a name or a (name, frequency) pair, got {a!r}")
+        bad = [a for a, _ in acts if not isinstance(a, str) or a not in K.ACTIVATIONS]
         if not acts or bad:
             raise ValueError(f"activations must name functions from {sorted(K.ACTIVATIONS)}; got {bad or 'none'}")
         return acts
@@ -184,12 +301,17 @@ class CascadeNetwork(Regressor):
         X, _ = check_xy(X, None)
         if X.shape[1] != self.n_inputs_:
             raise ValueError(f"X must have {self.n_inputs_} features, got {X.shape[1]}")
-        stage = self.best_stage_ if stage is None else int(stage)
+        X = self._scaled(X)
+        stage = self.best_stage_ if stage is None else check_int("stage", stage, low=0)
         if not 0 <= stage < len(self.stages_):
             raise ValueError(f"stage must be in 0..{len(self.stages_) - 1}")
         Z = self._hidden_values(X, stage)
         out = Z @ self.stages_[stage].T
         return out[:, 0] if self._y1d else out
+
+    def _scaled(self, X):
+        center = getattr(self, "input_center_", None)
+        return X if center is None else (X - center) / self.input_scale_
 
     def staged_predict(self, X):
         """Predictions after each stage (0, 1, ..., all installed hidden units)."""
@@ -201,44 +323,79 @@ class CascadeNetwork(Regressor):
         """Train; with validation data the stage of lowest validation RMS is kept (section 3.4.1)."""
         self._check_params()
         X, Y, X_val, Y_val = check_fit_data(X, y, X_val, y_val)
+        _check_data_scale(X, Y, X_val, Y_val)
+        for name in ("best_stage_", "stages_", "history_"):     # a failed refit leaves no stale model
+            self.__dict__.pop(name, None)
         self._y1d = np.ndim(y) == 1
+        self.input_center_ = self.input_scale_ = None
+        if self.scale_inputs:
+            self.input_center_, self.input_scale_ = _fit_input_scale(X)
+            X = self._scaled(X)
+            X_val = None if X_val is None else self._scaled(X_val)
         rng = np.random.default_rng(self.random_state)
         self.n_inputs_, self.n_outputs_ = X.shape[1], Y.shape[1]
-        self.hidden_ = []
-        self.stages_ = []
+        self._ref = _rms0(Y)
+        hidden = []
+        stages = []
+        self.hidden_ = hidden
+        self._stages = stages
         hist = {"epoch_rms": [], "unit_epochs": [], "train_rms": [], "val_rms": [], "p_ratio": []}
         W = np.zeros((Y.shape[1], 1 + X.shape[1]))
         Z = self._hidden_values(X)
-        W = self._train_outputs(Z, Y, W, rng, hist)
+        W = self._train_outputs(Z, Y, W, rng, hist, "the output phase of stage 0")
         self._record_stage(W, Z, Y, X_val, Y_val, hist)
-        for _ in range(self.max_hidden):
-            W = self._add_unit(Z, Y, W, rng, hist)
+        for i in range(self.max_hidden):
+            W = self._add_unit(Z, Y, W, rng, hist, f"the candidate phase of hidden unit {i + 1}")
             Z = self._hidden_values(X)
-            W = self._train_outputs(Z, Y, W, rng, hist)
+            W = self._train_outputs(Z, Y, W, rng, hist, f"the output phase of stage {i + 1}")
             self._record_stage(W, Z, Y, X_val, Y_val, hist)
+        del self._stages
+        scores = np.asarray(hist["val_rms"] if X_val is not None else hist["train_rms"])
+        if not np.all(np.isfinite(scores)):     # _record_stage lets no non-finite stage through
+            raise DivergenceError(f"a stage's error is not finite ({scores}); {_scale_hint(self.trainer)}")
+        self.stages_ = stages
         self.history_ = hist
-        scores = hist["val_rms"] if X_val is not None else hist["train_rms"]
         self.best_stage_ = int(np.argmin(scores))
         return self
 
     def _record_stage(self, W, Z, Y, X_val, Y_val, hist):
-        self.stages_.append(W.copy())
-        hist["train_rms"].append(rms(Z @ W.T, Y))
+        stage = len(self._stages)
+        tr = rms(Z @ W.T, Y)
+        if not (np.isfinite(tr) and np.all(np.isfinite(W))):
+            raise DivergenceError(f"{self.trainer} training diverged: stage {stage} has a non-finite training error "
+                                  f"({tr}); {_scale_hint(self.trainer)}")
+        self._stages.append(W.copy())
+        hist["train_rms"].append(tr)
         if X_val is not None:
             Zv = self._hidden_values(X_val)
-            hist["val_rms"].append(rms(Zv @ W.T, Y_val))
+            va = rms(Zv @ W.T, Y_val)
+            if not np.isfinite(va):
+                raise DivergenceError(f"the validation error of stage {stage} is not finite ({va}): scale X_val and "
+                                      "y_val as the training data (to about [-1, 1])")
+            hist["val_rms"].append(va)
         if getattr(self, "_lastP", None) is not None:
             P = self._lastP
             off = np.abs(P).sum() - np.abs(np.diag(P)).sum()
             hist["p_ratio"].append(float(off / np.abs(np.diag(P)).sum()))
 
-    def _train_outputs(self, Z, Y, W, rng, hist):
+    def _train_outputs(self, Z, Y, W, rng, hist, where):
         if self.trainer == "ndekf":
             E = max(1, self.epochs_per_unit // 2)
             W = np.ascontiguousarray(W)
-            for _ in range(E):   # one epoch per call, to record the training error after each
-                P = K.output_epochs(Z, Y, W, _perms(rng, 1, Z.shape[0]), self.eta_q, self.eta_p)
-                hist["epoch_rms"].append(rms(Z @ W.T, Y))
+            start = rms(Z @ W.T, Y)
+            for e in range(E):   # one epoch per call, to record the training error after each
+                perm = _perms(rng, 1, Z.shape[0])
+                try:
+                    P = K.output_epochs(Z, Y, W, perm, self.eta_q, self.eta_p)
+                except _SINGULAR as err:
+                    raise DivergenceError(f"ndekf training diverged in {where}, epoch {e + 1}: the A-matrix of "
+                                          f"eq 3-5 is singular ({err}); {_scale_hint('ndekf')}") from err
+                r = rms(Z @ W.T, Y)
+                hist["epoch_rms"].append(r)
+                if not np.all(np.isfinite(P)):
+                    r = np.nan
+                _check_finite("ndekf", r, f"{where}, epoch {e + 1}")
+            _check_growth("ndekf", r, start, self._ref, where)
             self._lastP = P[0]
             hist["unit_epochs"].append(E)
             return W
@@ -247,10 +404,14 @@ class CascadeNetwork(Regressor):
         st = QuickpropState(W.shape)
         eps = 0.35 / N
         best, since, n_ep = np.inf, 0, 0
+        start = None
         for _ in range(self.qp_max_epochs):
             R = Z @ W.T - Y
             err = float(np.sum(R * R))
             hist["epoch_rms"].append(np.sqrt(err / R.size))
+            if start is None:
+                start = hist["epoch_rms"][-1]
+            _check_finite("quickprop", hist["epoch_rms"][-1], f"{where}, epoch {n_ep + 1}")
             n_ep += 1
             if err < best * (1 - 0.01):
                 best, since = err, 0
@@ -259,6 +420,8 @@ class CascadeNetwork(Regressor):
                 if since >= self.patience:
                     break
             quickprop_step(W, R.T @ Z, st, eps, mu=2.0, decay=1e-4)
+        if start is not None:
+            _check_growth("quickprop", rms(Z @ W.T, Y), start, self._ref, where)
         hist["unit_epochs"].append(n_ep)
         self._lastP = None
         return W
@@ -271,7 +434,7 @@ class CascadeNetwork(Regressor):
         Wc = rng.uniform(-1.0, 1.0, size=(n_c, nz))
         return kinds, freqs, Wc
 
-    def _add_unit(self, Z, Y, W, rng, hist):
+    def _add_unit(self, Z, Y, W, rng, hist, where):
         N, nz = Z.shape
         n_o = Y.shape[1]
         kinds, freqs, Wc = self._pool(rng, nz)
@@ -282,8 +445,23 @@ class CascadeNetwork(Regressor):
                                    rng.uniform(-0.1, 0.1, size=(self.n_candidates, n_o, 1))], axis=2)
             Wc = np.ascontiguousarray(Wc)
             Wout = np.ascontiguousarray(Wout)
-            sse = K.candidate_epochs(Z, Y, Wc, kinds, freqs, Wout, _perms(rng, E, N), self.eta_q, self.eta_p)
-            best = int(np.argmin(sse))
+            Wc0, Wout0 = Wc.copy(), Wout.copy()
+            perms = _perms(rng, E, N)
+            try:
+                sse = K.candidate_epochs(Z, Y, Wc, kinds, freqs, Wout, perms, self.eta_q, self.eta_p)
+            except _SINGULAR as err:
+                raise DivergenceError(f"ndekf training diverged in {where}: the A-matrix of eq 3-5 is singular "
+                                      f"({err}); {_scale_hint('ndekf')}") from err
+            # a candidate whose error or weights are not finite has diverged: never install it
+            alive = (np.isfinite(sse) & np.all(np.isfinite(Wc), axis=1)
+                     & np.all(np.isfinite(Wout.reshape(self.n_candidates, -1)), axis=1))
+            if not alive.any():
+                raise DivergenceError(f"ndekf training diverged in {where}: every candidate's error is non-finite; "
+                                      f"{_scale_hint('ndekf')}")
+            best = int(np.argmin(np.where(alive, sse, np.inf)))
+            v0 = _act_np(names[int(kinds[best])], freqs[best], Z @ Wc0[best])[0]
+            start = rms(Z @ Wout0[best, :, :nz].T + v0[:, None] * Wout0[best, :, nz], Y)
+            _check_growth("ndekf", float(np.sqrt(sse[best] / Y.size)), start, self._ref, where)
             hist["epoch_rms"].extend([np.sqrt(sse[best] / Y.size)] * E)
             hist["unit_epochs"].append(E)
             self.hidden_.append({"w": Wc[best].copy(), "kind": names[int(kinds[best])], "freq": float(freqs[best])})
@@ -302,6 +480,11 @@ class CascadeNetwork(Regressor):
                 V[:, c], D[:, c] = _act_np(names[int(kinds[c])], freqs[c], net[:, c])
             C = (V - V.mean(axis=0)).T @ Rc           # (n_c, n_o)
             S = np.abs(C).sum(axis=1)
+            # a candidate whose weights (or its S) went non-finite has diverged: it counts as -inf
+            S = np.where(np.isfinite(S) & np.all(np.isfinite(Wc), axis=1), S, -np.inf)
+            if not np.isfinite(np.max(S)):
+                raise DivergenceError(f"quickprop training diverged in {where}: every candidate's weights are "
+                                      f"non-finite; {_scale_hint('quickprop')}")
             n_ep += 1
             if np.max(S) > np.max(best_S) * (1 + 0.03) or not np.isfinite(np.max(best_S)):
                 since = 0
@@ -317,6 +500,10 @@ class CascadeNetwork(Regressor):
         for c in range(self.n_candidates):
             v = _act_np(names[int(kinds[c])], freqs[c], net[:, c])[0]
             S[c] = np.abs((v - v.mean()) @ Rc).sum()
+        S = np.where(np.isfinite(S) & np.all(np.isfinite(Wc), axis=1), S, -np.inf)
+        if not np.isfinite(np.max(S)):
+            raise DivergenceError(f"quickprop training diverged in {where}: every candidate's weights are non-finite; "
+                                  f"{_scale_hint('quickprop')}")
         best = int(np.argmax(S))
         hist["unit_epochs"].append(n_ep)
         self.hidden_.append({"w": Wc[best].copy(), "kind": names[int(kinds[best])], "freq": float(freqs[best])})
@@ -340,14 +527,27 @@ class FixedNetwork(Regressor):
     random_state : int, optional
     eval_every : int
         Epochs between validation checks (the weights of the best check are kept).
+    freq : float
+        Frequency of the sine and cosine activations.
     plateau : int, optional
         End training once the best check has not improved by 1 % for this many epochs.
+    scale_inputs : bool
+        Map each input column affinely onto [-1, 1] (fitted on the training inputs) before
+        training and prediction.  Off by default, as in the thesis (and the book).
+
+    Raises
+    ------
+    DivergenceError
+        From ``fit``, when at a check the training error is non-finite, or the NDEKF A-matrix
+        (eq 3-5) is singular, or the weights kept (the best check's) have a training error past
+        :data:`EXPLODE` times the larger of the initial network's and the RMS of the targets;
+        it says to scale the inputs to about [-1, 1].
     """
 
     def __init__(self, trainer: str = "ndekf", n_hidden: int = 8, activation: str = "sigmoid", epochs: int = 150,
                  eta_q: float = 1e-4, eta_p: float = 1e-2, epsilon: float = 0.35, mu: float = 2.0,
                  decay: float = 1e-4, random_state=None, eval_every: int = 1, freq: float = 1.0,
-                 plateau: int | None = None):
+                 plateau: int | None = None, scale_inputs: bool = False):
         self.trainer = trainer
         self.n_hidden = n_hidden
         self.activation = activation
@@ -358,6 +558,7 @@ class FixedNetwork(Regressor):
         self.eval_every = eval_every
         self.freq = freq
         self.plateau = plateau
+        self.scale_inputs = scale_inputs
 
     def _check_params(self):
         check_choice("trainer", self.trainer, ("ndekf", "quickprop"))
@@ -365,11 +566,14 @@ class FixedNetwork(Regressor):
         for name in ("n_hidden", "epochs", "eval_every"):
             check_int(name, getattr(self, name))
         check_real("eta_q", self.eta_q, low=0)
-        check_real("eta_p", self.eta_p, low=0, low_open=True)
-        for name in ("epsilon", "mu", "decay", "freq"):
-            check_real(name, getattr(self, name))
+        _check_eta_p(self.eta_p)
+        check_real("epsilon", self.epsilon, low=0, low_open=True)
+        check_real("mu", self.mu, low=0, low_open=True)
+        check_real("decay", self.decay, low=0)
+        check_real("freq", self.freq)
         if self.plateau is not None:
             check_int("plateau", self.plateau)
+        _check_bool("scale_inputs", self.scale_inputs)
 
     @property
     def n_weights_(self) -> int:
@@ -389,17 +593,31 @@ class FixedNetwork(Regressor):
         X, _ = check_xy(X, None)
         if X.shape[1] != self.weights_[0].shape[1] - 1:
             raise ValueError(f"X must have {self.weights_[0].shape[1] - 1} features, got {X.shape[1]}")
+        center = getattr(self, "input_center_", None)
+        if center is not None:
+            X = (X - center) / self.input_scale_
         out = self._forward(X, self.weights_)[0]
         return out[:, 0] if self._y1d else out
 
     def fit(self, X, y, X_val=None, y_val=None):
         self._check_params()
         X, Y, X_val, Y_val = check_fit_data(X, y, X_val, y_val)
+        _check_data_scale(X, Y, X_val, Y_val)
+        for name in ("weights_", "history_"):     # a failed refit leaves no stale model
+            self.__dict__.pop(name, None)
         self._y1d = np.ndim(y) == 1
+        self.input_center_ = self.input_scale_ = None
+        if self.scale_inputs:
+            self.input_center_, self.input_scale_ = _fit_input_scale(X)
+            X = (X - self.input_center_) / self.input_scale_
+            if X_val is not None:
+                X_val = (X_val - self.input_center_) / self.input_scale_
         rng = np.random.default_rng(self.random_state)
         n_in, n_o, h = X.shape[1], Y.shape[1], self.n_hidden
         Ws = [rng.uniform(-1, 1, size=(h, n_in + 1)), rng.uniform(-1, 1, size=(h, h + 1)) / np.sqrt(h),
               rng.uniform(-1, 1, size=(n_o, h + 1)) / np.sqrt(h)]
+        ref, start = _rms0(Y), rms(self._forward(X, Ws)[0], Y)
+        best_tr = np.inf
         hist = {"train_rms": [], "val_rms": [], "epochs": []}
         self.epochs_run_ = 0
         best = (np.inf, [w.copy() for w in Ws])
@@ -408,8 +626,13 @@ class FixedNetwork(Regressor):
         last_gain = 0
         for e in range(self.epochs):
             if self.trainer == "ndekf":
-                K.fixed_epochs(X, Y, Ws[0], Ws[1], Ws[2], K.ACTIVATIONS[self.activation], self.freq,
-                               _perms(rng, 1, N), self.eta_q, self.eta_p)
+                perm = _perms(rng, 1, N)
+                try:
+                    K.fixed_epochs(X, Y, Ws[0], Ws[1], Ws[2], K.ACTIVATIONS[self.activation], self.freq,
+                                   perm, self.eta_q, self.eta_p)
+                except _SINGULAR as err:
+                    raise DivergenceError(f"ndekf training diverged at epoch {e + 1}: the A-matrix of eq 3-5 is "
+                                          f"singular ({err}); {_scale_hint('ndekf', True)}") from err
             else:
                 out, (h1, d1, h2, d2) = self._forward(X, Ws)
                 R = out - Y
@@ -422,20 +645,27 @@ class FixedNetwork(Regressor):
                     quickprop_step(w, g, s, self.epsilon / N, self.mu, self.decay)
             if (e + 1) % self.eval_every == 0 or e == self.epochs - 1:
                 tr = rms(self._forward(X, Ws)[0], Y)
-                if not np.isfinite(tr):
-                    raise FloatingPointError("training diverged (non-finite error); lower epsilon or eta")
+                if not all(np.all(np.isfinite(w)) for w in Ws):
+                    tr = np.nan
+                _check_finite(self.trainer, tr, f"epoch {e + 1}", fixed=True)
                 hist["train_rms"].append(tr)
                 hist["epochs"].append(e + 1)
                 score = tr
                 if X_val is not None:
                     score = rms(self._forward(X_val, Ws)[0], Y_val)
+                    if not np.isfinite(score):
+                        raise DivergenceError(f"the validation error at epoch {e + 1} is not finite ({score}): "
+                                              "scale X_val and y_val as the training data (to about [-1, 1])")
                     hist["val_rms"].append(score)
                 if score < best[0] * (1 - 0.01):
                     last_gain = e
                 if score < best[0]:
                     best = (score, [w.copy() for w in Ws])
+                    best_tr = tr
                 if self.plateau is not None and e - last_gain >= self.plateau:
                     break
+        if hist["epochs"]:    # the weights kept: the best check's (a documented recovery from later growth)
+            _check_growth(self.trainer, best_tr, start, ref, f"the {hist['epochs'][-1]} epochs", fixed=True)
         self.weights_ = best[1]
         self.history_ = hist
         self.epochs_run_ = hist["epochs"][-1] if hist["epochs"] else 0
