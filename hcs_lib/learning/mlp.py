@@ -13,7 +13,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._estimator import Regressor, check_choice, check_fit_data, check_fitted, check_int, check_real, check_xy
+from .._estimator import (
+    Regressor,
+    check_choice,
+    check_fit_data,
+    check_fitted,
+    check_int,
+    check_magnitude,
+    check_real,
+    check_xy,
+)
+from .quickprop import EXPLODE, DivergenceError
 
 __all__ = ["MLPRegressor"]
 
@@ -38,6 +48,16 @@ class MLPRegressor(Regressor):
     random_state : int
         Seeds the weights and the mini-batch order (torch runs single-threaded, so a
         seed gives the same network).
+
+    Raises
+    ------
+    DivergenceError
+        From ``fit`` (a ``ValueError``), when at a check the training or validation error is
+        non-finite, or when the weights kept have a training error past
+        :data:`~hcs_lib.learning.quickprop.EXPLODE` times the larger of the initial network's
+        and the RMS of the targets.  A training error that grows after the best check is
+        recovered from, not raised: the weights kept are those of the check with the lowest
+        validation error (training error without validation data).
 
     Attributes
     ----------
@@ -64,8 +84,8 @@ class MLPRegressor(Regressor):
             raise TypeError(f"hidden must be a tuple of layer sizes, got {self.hidden!r}") from None
         if not hidden:
             raise ValueError("hidden must name at least one layer size")
-        for h in hidden:
-            check_int("each hidden layer size", h)
+        for i, h in enumerate(hidden):
+            check_int(f"hidden[{i}] (units of hidden layer {i + 1})", h)
         for name in ("batch_size", "max_epochs", "patience"):
             check_int(name, getattr(self, name))
         check_int("random_state", self.random_state, low=0)
@@ -77,7 +97,13 @@ class MLPRegressor(Regressor):
 
         self._check_params()
         X, Y, X_val, Y_val = check_fit_data(X, y, X_val, y_val)
+        for name, A in (("X", X), ("y", Y), ("X_val", X_val), ("y_val", Y_val)):
+            if A is not None:
+                check_magnitude(name, A)
+        for name in ("weights_", "history_", "best_epoch_"):     # a failed refit leaves no stale model
+            self.__dict__.pop(name, None)
         self._y1d = np.ndim(y) == 1
+        val_names = "X_val and y_val" if X_val is not None else "X and y"
         if X_val is None:
             X_val, Y_val = X, Y
         torch.set_num_threads(1)
@@ -88,18 +114,26 @@ class MLPRegressor(Regressor):
             layers += [torch.nn.Linear(a, b), torch.nn.Tanh()]
         net = torch.nn.Sequential(*layers[:-1]).double()
         lossf = torch.nn.MSELoss()
-        Xt, Yt = torch.from_numpy(X), torch.from_numpy(Y)
-        Xv, Yv = torch.from_numpy(X_val), torch.from_numpy(Y_val)
+        # torch takes no negative or odd strides (X[::-1]): contiguous copies where needed, the same values
+        Xt, Yt = torch.from_numpy(np.ascontiguousarray(X)), torch.from_numpy(np.ascontiguousarray(Y))
+        Xv, Yv = torch.from_numpy(np.ascontiguousarray(X_val)), torch.from_numpy(np.ascontiguousarray(Y_val))
         hist = {"train_rms": [], "val_rms": []}
         best = {"val": np.inf, "state": None, "since": 0}
+        with torch.no_grad():
+            start = max(float(torch.sqrt(lossf(net(Xt), Yt))), float(np.sqrt(np.mean(Y ** 2))))
 
         def check(patience):
             """Record the errors; keep the best weights; True once patience has run out."""
             with torch.no_grad():
                 tr = float(torch.sqrt(lossf(net(Xt), Yt)))
                 va = float(torch.sqrt(lossf(net(Xv), Yv)))
+            n = len(hist["train_rms"]) + 1
             if not np.isfinite(tr):
-                raise FloatingPointError("training diverged (non-finite error); lower lr")
+                raise DivergenceError(f"training diverged at check {n}: the training error is not finite ({tr}); "
+                                      "lower lr, or scale X and y to about [-1, 1]")
+            if not np.isfinite(va):
+                raise DivergenceError(f"the validation error at check {n} is not finite ({va}): scale {val_names} "
+                                      "as the training data (to about [-1, 1])")
             hist["train_rms"].append(tr)
             hist["val_rms"].append(va)
             if va < best["val"]:
@@ -138,6 +172,12 @@ class MLPRegressor(Regressor):
                     break
             self.epochs_ = 20 * len(hist["val_rms"])
         best_state = best["state"]
+        if best_state is None or not all(np.all(np.isfinite(w)) for w in best_state):
+            raise DivergenceError("training kept no finite weights; lower lr, or scale X and y to about [-1, 1]")
+        kept = hist["train_rms"][self.best_epoch_ - 1]
+        if not kept <= EXPLODE * start:
+            raise DivergenceError(f"training diverged: the best check's training RMS {kept:.3g} is past {EXPLODE:g} "
+                                  f"times {start:.3g} at the start; lower lr, or scale X and y to about [-1, 1]")
         self.weights_ = [(best_state[i], best_state[i + 1]) for i in range(0, len(best_state), 2)]
         self.history_ = hist
         self.n_weights_ = int(sum(w.size + b.size for w, b in self.weights_))
