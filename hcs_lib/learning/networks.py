@@ -25,19 +25,31 @@ Both trainers are tuned for inputs of about unit size (Chapter 4 normalises its 
 vectors to [-1, 1]; Chapter 3's problems lie in about [-1, 1], but for (B), x in [0, 20]):
 quickprop's step size and NDEKF's initial covariance ``1 / eta_p`` are not invariant to the
 scale of the inputs.  On inputs of magnitude ~10 quickprop's first, plain gradient step of an
-output phase overshoots: on problem (B) its secant steps recover at once, elsewhere they can
-diverge.  Training therefore watches its own error: once it becomes non-finite (checked
-after every epoch), or a training phase ends with more than :data:`EXPLODE` times the
-larger of its starting error and the error of the empty network (RMS of the targets),
-``fit`` stops with a :class:`DivergenceError` (a ``ValueError``) that says to scale the
-inputs; ``scale_inputs=True`` maps each input column onto [-1, 1] inside the network (off
-by default: the book's inputs are used as the thesis gives them).  No stage or candidate
-with non-finite weights or error is ever selected.  Training data of magnitude beyond
-:data:`hcs_lib._estimator.MAX_MAGNITUDE` (whose squares overflow) is refused at once.
-The fixed network keeps the weights of its best check, so growth after it is recovered
-from; it raises only if even those are past the limit.
+output phase overshoots; its secant steps mostly recover at once, but can also diverge
+(on problem (B) too: one of the book's full-size Cq trials ends its 50 units with training
+RMS 5817, against 0.197 for y; selection on the test set picks its unit 26).  Training
+therefore watches its own error:
+
+* a non-finite error (checked after every epoch), a singular NDEKF A-matrix (eq 3-5) or no
+  candidate with finite weights ends training: ``fit`` raises :class:`DivergenceError` (a
+  ``ValueError`` that says to scale the inputs) if it happens in stage 0, and otherwise keeps
+  the stages before it and warns (:class:`DivergenceWarning`);
+* a phase that ends with more than :data:`EXPLODE` times the larger of its starting error and
+  the error of the empty network (the RMS of y), or a stage whose training RMS is past EXPLODE
+  times the RMS of y, has diverged: in stage 0 ``fit`` raises; a later stage is kept (training
+  goes on as the thesis's procedure does), listed in ``diverged_stages_``, warned about, and
+  never chosen as ``best_stage_``.
+
+No stage or candidate with non-finite weights or error is ever selected.  Training data of
+magnitude beyond :data:`hcs_lib._estimator.MAX_MAGNITUDE` (whose squares overflow) is
+refused at once.  ``scale_inputs=True`` maps each input column onto [-1, 1] inside the
+network (off by default, as in the thesis).  The fixed network keeps the weights of its
+best check, so growth after it is recovered from; it raises only if even those are past
+the limit.
 """
 from __future__ import annotations
+
+import warnings
 
 import numpy as np
 
@@ -53,10 +65,10 @@ from .._estimator import (
     rms,
 )
 from . import ndekf as K
-from .quickprop import EXPLODE, DivergenceError, QuickpropState, quickprop_step
+from .quickprop import EXPLODE, DivergenceError, DivergenceWarning, QuickpropState, quickprop_step
 
 __all__ = ["CascadeNetwork", "FixedNetwork", "DEFAULT_POOL", "rms", "cascade_weights", "fixed_weights",
-           "equivalent_fixed_size", "cost_ratio", "DivergenceError", "EXPLODE"]
+           "equivalent_fixed_size", "cost_ratio", "DivergenceError", "DivergenceWarning", "EXPLODE"]
 
 #: The default candidate pool: eight units of different activation functions (section 3.2).
 DEFAULT_POOL = (("sigmoid", 1.0), ("gaussian", 1.0), ("sin", 1.0), ("cos", 1.0), ("sin", 2.0), ("cos", 2.0),
@@ -212,8 +224,9 @@ class CascadeNetwork(Regressor):
     Raises
     ------
     DivergenceError
-        From ``fit``, when the training error becomes non-finite or explodes (see the module's
-        docstring); it says to scale the inputs to about [-1, 1].
+        From ``fit``, when stage 0's training error becomes non-finite or explodes (see the
+        module's docstring); it says to scale the inputs to about [-1, 1].  A later stage's
+        divergence is recovered from with a :class:`DivergenceWarning`.
 
     Attributes
     ----------
@@ -222,8 +235,9 @@ class CascadeNetwork(Regressor):
     stages_ : list of output weight matrices, one per number of hidden units 0..n_hidden_
     history_ : dict with ``epoch_rms`` (training RMS after every epoch), ``unit_epochs``,
         ``train_rms`` and ``val_rms`` per stage, ``p_ratio`` (eq 3-37) per stage (NDEKF)
-    best_stage_ : int, the stage with the lowest validation RMS (the one ``predict`` uses); every
-        stage's errors are finite
+    best_stage_ : int, the stage with the lowest validation RMS (the one ``predict`` uses) among
+        those that did not diverge; every stage's errors are finite
+    diverged_stages_ : list of int, the stages whose training diverged (never ``best_stage_``)
     input_center_, input_scale_ : arrays, or None without ``scale_inputs``
     """
 
@@ -340,22 +354,52 @@ class CascadeNetwork(Regressor):
         self.hidden_ = hidden
         self._stages = stages
         hist = {"epoch_rms": [], "unit_epochs": [], "train_rms": [], "val_rms": [], "p_ratio": []}
+        self._exploded = []          # what each phase of the stage being trained reports
         W = np.zeros((Y.shape[1], 1 + X.shape[1]))
         Z = self._hidden_values(X)
+        # stage 0 has nothing to fall back on: its divergence is an error
         W = self._train_outputs(Z, Y, W, rng, hist, "the output phase of stage 0")
         self._record_stage(W, Z, Y, X_val, Y_val, hist)
+        if self._exploded:
+            raise DivergenceError(self._exploded[0])
+        diverged, stopped = [], None
         for i in range(self.max_hidden):
-            W = self._add_unit(Z, Y, W, rng, hist, f"the candidate phase of hidden unit {i + 1}")
-            Z = self._hidden_values(X)
-            W = self._train_outputs(Z, Y, W, rng, hist, f"the output phase of stage {i + 1}")
-            self._record_stage(W, Z, Y, X_val, Y_val, hist)
-        del self._stages
+            kept = {k: len(v) for k, v in hist.items()}
+            self._exploded = []
+            try:
+                W = self._add_unit(Z, Y, W, rng, hist, f"the candidate phase of hidden unit {i + 1}")
+                Z = self._hidden_values(X)
+                W = self._train_outputs(Z, Y, W, rng, hist, f"the output phase of stage {i + 1}")
+                self._record_stage(W, Z, Y, X_val, Y_val, hist)
+            except DivergenceError as err:    # non-finite: nothing to train on; keep the stages so far
+                stopped = str(err).split("; the method assumes")[0]
+                del hidden[i:]
+                for k, n in kept.items():
+                    del hist[k][n:]
+                break
+            if self._exploded or hist["train_rms"][-1] > EXPLODE * self._ref > 0:
+                diverged.append(i + 1)
+        ref = self._ref
+        del self._stages, self._exploded, self._ref     # fitting's scratch: not part of the model
         scores = np.asarray(hist["val_rms"] if X_val is not None else hist["train_rms"])
         if not np.all(np.isfinite(scores)):     # _record_stage lets no non-finite stage through
             raise DivergenceError(f"a stage's error is not finite ({scores}); {_scale_hint(self.trainer)}")
         self.stages_ = stages
         self.history_ = hist
+        self.diverged_stages_ = diverged
+        scores = np.where(np.isin(np.arange(len(scores)), diverged), np.inf, scores)
         self.best_stage_ = int(np.argmin(scores))
+        if diverged or stopped:
+            what = []
+            if diverged:
+                what.append(f"stages {diverged} diverged (a phase ended past {EXPLODE:g} times its start, or the "
+                            f"stage's training RMS past {EXPLODE:g} times the RMS of y, {ref:.3g}); they are "
+                            "kept in stages_ but never selected")
+            if stopped:
+                what.append(f"training stopped after stage {len(stages) - 1} ({stopped})")
+            hint = _scale_hint(self.trainer)
+            warnings.warn(f"{type(self).__name__}: {'; '.join(what)}; best_stage_ = {self.best_stage_}. "
+                          f"{hint[0].upper()}{hint[1:]}.", DivergenceWarning, stacklevel=2)
         return self
 
     def _record_stage(self, W, Z, Y, X_val, Y_val, hist):
@@ -364,8 +408,6 @@ class CascadeNetwork(Regressor):
         if not (np.isfinite(tr) and np.all(np.isfinite(W))):
             raise DivergenceError(f"{self.trainer} training diverged: stage {stage} has a non-finite training error "
                                   f"({tr}); {_scale_hint(self.trainer)}")
-        self._stages.append(W.copy())
-        hist["train_rms"].append(tr)
         if X_val is not None:
             Zv = self._hidden_values(X_val)
             va = rms(Zv @ W.T, Y_val)
@@ -373,10 +415,19 @@ class CascadeNetwork(Regressor):
                 raise DivergenceError(f"the validation error of stage {stage} is not finite ({va}): scale X_val and "
                                       "y_val as the training data (to about [-1, 1])")
             hist["val_rms"].append(va)
+        self._stages.append(W.copy())
+        hist["train_rms"].append(tr)
         if getattr(self, "_lastP", None) is not None:
             P = self._lastP
             off = np.abs(P).sum() - np.abs(np.diag(P)).sum()
             hist["p_ratio"].append(float(off / np.abs(np.diag(P)).sum()))
+
+    def _growth(self, r, start, where):
+        """Note (in self._exploded) a phase that ended past EXPLODE x max(start, RMS of y)."""
+        try:
+            _check_growth(self.trainer, r, start, self._ref, where)
+        except DivergenceError as err:
+            self._exploded.append(str(err))
 
     def _train_outputs(self, Z, Y, W, rng, hist, where):
         if self.trainer == "ndekf":
@@ -395,7 +446,7 @@ class CascadeNetwork(Regressor):
                 if not np.all(np.isfinite(P)):
                     r = np.nan
                 _check_finite("ndekf", r, f"{where}, epoch {e + 1}")
-            _check_growth("ndekf", r, start, self._ref, where)
+            self._growth(r, start, where)
             self._lastP = P[0]
             hist["unit_epochs"].append(E)
             return W
@@ -421,7 +472,7 @@ class CascadeNetwork(Regressor):
                     break
             quickprop_step(W, R.T @ Z, st, eps, mu=2.0, decay=1e-4)
         if start is not None:
-            _check_growth("quickprop", rms(Z @ W.T, Y), start, self._ref, where)
+            self._growth(rms(Z @ W.T, Y), start, where)
         hist["unit_epochs"].append(n_ep)
         self._lastP = None
         return W
@@ -461,7 +512,7 @@ class CascadeNetwork(Regressor):
             best = int(np.argmin(np.where(alive, sse, np.inf)))
             v0 = _act_np(names[int(kinds[best])], freqs[best], Z @ Wc0[best])[0]
             start = rms(Z @ Wout0[best, :, :nz].T + v0[:, None] * Wout0[best, :, nz], Y)
-            _check_growth("ndekf", float(np.sqrt(sse[best] / Y.size)), start, self._ref, where)
+            self._growth(float(np.sqrt(sse[best] / Y.size)), start, where)
             hist["epoch_rms"].extend([np.sqrt(sse[best] / Y.size)] * E)
             hist["unit_epochs"].append(E)
             self.hidden_.append({"w": Wc[best].copy(), "kind": names[int(kinds[best])], "freq": float(freqs[best])})

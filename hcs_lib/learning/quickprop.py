@@ -12,7 +12,7 @@ import numpy as np
 
 from .._estimator import check_int, check_real
 
-__all__ = ["QuickpropState", "quickprop_step", "minimize", "DivergenceError", "EXPLODE"]
+__all__ = ["QuickpropState", "quickprop_step", "minimize", "DivergenceError", "DivergenceWarning", "EXPLODE"]
 
 #: The learners (:mod:`~hcs_lib.learning.networks`, :mod:`~hcs_lib.learning.mlp`) stop with
 #: :class:`DivergenceError` when a training phase ends with an RMS error above this multiple of
@@ -30,6 +30,11 @@ class DivergenceError(ValueError, FloatingPointError):
     parameters must change: the thesis's methods assume inputs scaled to about [-1, 1])
     and a ``FloatingPointError`` (what the trainers raised before).
     """
+
+
+class DivergenceWarning(RuntimeWarning):
+    """Part of a training diverged and was recovered from (a cascade's later stages: see
+    :class:`~hcs_lib.learning.networks.CascadeNetwork`); the warning says what was kept."""
 
 
 class QuickpropState:
