@@ -9,7 +9,7 @@ from hcs_lib._estimator import NotFittedError, check_fit_data
 from hcs_lib.learning import ndekf as K
 from hcs_lib.learning import networks
 from hcs_lib.learning.mlp import MLPRegressor
-from hcs_lib.learning.networks import EXPLODE, CascadeNetwork, DivergenceError, FixedNetwork
+from hcs_lib.learning.networks import EXPLODE, CascadeNetwork, DivergenceError, DivergenceWarning, FixedNetwork
 from hcs_lib.learning.quickprop import minimize
 
 FAST = settings(max_examples=50, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -40,6 +40,29 @@ def test_N1_cascade_quickprop_unscaled_inputs_diverge_loudly():
     np.testing.assert_array_equal(scaled.stages_[-1], outside.stages_[-1])
 
 
+def test_N1_later_stages_that_diverge_are_flagged_and_never_selected():
+    """Inputs in [0, 20] (as Chapter 3's problem B): stage 0 is sound, then quickprop's output phases
+    diverge, the training RMS growing to 700 times y's.  Training goes on as before (the book's
+    results do not change), but the diverged stages are listed, warned about and never selected."""
+    rng = np.random.default_rng(31)
+    X = rng.uniform(0, 20, (120, 1))
+    y = np.sin(X[:, 0] / 2) * 0.5 * np.cos(X[:, 0] / 7)
+    with pytest.warns(DivergenceWarning, match=r"stages \[2, 3, 4, 5, 6, 7, 8\] diverged.*never selected"):
+        net = CascadeNetwork("quickprop", n_candidates=4, max_hidden=8, random_state=31).fit(X, y)
+    tr = np.array(net.history_["train_rms"])
+    assert tr[-1] > 500 * np.sqrt(np.mean(y ** 2))                  # the divergence is real ...
+    assert net.diverged_stages_ == [2, 3, 4, 5, 6, 7, 8]
+    assert net.best_stage_ == 0 == int(np.argmin(tr))              # ... and never chosen
+    assert len(net.stages_) == 9 and np.all(np.isfinite(net.predict(X)))
+    # a stage that diverged may be followed by sound ones: they stay selectable
+    rng = np.random.default_rng(12)
+    X = rng.uniform(0, 20, (120, 1))
+    y = np.sin(X[:, 0] / 2) * 0.5 * np.cos(X[:, 0] / 7)
+    with pytest.warns(DivergenceWarning, match=r"stages \[1, 2\] diverged"):
+        net = CascadeNetwork("quickprop", n_candidates=4, max_hidden=8, random_state=12).fit(X, y)
+    assert net.best_stage_ == 8 and net.history_["train_rms"][8] < 0.05 * np.sqrt(np.mean(y ** 2))
+
+
 def test_N2_best_stage_is_never_a_non_finite_stage(monkeypatch):
     rng = np.random.default_rng(0)
     X = rng.uniform(-1, 1, (40, 3)) * 1e154
@@ -68,8 +91,15 @@ def test_N2_best_stage_is_never_a_non_finite_stage(monkeypatch):
         return sse
 
     monkeypatch.setattr(K, "candidate_epochs", all_nan)
-    with pytest.raises(DivergenceError, match="every candidate"):
-        CascadeNetwork("ndekf", n_candidates=4, max_hidden=2, epochs_per_unit=4, random_state=0).fit(X, y)
+    with pytest.warns(DivergenceWarning, match="training stopped after stage 0 .*every candidate"):
+        net = CascadeNetwork("ndekf", n_candidates=4, max_hidden=2, epochs_per_unit=4, random_state=0).fit(X, y)
+    assert len(net.stages_) == 1 and net.hidden_ == [] and net.best_stage_ == 0
+    assert len(net.history_["train_rms"]) == 1 and len(net.history_["unit_epochs"]) == 1
+    assert np.all(np.isfinite(net.predict(X)))
+    # stage 0 itself has nothing to fall back on: an error
+    monkeypatch.setattr(K, "output_epochs", lambda Z, Y, W, perms, eta_q, eta_p: np.full((1, 4, 4), np.nan))
+    with pytest.raises(DivergenceError, match="output phase of stage 0"):
+        CascadeNetwork("ndekf", max_hidden=2, random_state=0).fit(X, y)
 
 
 @pytest.mark.filterwarnings("ignore:invalid value:RuntimeWarning")
@@ -98,11 +128,13 @@ def test_N3_fixed_ndekf_singular_A_matrix_is_a_clear_error():
     with pytest.raises(ValueError, match=r"A-matrix of eq 3-5 is singular.*scale X and y"):
         FixedNetwork("ndekf", n_hidden=1, epochs=3, activation="cos", eta_q=1.0, random_state=0).fit(X, Y)
     # the same class with two outputs: the 2 x 2 inverse divides by a determinant that cancels to 0
-    # (the kernels raised ZeroDivisionError); and in the candidate phase of a cascade
+    # (the kernels raised ZeroDivisionError); in a cascade's candidate phase training stops there
     rng = np.random.default_rng(0)
     X, Y = rng.uniform(-1, 1, (24, 1)), rng.normal(size=(24, 2)) * 1e10
-    with pytest.raises(DivergenceError, match=r"candidate phase of hidden unit 1: the A-matrix of eq 3-5 is singular"):
-        CascadeNetwork("ndekf", n_candidates=3, max_hidden=2, epochs_per_unit=4, random_state=0).fit(X, Y)
+    with pytest.warns(DivergenceWarning, match=r"stopped after stage 0 .*hidden unit 1: the A-matrix of eq 3-5 is "
+                                               r"singular.*scale X and y"):
+        net = CascadeNetwork("ndekf", n_candidates=3, max_hidden=2, epochs_per_unit=4, random_state=0).fit(X, Y)
+    assert len(net.stages_) == 1 and np.all(np.isfinite(net.predict(X)))
 
 
 def test_N3_kernels_check_their_shapes_and_pattern_orders():
@@ -275,14 +307,18 @@ def test_property_cascade_finite_or_clear_error(xy, trainer, max_hidden, use_val
         return
     h = net.history_
     _check_fitted_regressor(net, X, Y, h["train_rms"] + h["val_rms"] + h["epoch_rms"])
-    assert len(net.stages_) == max_hidden + 1 and 0 <= net.best_stage_ <= max_hidden
+    assert 1 <= len(net.stages_) <= max_hidden + 1 and 0 <= net.best_stage_ < len(net.stages_)
+    assert len(net.hidden_) == len(net.stages_) - 1 == len(h["train_rms"]) - 1
     assert all(np.all(np.isfinite(w)) for w in net.stages_)
     assert all(np.all(np.isfinite(u["w"])) for u in net.hidden_)
-    assert net.best_stage_ == int(np.argmin(h["val_rms"] if use_val else h["train_rms"]))
+    scores = np.array(h["val_rms"] if use_val else h["train_rms"])
+    scores[net.diverged_stages_] = np.inf
+    assert net.best_stage_ == int(np.argmin(scores)) and net.best_stage_ not in net.diverged_stages_
     # stage 0 starts from the empty network: its error never explodes past EXPLODE x RMS(y)
     assert h["train_rms"][0] <= EXPLODE * np.sqrt(np.mean(np.square(Y))) + 1e-300
-    for s in range(max_hidden + 1):
+    for s in range(len(net.stages_)):
         assert net.predict(X, stage=s).shape == np.shape(Y)
+        assert np.all(np.isfinite(net.predict(X, stage=s)))
 
 
 @pytest.mark.filterwarnings("ignore::RuntimeWarning")   # overflow on the way to a DivergenceError
