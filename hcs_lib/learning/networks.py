@@ -34,11 +34,10 @@ therefore watches its own error:
   candidate with finite weights ends training: ``fit`` raises :class:`DivergenceError` (a
   ``ValueError`` that says to scale the inputs) if it happens in stage 0, and otherwise keeps
   the stages before it and warns (:class:`DivergenceWarning`);
-* a phase that ends with more than :data:`EXPLODE` times the larger of its starting error and
-  the error of the empty network (the RMS of y), or a stage whose training RMS is past EXPLODE
-  times the RMS of y, has diverged: in stage 0 ``fit`` raises; a later stage is kept (training
-  goes on as the thesis's procedure does), listed in ``diverged_stages_``, warned about, and
-  never chosen as ``best_stage_``.
+* a stage whose training RMS ends past :data:`EXPLODE` times that of the empty network where
+  training starts (W = 0: the RMS of y) has diverged: in stage 0 ``fit`` raises; a later
+  stage is kept (training goes on as the thesis's procedure does), listed in
+  ``diverged_stages_``, warned about, and never chosen as ``best_stage_``.
 
 No stage or candidate with non-finite weights or error is ever selected.  Training data of
 magnitude beyond :data:`hcs_lib._estimator.MAX_MAGNITUDE` (whose squares overflow) is
@@ -158,11 +157,11 @@ def _check_finite(trainer: str, r: float, where: str, fixed: bool = False) -> No
 
 
 def _check_growth(trainer: str, r: float, start: float, ref: float, where: str, fixed: bool = False) -> None:
-    """Raise DivergenceError if a phase ends with a training RMS ``r`` past EXPLODE x max(start, ref).
+    """Raise DivergenceError if a training ends with a training RMS ``r`` past EXPLODE x max(start, ref).
 
-    Checked where a phase ends, not after every epoch: quickprop's first, plain gradient step
-    may overshoot by an order of magnitude on inputs of magnitude ~10 (Chapter 3's problem B,
-    x in [0, 20]) and its next, secant step recover at once.
+    Checked where a training ends, not after every epoch: quickprop's first, plain gradient
+    step may overshoot by an order of magnitude on inputs of magnitude ~10 (Chapter 3's
+    problem B, x in [0, 20]) and its next, secant step recover at once.
     """
     limit = EXPLODE * max(start, ref)
     if not (r <= limit):      # also true for NaN
@@ -354,18 +353,15 @@ class CascadeNetwork(Regressor):
         self.hidden_ = hidden
         self._stages = stages
         hist = {"epoch_rms": [], "unit_epochs": [], "train_rms": [], "val_rms": [], "p_ratio": []}
-        self._exploded = []          # what each phase of the stage being trained reports
         W = np.zeros((Y.shape[1], 1 + X.shape[1]))
         Z = self._hidden_values(X)
         # stage 0 has nothing to fall back on: its divergence is an error
         W = self._train_outputs(Z, Y, W, rng, hist, "the output phase of stage 0")
         self._record_stage(W, Z, Y, X_val, Y_val, hist)
-        if self._exploded:
-            raise DivergenceError(self._exploded[0])
+        _check_growth(self.trainer, hist["train_rms"][0], self._ref, self._ref, "the output phase of stage 0")
         diverged, stopped = [], None
         for i in range(self.max_hidden):
             kept = {k: len(v) for k, v in hist.items()}
-            self._exploded = []
             try:
                 W = self._add_unit(Z, Y, W, rng, hist, f"the candidate phase of hidden unit {i + 1}")
                 Z = self._hidden_values(X)
@@ -377,10 +373,10 @@ class CascadeNetwork(Regressor):
                 for k, n in kept.items():
                     del hist[k][n:]
                 break
-            if self._exploded or hist["train_rms"][-1] > EXPLODE * self._ref > 0:
+            if hist["train_rms"][-1] > EXPLODE * self._ref > 0:
                 diverged.append(i + 1)
         ref = self._ref
-        del self._stages, self._exploded, self._ref     # fitting's scratch: not part of the model
+        del self._stages, self._ref     # fitting's scratch: not part of the model
         scores = np.asarray(hist["val_rms"] if X_val is not None else hist["train_rms"])
         if not np.all(np.isfinite(scores)):     # _record_stage lets no non-finite stage through
             raise DivergenceError(f"a stage's error is not finite ({scores}); {_scale_hint(self.trainer)}")
@@ -392,9 +388,8 @@ class CascadeNetwork(Regressor):
         if diverged or stopped:
             what = []
             if diverged:
-                what.append(f"stages {diverged} diverged (a phase ended past {EXPLODE:g} times its start, or the "
-                            f"stage's training RMS past {EXPLODE:g} times the RMS of y, {ref:.3g}); they are "
-                            "kept in stages_ but never selected")
+                what.append(f"stages {diverged} diverged (training RMS past {EXPLODE:g} times that of the empty "
+                            f"network, the RMS of y, {ref:.3g}); they are kept in stages_ but never selected")
             if stopped:
                 what.append(f"training stopped after stage {len(stages) - 1} ({stopped})")
             hint = _scale_hint(self.trainer)
@@ -422,18 +417,10 @@ class CascadeNetwork(Regressor):
             off = np.abs(P).sum() - np.abs(np.diag(P)).sum()
             hist["p_ratio"].append(float(off / np.abs(np.diag(P)).sum()))
 
-    def _growth(self, r, start, where):
-        """Note (in self._exploded) a phase that ended past EXPLODE x max(start, RMS of y)."""
-        try:
-            _check_growth(self.trainer, r, start, self._ref, where)
-        except DivergenceError as err:
-            self._exploded.append(str(err))
-
     def _train_outputs(self, Z, Y, W, rng, hist, where):
         if self.trainer == "ndekf":
             E = max(1, self.epochs_per_unit // 2)
             W = np.ascontiguousarray(W)
-            start = rms(Z @ W.T, Y)
             for e in range(E):   # one epoch per call, to record the training error after each
                 perm = _perms(rng, 1, Z.shape[0])
                 try:
@@ -446,7 +433,6 @@ class CascadeNetwork(Regressor):
                 if not np.all(np.isfinite(P)):
                     r = np.nan
                 _check_finite("ndekf", r, f"{where}, epoch {e + 1}")
-            self._growth(r, start, where)
             self._lastP = P[0]
             hist["unit_epochs"].append(E)
             return W
@@ -455,13 +441,10 @@ class CascadeNetwork(Regressor):
         st = QuickpropState(W.shape)
         eps = 0.35 / N
         best, since, n_ep = np.inf, 0, 0
-        start = None
         for _ in range(self.qp_max_epochs):
             R = Z @ W.T - Y
             err = float(np.sum(R * R))
             hist["epoch_rms"].append(np.sqrt(err / R.size))
-            if start is None:
-                start = hist["epoch_rms"][-1]
             _check_finite("quickprop", hist["epoch_rms"][-1], f"{where}, epoch {n_ep + 1}")
             n_ep += 1
             if err < best * (1 - 0.01):
@@ -471,8 +454,6 @@ class CascadeNetwork(Regressor):
                 if since >= self.patience:
                     break
             quickprop_step(W, R.T @ Z, st, eps, mu=2.0, decay=1e-4)
-        if start is not None:
-            self._growth(rms(Z @ W.T, Y), start, where)
         hist["unit_epochs"].append(n_ep)
         self._lastP = None
         return W
@@ -496,7 +477,6 @@ class CascadeNetwork(Regressor):
                                    rng.uniform(-0.1, 0.1, size=(self.n_candidates, n_o, 1))], axis=2)
             Wc = np.ascontiguousarray(Wc)
             Wout = np.ascontiguousarray(Wout)
-            Wc0, Wout0 = Wc.copy(), Wout.copy()
             perms = _perms(rng, E, N)
             try:
                 sse = K.candidate_epochs(Z, Y, Wc, kinds, freqs, Wout, perms, self.eta_q, self.eta_p)
@@ -510,9 +490,6 @@ class CascadeNetwork(Regressor):
                 raise DivergenceError(f"ndekf training diverged in {where}: every candidate's error is non-finite; "
                                       f"{_scale_hint('ndekf')}")
             best = int(np.argmin(np.where(alive, sse, np.inf)))
-            v0 = _act_np(names[int(kinds[best])], freqs[best], Z @ Wc0[best])[0]
-            start = rms(Z @ Wout0[best, :, :nz].T + v0[:, None] * Wout0[best, :, nz], Y)
-            self._growth(float(np.sqrt(sse[best] / Y.size)), start, where)
             hist["epoch_rms"].extend([np.sqrt(sse[best] / Y.size)] * E)
             hist["unit_epochs"].append(E)
             self.hidden_.append({"w": Wc[best].copy(), "kind": names[int(kinds[best])], "freq": float(freqs[best])})

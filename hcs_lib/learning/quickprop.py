@@ -14,11 +14,10 @@ from .._estimator import check_int, check_real
 
 __all__ = ["QuickpropState", "quickprop_step", "minimize", "DivergenceError", "DivergenceWarning", "EXPLODE"]
 
-#: The learners (:mod:`~hcs_lib.learning.networks`, :mod:`~hcs_lib.learning.mlp`) stop with
-#: :class:`DivergenceError` when a training phase ends with an RMS error above this multiple of
-#: the larger of its starting error and the error of the empty network (RMS of the targets).
-#: A healthy phase ends at or about its start or below (on the book's fits, measured: at most
-#: 1.09 times); one that ends at three times the error of predicting zero has diverged.
+#: The learners (:mod:`~hcs_lib.learning.networks`, :mod:`~hcs_lib.learning.mlp`) count a training
+#: as diverged when it ends (a cascade's stage; the weights a fixed network or an MLP keeps) with an
+#: RMS error above this multiple of the larger of the error where it started and the error of the
+#: empty network (RMS of the targets): a model three times worse than predicting zero.
 EXPLODE = 3.0
 
 
