@@ -60,11 +60,12 @@ def _pickle_ops(blob: bytes, rename: dict, timing: frozenset = frozenset()) -> l
 
 
 def _same(a: np.ndarray, b: np.ndarray, rename: dict, timing: frozenset = frozenset()) -> bool:
-    if a.dtype != b.dtype or a.shape != b.shape:
+    if a.dtype != b.dtype:
         return False
-    if a.tobytes() == b.tobytes():
+    if a.shape == b.shape and a.tobytes() == b.tobytes():
         return True
-    if a.dtype == np.uint8 and a.ndim == 1 and a[:1].tobytes() == b"\x80":   # a pickle
+    if a.dtype == np.uint8 and a.ndim == b.ndim == 1 and a[:1].tobytes() == b[:1].tobytes() == b"\x80":
+        # a pickle (longer module paths make it longer): compare it opcode by opcode
         try:
             return _pickle_ops(a.tobytes(), rename, timing) == _pickle_ops(b.tobytes(), rename, timing)
         except Exception:
