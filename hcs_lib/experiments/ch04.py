@@ -369,11 +369,10 @@ def plot_controls(runs: dict, title: str = "", t_max: float | None = None):
     fig, axes = plt.subplots(4, len(runs), figsize=(3.7 * len(runs), 6.0), sharex="col", sharey="row",
                              squeeze=False)
     for j, (label, run) in enumerate(runs.items()):
-        get = run.__getitem__
-        t = get("t")
+        t = run["t"]
         sel = slice(None) if t_max is None else t <= t_max
-        panels = [(np.hypot(get("v_xi"), get("v_eta")) * MPS_TO_MPH, "v (mi/h)"), (get("d_xi"), r"$d_\xi$ (m)"),
-                  (get("delta"), r"$\delta$ (rad)"), (get("phi") / 1000.0, r"$\phi$ (kN)")]
+        panels = [(np.hypot(run["v_xi"], run["v_eta"]) * MPS_TO_MPH, "v (mi/h)"), (run["d_xi"], r"$d_\xi$ (m)"),
+                  (run["delta"], r"$\delta$ (rad)"), (run["phi"] / 1000.0, r"$\phi$ (kN)")]
         for i, (y, lab) in enumerate(panels):
             ax = axes[i, j]
             ax.plot(t[sel], y[sel], lw=0.5, color="k" if j == 0 else "C3")
