@@ -19,15 +19,15 @@ env: $(STAMP)
 # Whole book, every chapter executed at full size, strictly.
 book: $(STAMP)
 	rm -rf _build/.jupyter_cache
-	HCS_QUICK=0 $(VENV)/bin/jupyter-book build . -W -n --keep-going --all
+	HCS_QUICK=0 HCS_PROGRESS=0 $(VENV)/bin/jupyter-book build . -W -n --keep-going --all
 
 # All tests: lint (ruff), library unit/property tests, nbval over every chapter (quick mode),
 # and a strict quick-mode book build.
 test: $(STAMP)
 	$(VENV)/bin/ruff check hcs_lib tests benchmarks scripts conftest.py
-	HCS_QUICK=1 $(VENV)/bin/python -m pytest -q --nbval-lax --nbval-current-env --nbval-cell-timeout=1200 tests chapters
+	HCS_QUICK=1 HCS_PROGRESS=0 $(VENV)/bin/python -m pytest -q --nbval-lax --nbval-current-env --nbval-cell-timeout=1200 tests chapters
 	rm -rf _build/quick
-	HCS_QUICK=1 $(VENV)/bin/jupyter-book build . -W -n --keep-going --all --path-output _build/quick
+	HCS_QUICK=1 HCS_PROGRESS=0 $(VENV)/bin/jupyter-book build . -W -n --keep-going --all --path-output _build/quick
 
 bench: $(STAMP)
 	$(VENV)/bin/python benchmarks/bench_sim.py

@@ -11,10 +11,19 @@ numbers) does not throw away hours of results.  Each file records what it holds
 (kind, parameters, deps: :func:`read_meta`) and carries a checksum of its contents and is written atomically (temporary
 file, then rename); a corrupt, partial or tampered file is detected, deleted and
 rebuilt, never loaded.
+
+Every result is computed with one BLAS thread, so that it does not depend on the machine's
+core count or on the process that computed it (a multi-threaded matrix product may round
+differently); parallelism comes from running independent results side by side
+(:mod:`hcs_lib._executor`).
+
+The cache's own machinery (this module and :mod:`hcs_lib._executor`, which decides only
+*where* a result is computed) is left out of every key: editing it never throws results away.
 """
 from __future__ import annotations
 
 import ast
+import contextvars
 import hashlib
 import importlib.util
 import json
@@ -25,10 +34,12 @@ from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from . import _config
 
-__all__ = ["library_hash", "module_closure", "cached", "cache_path", "read_meta"]
+__all__ = ["library_hash", "module_closure", "cached", "cache_path", "cache_dir", "read_meta", "on_miss",
+           "top_level_paths"]
 
 _CHECK = "__checksum__"
 _META = "__meta__"   # JSON of kind, parameters and deps: what the file holds, for readers and checks
@@ -99,10 +110,16 @@ def module_closure(name: str) -> list:
     return sorted(seen)
 
 
+#: Modules that decide how and where results are computed and stored, never what they are.
+PLUMBING = frozenset({f"{_TOP}._cache", f"{_TOP}._executor"})
+
+
 @lru_cache(maxsize=64)
 def _closure_hash(name: str) -> str:
     h = hashlib.sha256()
     for mod in module_closure(name):
+        if mod in PLUMBING:
+            continue
         h.update(mod.encode())
         h.update(_module_file(mod).read_bytes())
     return h.hexdigest()
@@ -140,7 +157,12 @@ def cache_path(kind: str, params: dict, deps: str | None = None) -> Path:
     except TypeError as exc:
         raise ValueError(f"cache parameters must be JSON-serialisable: {exc}") from None
     key = hashlib.sha256(blob.encode()).hexdigest()[:32]
-    return Path(_config.CACHE_DIR) / f"{kind}-{key}.npz"
+    return cache_dir() / f"{kind}-{key}.npz"
+
+
+def cache_dir() -> Path:
+    """The folder of the cache (``HCS_CACHE_DIR``, or ``.hcs_cache`` beside the package)."""
+    return Path(_config.CACHE_DIR)
 
 
 def _read(path: Path) -> dict | None:
@@ -181,6 +203,49 @@ def _write(path: Path, arrays: dict, meta: dict) -> None:
         raise
 
 
+# Hooks for the executor (hcs_lib._executor): what happens at a cache miss, and which
+# top-level (not nested) cached calls a computation made.
+_ON_MISS = contextvars.ContextVar("hcs_on_miss", default=None)
+_TOP_PATHS = contextvars.ContextVar("hcs_top_paths", default=None)
+_DEPTH = contextvars.ContextVar("hcs_cache_depth", default=0)
+
+
+class on_miss:
+    """Within this block, a top-level cache miss calls ``handler(path, compute)`` instead of ``compute()``.
+
+    ``handler`` may raise (the executor's probe for what is missing), or return the result's
+    dict of arrays (computed by ``compute`` or elsewhere, e.g. on a Dask worker), which is
+    then checked and stored under ``path`` as if computed here.  Nested cached calls (those
+    made inside a computation) are not affected.
+    """
+
+    def __init__(self, handler):
+        self.handler = handler
+
+    def __enter__(self):
+        self._token = _ON_MISS.set((self.handler, _DEPTH.get()))
+        return self
+
+    def __exit__(self, *exc):
+        _ON_MISS.reset(self._token)
+
+
+class top_level_paths:
+    """Within this block, record the file name of every top-level cached call (hit or miss) in ``.names``.
+
+    "Top-level" here and in :class:`on_miss` means made directly in the block, not inside the
+    computation of another cached result, however deep the block itself is nested.
+    """
+
+    def __enter__(self):
+        self.names = []
+        self._token = _TOP_PATHS.set((self.names, _DEPTH.get()))
+        return self
+
+    def __exit__(self, *exc):
+        _TOP_PATHS.reset(self._token)
+
+
 def cached(kind: str, params: dict, compute, deps: str | None = None):
     """Return ``compute()`` (a dict of arrays), from the cache when it holds a valid copy.
 
@@ -189,12 +254,25 @@ def cached(kind: str, params: dict, compute, deps: str | None = None):
     whole library.
     """
     path = cache_path(kind, params, deps)
+    depth = _DEPTH.get()
+    seen = _TOP_PATHS.get()
+    if seen is not None and seen[1] == depth:
+        seen[0].append(path.name)
     if path.exists():
         got = _read(path)
         if got is not None:
             return got
         path.unlink(missing_ok=True)
-    result = compute()
+    handler = _ON_MISS.get()
+    handler = handler[0] if handler is not None and handler[1] == depth else None
+    token = _DEPTH.set(depth + 1)
+    try:
+        # one BLAS thread: a multi-threaded matrix product may round differently, and a result must
+        # not depend on the machine's core count or on which process computed it
+        with threadpool_limits(1):
+            result = compute() if handler is None else handler(path, compute)
+    finally:
+        _DEPTH.reset(token)
     if not isinstance(result, dict) or not all(isinstance(k, str) for k in result):
         raise TypeError("a cached computation must return a dict of arrays keyed by str")
     arrays = {k: np.asarray(v) for k, v in result.items()}

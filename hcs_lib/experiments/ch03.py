@@ -12,18 +12,18 @@ Protocols, as in section 3.4.1:
   about the weights of a 50-unit cascade) trains up to 60,000 epochs, ending earlier
   once its best test RMS has not improved by 1 % in 5,000 epochs.
 
-Every trial is cached on disk; :func:`run_trials` runs missing trials on two processes.
+Every trial is cached on disk; :func:`run_trials` computes the missing ones on two local
+processes, or on a Dask cluster (:mod:`hcs_lib._executor`), the longest first.
 """
 from __future__ import annotations
 
-import os
 import time
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
 from .._cache import cached
 from .._config import QUICK, quick_or_full
+from .._executor import run_jobs
 from ..learning.mlp import MLPRegressor
 from ..learning.networks import CascadeNetwork, FixedNetwork, equivalent_fixed_size, rms
 from ..learning.problems import PROBLEMS
@@ -110,39 +110,49 @@ def _trial(problem, method, trial, noise, max_hidden=None):
     return {k: np.asarray(v) for k, v in out.items()}
 
 
+_METHODS = ("Ck", "Cq", "Fk", "Fq", "Adam", "LBFGS")
+
+
+def _check_job(problem, method, trial, noise, max_hidden):
+    if problem not in SETUP:
+        raise ValueError(f"problem must be one of {sorted(SETUP)}, got {problem!r}")
+    if method not in _METHODS:
+        raise ValueError(f"method must be one of {list(_METHODS)}, got {method!r}")
+
+
 def run_trial(problem: str, method: str, trial: int, noise: float = 0.0, max_hidden: int | None = None) -> dict:
     """One trial of one method on one problem (cached).
 
     ``max_hidden`` switches to the regime of problems (A) and (C) with that many units
     (selection on the cross-validation set), as section 3.4.3 does for the noisy runs.
     """
-    if problem not in SETUP:
-        raise ValueError(f"problem must be one of {sorted(SETUP)}, got {problem!r}")
+    _check_job(problem, method, trial, noise, max_hidden)
     params = dict(problem=problem, method=method, trial=int(trial), noise=float(noise), quick=QUICK,
                   max_hidden=max_hidden, fq_epochs=FQ_EPOCHS)
     return cached("ch03_trial", params, lambda: _trial(problem, method, trial, noise, max_hidden), deps=__name__)
 
 
-def _job(args):
-    return run_trial(*args)
+#: Rough seconds per trial on one core (measured at full size on problems A and B), so that the
+#: long trials start first; only the order of the work depends on it, never a result.
+_COST = {"Ck": 5, "Cq": 2, "Fk": 9, "Fq": 30, "Adam": 15, "LBFGS": 10}
 
 
-def _one_blas_thread():
-    # Worker processes share the machine's cores: a BLAS pool of its own in each of them
-    # oversubscribes the cores and slows every trial by 2-4x (measured on 2 cores).
-    from threadpoolctl import threadpool_limits
-    threadpool_limits(1)
+def _cost(job):
+    problem, method = job[0], job[1]
+    return _COST.get(method, 10) * (1 if problem in "AC" or job[4] is not None else 4)
 
 
 def run_trials(jobs, n_jobs: int = 2):
-    """Run (problem, method, trial, noise, max_hidden) jobs, ``n_jobs`` processes at a time; cached."""
+    """Run (problem, method, trial, noise, max_hidden) jobs, ``n_jobs`` processes at a time; cached.
+
+    On a Dask cluster when ``HCS_DASK_SCHEDULER`` names one (see :mod:`hcs_lib._executor`).
+    """
     jobs = [tuple(j) for j in jobs]
     if any(len(j) != 5 for j in jobs):
         raise ValueError("each job is (problem, method, trial, noise, max_hidden)")
-    if n_jobs <= 1 or os.environ.get("HCS_SERIAL"):
-        return [_job(j) for j in jobs]
-    with ProcessPoolExecutor(max_workers=n_jobs, initializer=_one_blas_thread) as ex:
-        return list(ex.map(_job, jobs, chunksize=1))
+    for j in jobs:
+        _check_job(*j)
+    return run_jobs(run_trial, jobs, n_jobs=n_jobs, desc="Chapter 3 trials", cost=_cost)
 
 
 def summary(problems=tuple(SETUP), noise: float = 0.0, n_jobs: int = 2) -> dict:

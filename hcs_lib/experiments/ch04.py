@@ -16,7 +16,8 @@ section 4.1.3, outputs delta(k+1) and phi(k+1).
 * Beyond the thesis: an MLP trained by Adam on the same data and input space.
 
 Fitted models are cached as plain arrays (``Estimator.to_arrays``; never a pickle); driving them is
-cheap and done afresh.
+cheap and done afresh.  Independent fits, sweeps and repeated trainings run in parallel
+(:func:`fit_models`, :func:`selection_sweeps`; :mod:`hcs_lib._executor`).
 """
 from __future__ import annotations
 
@@ -27,6 +28,7 @@ import numpy as np
 from .._cache import cached
 from .._config import quick_or_full
 from .._estimator import from_arrays
+from .._executor import run_jobs
 from ..learning.hcs_model import HCSModel
 from ..learning.mlp import MLPRegressor
 from ..learning.ndekf import output_epochs
@@ -39,7 +41,9 @@ from ..plant.sim import DT
 from .data import book_road, load_run
 
 __all__ = ["RUNS", "N_R", "KS", "RADII", "SPEEDS_MPH", "CQ", "CK", "MLP", "LOST", "space_k", "fit_model",
-           "selection_sweep", "selected_k", "drive_test_road", "lost_at", "profile", "kept_share",
+           "fit_models", "chapter_fits", "selection_sweep", "selection_sweeps", "selected_k", "drive_test_road",
+           "lost_at",
+           "profile", "kept_share",
            "ck_first_epoch", "cq_curve", "SEEDS", "repeated_trainings", "switching_pca", "curve_speeds",
            "worst_point", "phi_statistics", "PHI_STAT_NAMES", "switch_neighbours", "plot_controls",
            "plot_profiles"]
@@ -118,6 +122,34 @@ def fit_model(subject: str, kind: str, k: int, seed: int = _SEED) -> HCSModel:
     return from_arrays(cached("ch04_model", params, compute, deps=__name__))
 
 
+#: Rough relative cost of a fit (only the order of the work depends on it, never a result).
+_FIT_COST = {"Cq": 60, "MLP": 10, "Ck+1": 1, "Ck": 1}
+
+
+def fit_models(specs, n_jobs: int = 2) -> list:
+    """:func:`fit_model` for each (subject, kind, k[, seed]) in ``specs``, the missing fits in parallel."""
+    specs = [tuple(s) for s in specs]
+    for s in specs:
+        if len(s) not in (3, 4):
+            raise ValueError(f"each spec is (subject, kind, k) or (subject, kind, k, seed), got {s!r}")
+        _check_subject(s[0])
+        _network(s[1], 0)
+    return run_jobs(fit_model, specs, n_jobs=n_jobs, desc="Chapter 4 models", cost=lambda s: _FIT_COST[s[1]])
+
+
+def chapter_fits(selected: dict) -> list:
+    """Every model fit of Chapter 4 once each run's k is ``selected`` (subject -> k), as specs for :func:`fit_models`.
+
+    The Cq, Ck and MLP models of Figs 4-6..4-9, Larry's Ck+1 (Fig. 4-10), Harpo's k = 20 models,
+    and the seeds of the repeated trainings: computed in one parallel batch, costliest first,
+    no chapter cell then waits on a serial tail of fits.
+    """
+    specs = [(s, kind, selected[s], _SEED) for s in RUNS for kind in ("Cq", "Ck", "MLP")]
+    specs += [("Larry", "Ck+1", selected["Larry"], _SEED)] + [("Harpo", kind, 20, _SEED) for kind in ("Cq", "Ck")]
+    specs += [(s, kind, selected[s], seed) for s in RUNS for kind in ("Cq", "Ck", "Ck+1") for seed in SEEDS]
+    return list(dict.fromkeys(specs))
+
+
 def _drive_one(model, road, v0=0.0):
     n = int(np.ceil(road.drive_length / 5.0 / DT))     # enough for the road at 5 m/s
     (run,) = drive(model, road, n, v0=v0, stop_offroad=LOST)
@@ -145,8 +177,7 @@ def selection_sweep(subject: str, seed: int = _SEED) -> dict:
         t0 = time.perf_counter()
         mx, te, ln = [], [], []
         road4 = book_road(4)
-        for k in KS:
-            m = fit_model(subject, "Ck", k, seed)
+        for m in fit_models([(subject, "Ck", k, seed) for k in KS]):
             run = _drive_one(m, road4)
             mx.append(np.nanmax(np.abs(run.d_xi)))
             te.append(m.test_rms_)
@@ -155,6 +186,15 @@ def selection_sweep(subject: str, seed: int = _SEED) -> dict:
                 "seconds": time.perf_counter() - t0}
 
     return cached("ch04_sweep", params, compute, deps=__name__)
+
+
+def selection_sweeps(subjects, seed: int = _SEED, n_jobs: int = 2) -> dict:
+    """:func:`selection_sweep` of each of ``subjects``, in parallel: subject -> sweep."""
+    subjects = list(subjects)
+    for s in subjects:
+        _check_subject(s)
+    return dict(zip(subjects, run_jobs(selection_sweep, [(s, seed) for s in subjects], n_jobs=n_jobs,
+                                       desc="Chapter 4 selection sweeps")))
 
 
 def selected_k(subject: str, seed: int = _SEED) -> int:
@@ -188,20 +228,33 @@ def repeated_trainings(subject: str, k: int, kinds=("Cq", "Ck", "Ck+1"), seeds=S
 
     def compute():
         out = {"seeds": np.array(seeds)}
-        for kind in kinds:
-            rows = []
-            for seed in seeds:
-                m = fit_model(subject, kind, k, seed)
-                net = m.network_
-                rows.append((m.test_rms_, getattr(net, "n_hidden_", 0), sum(net.history_["unit_epochs"]),
-                             kept_share(profile(m)), m.fit_seconds_))
-            for name, col in zip(_REPEAT_FIELDS, np.array(rows).T):
-                out[f"{kind}__{name}"] = col
+        jobs = [(subject, kind, int(k), seed) for kind in kinds for seed in seeds]
+        rows = run_jobs(_repeat_row, jobs, desc=f"Chapter 4 repeated trainings ({subject})",
+                        cost=lambda j: _FIT_COST[j[1]])
+        for i, kind in enumerate(kinds):
+            block = rows[i * len(seeds):(i + 1) * len(seeds)]
+            for name in _REPEAT_FIELDS:
+                out[f"{kind}__{name}"] = np.array([float(r[name]) for r in block])
         return out
 
     res = cached("ch04_repeats", params, compute, deps=__name__)
     return {"seeds": res["seeds"],
             **{kind: {name: res[f"{kind}__{name}"] for name in _REPEAT_FIELDS} for kind in kinds}}
+
+
+def _repeat_row(subject, kind, k, seed) -> dict:
+    """One row of :func:`repeated_trainings`: the model of one seed, its errors and its profile's share (cached)."""
+    params = {"subject": subject, "kind": kind, "k": int(k), "seed": int(seed), "radii": RADII.tolist(),
+              "speeds": SPEEDS_MPH.tolist(), "lost": LOST}
+
+    def compute():
+        m = fit_model(subject, kind, k, seed)
+        net = m.network_
+        return {"test_rms": m.test_rms_, "n_hidden": getattr(net, "n_hidden_", 0),
+                "epochs": sum(net.history_["unit_epochs"]), "share": kept_share(profile(m)),
+                "fit_seconds": m.fit_seconds_}
+
+    return cached("ch04_repeat_row", params, compute, deps=__name__)
 
 
 def profile(model) -> dict:

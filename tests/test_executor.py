@@ -1,0 +1,239 @@
+"""The executor (hcs_lib._executor): local processes, and a real Dask cluster started here.
+
+The cluster is a scheduler and two worker processes (``dask scheduler`` / ``dask worker``),
+each worker with its own cache folder, so that a result found in this process's cache can
+only have come back from a worker.
+"""
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hcs_lib import _cache, _config, _executor
+from hcs_lib._executor import WorkerMismatch, run_jobs
+from hcs_lib.experiments import ch03
+
+sys.path.insert(0, str(Path(__file__).parent))
+import dask_jobs  # noqa: E402
+
+BIN = Path(sys.executable).parent
+QUICK_JOBS = [("A", "Ck", 0, 0.0, None), ("A", "Cq", 1, 0.0, None), ("C", "Ck", 1, 0.0, None),
+              ("B", "Fq", 0, 0.0, None)]
+
+
+@pytest.fixture
+def cache(tmp_path, monkeypatch):
+    d = tmp_path / "client_cache"
+    monkeypatch.setattr(_config, "CACHE_DIR", d)
+    monkeypatch.setenv("HCS_CACHE_DIR", str(d))      # local workers inherit it
+    monkeypatch.setenv("HCS_PROGRESS", "0")
+    monkeypatch.delenv("HCS_SERIAL", raising=False)
+    monkeypatch.delenv("HCS_DASK_SCHEDULER", raising=False)
+    return d
+
+
+def _same(a, b):
+    assert a.keys() == b.keys()
+    for k in a:
+        if k != "seconds":                      # wall clock
+            assert np.array_equal(a[k], b[k], equal_nan=True), k
+
+
+# ---- local processes ---------------------------------------------------------------------------
+
+def test_local_processes_give_the_serial_results(cache, monkeypatch):
+    par = run_jobs(ch03.run_trial, QUICK_JOBS)
+    assert len(list(cache.glob("ch03_trial-*.npz"))) == len(QUICK_JOBS)
+    for f in cache.glob("*.npz"):
+        f.unlink()
+    monkeypatch.setenv("HCS_SERIAL", "1")
+    ser = run_jobs(ch03.run_trial, QUICK_JOBS)
+    for a, b in zip(par, ser):
+        _same(a, b)
+
+
+def test_jobs_run_in_worker_processes_and_come_back_in_order(cache):
+    out = run_jobs(dask_jobs.square, [(i,) for i in range(5)], cost=lambda job: job[0])
+    assert [int(r["value"]) for r in out] == [0, 1, 4, 9, 16]
+    assert os.getpid() not in {int(r["pid"]) for r in out}
+
+
+def test_a_warm_run_starts_no_pool(cache, monkeypatch):
+    run_jobs(dask_jobs.square, [(i,) for i in range(3)])
+
+    def no_pool(*a, **k):
+        raise AssertionError("a pool was started although every result is cached")
+    monkeypatch.setattr(_executor, "ProcessPoolExecutor", no_pool)
+    assert [int(r["value"]) for r in run_jobs(dask_jobs.square, [(i,) for i in range(3)])] == [0, 1, 4]
+
+
+def test_duplicate_jobs_are_computed_once(cache):
+    out = run_jobs(dask_jobs.square, [(3,), (3,), (2,)])
+    assert [int(r["value"]) for r in out] == [9, 9, 4]
+    assert len(list(cache.glob("test_executor_square-*.npz"))) == 2
+
+
+def test_jobs_run_in_parallel_inside_a_cached_computation(cache):
+    got = dask_jobs.outer(4)
+    assert got["values"].tolist() == [0, 1, 4, 9]
+    assert os.getpid() not in set(got["pids"].tolist())
+    # and the outer job itself, run as a job, runs its inner jobs serially in its worker
+    for f in cache.glob("*.npz"):
+        f.unlink()
+    (got,) = run_jobs(dask_jobs.outer, [(3,)], n_jobs=1)
+    assert got["values"].tolist() == [0, 1, 4]
+
+
+def test_an_uncached_job_runs_here(cache):
+    out = run_jobs(dask_jobs.uncached, [(1,), (2,)])
+    assert [int(r["pid"]) for r in out] == [os.getpid()] * 2
+
+
+def test_a_job_that_raises_in_a_worker_raises_here(cache):
+    with pytest.raises(ValueError, match=r"job [01] failed on purpose"):
+        run_jobs(dask_jobs.failing, [(0,), (1,)])
+
+
+def test_bad_arguments_are_refused(cache):
+    with pytest.raises(TypeError, match="fn"):
+        run_jobs("square", [(1,)])
+    for bad in (0, -1, 1.5, True):
+        with pytest.raises(ValueError, match="n_jobs"):
+            run_jobs(dask_jobs.square, [(1,)], n_jobs=bad)
+
+
+def test_progress_switch(monkeypatch):
+    for off in ("0", "false", "no", "off"):
+        monkeypatch.setenv("HCS_PROGRESS", off)
+        assert not _executor.progress_enabled()
+    monkeypatch.setenv("HCS_PROGRESS", "1")
+    assert _executor.progress_enabled()
+
+
+def test_plumbing_is_left_out_of_the_keys(tmp_path, monkeypatch):
+    # editing the cache or the executor must not throw away results; editing a module that computes must
+    closure = _cache.module_closure("hcs_lib.experiments.ch03")
+    assert "hcs_lib._cache" in closure
+    assert _cache.PLUMBING == {"hcs_lib._cache", "hcs_lib._executor"}
+    h = _cache._closure_hash("hcs_lib.experiments.ch03")
+    real = _cache._module_file
+
+    def edited(names):
+        def module_file(m):
+            if m not in names:
+                return real(m)
+            f = tmp_path / (m + ".py")
+            f.write_text(real(m).read_text() + "\n# edited\n")
+            return f
+        return module_file
+
+    for names, same in (({"hcs_lib._cache"}, True), ({"hcs_lib.learning.networks"}, False)):
+        monkeypatch.setattr(_cache, "_module_file", edited(names))
+        _cache._closure_hash.cache_clear()
+        assert (_cache._closure_hash("hcs_lib.experiments.ch03") == h) is same
+    _cache._closure_hash.cache_clear()
+
+
+# ---- a real Dask cluster -----------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def cluster(tmp_path_factory):
+    """A scheduler and two workers (no nanny, one thread each), each worker with its own cache."""
+    root = tmp_path_factory.mktemp("dask")
+    sfile = root / "scheduler.json"
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).parent), HCS_QUICK="1", HCS_TEST_TAG="worker",
+               HCS_PROGRESS="0")
+    procs = [subprocess.Popen([str(BIN / "dask"), "scheduler", "--host", "127.0.0.1", "--port", "0",
+                               "--no-dashboard", "--scheduler-file", str(sfile)], env=env, cwd=root,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    deadline = time.time() + 60
+    while not sfile.exists() and time.time() < deadline:
+        time.sleep(0.2)
+    address = json.loads(sfile.read_text())["address"]
+    for w in range(2):
+        wenv = dict(env, HCS_CACHE_DIR=str(root / f"worker{w}_cache"))
+        procs.append(subprocess.Popen([str(BIN / "dask"), "worker", address, "--nthreads", "1", "--no-nanny",
+                                       "--no-dashboard", "--name", f"w{w}", "--local-directory", str(root / f"w{w}")],
+                                      env=wenv, cwd=root, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+    from distributed import Client
+    client = Client(address, timeout=60)
+    client.wait_for_workers(2, timeout=60)
+    yield {"address": address, "client": client, "root": root, "procs": procs}
+    client.close()
+    for p in procs:
+        p.kill()
+        p.wait()
+
+
+def _workers(client):
+    return client.scheduler_info()["workers"]
+
+
+def test_dask_results_are_identical_to_the_local_run(cache, cluster, monkeypatch):
+    local = run_jobs(ch03.run_trial, QUICK_JOBS, n_jobs=1)
+    for f in cache.glob("*.npz"):
+        f.unlink()
+    monkeypatch.setenv("HCS_DASK_SCHEDULER", cluster["address"])
+    t0 = time.time()
+    remote = run_jobs(ch03.run_trial, QUICK_JOBS)
+    for a, b in zip(local, remote):
+        _same(a, b)
+    # they landed in this machine's cache ...
+    assert len(list(cache.glob("ch03_trial-*.npz"))) == len(QUICK_JOBS)
+    # ... and were computed on the workers: the scheduler's log has each task go from processing to
+    # memory, and each worker's own cache holds what it computed
+    log = cluster["client"].run_on_scheduler(
+        lambda dask_scheduler: [(str(t.key), t.start, t.finish, t.timestamp) for t in dask_scheduler.transition_log])
+    done = {k for k, a, b, ts in log if k.startswith("run_trial-") and (a, b) == ("processing", "memory") and ts >= t0}
+    names = {f.name for f in cache.glob("ch03_trial-*.npz")}
+    assert done == {"run_trial-" + n for n in names}
+    on_workers = [f.name for f in cluster["root"].glob("worker*_cache/ch03_trial-*.npz")]
+    assert sorted(on_workers) == sorted(names)
+
+
+def test_dask_worker_error_surfaces(cache, cluster, monkeypatch):
+    monkeypatch.setenv("HCS_DASK_SCHEDULER", cluster["address"])
+    with pytest.raises(ValueError, match=r"job [78] failed on purpose"):
+        run_jobs(dask_jobs.failing, [(7,)] + [(8,)])
+
+
+def test_dask_worker_with_other_code_is_caught(cache, cluster, monkeypatch):
+    monkeypatch.setenv("HCS_DASK_SCHEDULER", cluster["address"])
+    monkeypatch.setenv("HCS_TEST_TAG", "client")
+    with pytest.raises(WorkerMismatch, match="same hcs_lib"):
+        run_jobs(dask_jobs.tagged, [(1,), (2,)])
+
+
+def test_dask_reruns_the_tasks_of_a_killed_worker(cache, cluster, monkeypatch):
+    """Kill a worker while it computes: its task is re-run on the other, and every result comes back."""
+    client = cluster["client"]
+    monkeypatch.setenv("HCS_DASK_SCHEDULER", cluster["address"])
+    jobs = [(i, 3.0) for i in range(10, 14)]
+    box = {}
+    th = threading.Thread(target=lambda: box.setdefault("out", run_jobs(dask_jobs.square, jobs)), daemon=True)
+    th.start()
+    victim = None
+    deadline = time.time() + 60
+    while victim is None and time.time() < deadline:
+        busy = client.processing()
+        victim = next((w for w, keys in busy.items() if keys), None)
+        time.sleep(0.2)
+    assert victim is not None, "no task started on a worker"
+    pids = client.run(os.getpid)
+    pid = pids[victim]
+    survivor = next(p for a, p in pids.items() if a != victim)
+    time.sleep(0.5)
+    os.kill(pid, signal.SIGKILL)
+    th.join(timeout=120)
+    assert not th.is_alive(), "the run did not finish after a worker was killed"
+    assert [int(r["value"]) for r in box["out"]] == [i * i for i, _ in jobs]
+    # the killed worker finished nothing: every result, its lost task's too, is the survivor's
+    assert {int(r["pid"]) for r in box["out"]} == {survivor}
+    assert list(_workers(client)) == [a for a in pids if a != victim]
