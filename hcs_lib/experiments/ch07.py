@@ -15,7 +15,8 @@ import numba as nb
 import numpy as np
 
 from .._cache import cached
-from .._config import QUICK
+from .._config import QUICK, quick_or_full
+from .._executor import run_jobs
 from ..plant.runs import run_statistics
 from ..plant.subjects import SUBJECT_NAMES, SUBJECTS_VERSION
 from ..validation.similarity import (
@@ -32,7 +33,8 @@ from .data import ROAD_LENGTH, book_road, load_run
 __all__ = ["SIGNALS", "TRANSFORMS", "run_signals", "row_index", "similarity_tables", "bayes_tables",
            "spectral_tables", "dtw_tables", "count_correct", "discrimination", "sigma_matrix",
            "maneuver_segments", "dtw_distance", "task_tables", "drift_tables", "vowels_tables",
-           "protocol_table"]
+           "protocol_table", "compute_tables", "chapter_tables", "TRIALS", "SEEDS", "N_STATES",
+           "KAPPAS"]
 
 #: X^(i,j) of eq 7-5: the three states and the two commands.
 SIGNALS = ("v_xi", "v_eta", "omega", "delta", "phi")
@@ -376,3 +378,60 @@ def protocol_table(values, k: int, caption: str = "", fmt: str = ".3f", larger_i
         rows.append([row_label.format(i=i + 1, j=j, k=k)] + list(values[r]))
     cols = [""] + [col_label.format(l=l + 1, k=k) for l in range(N_SUBJ)]
     return Table(cols, rows, caption=caption, fmt=["s"] + [fmt] * N_SUBJ, highlight=hl)
+
+
+_TABLES = {"similarity": similarity_tables, "bayes": bayes_tables, "spectral": spectral_tables,
+           "dtw": dtw_tables, "task": task_tables, "drift": drift_tables, "vowels": vowels_tables}
+_THREADED = {"similarity", "task", "drift", "vowels"}     # those that fit their HMMs on threads (n_jobs)
+_TABLE_COST = {"similarity": 10, "task": 10, "drift": 10, "vowels": 10, "bayes": 2, "spectral": 2, "dtw": 5}
+
+
+def _table_job(name, items):
+    kw = dict(items)
+    if name in _THREADED:
+        kw["n_jobs"] = 1       # a worker process is one of the cores already
+    return _TABLES[name](**kw)
+
+
+def compute_tables(requests, n_jobs: int = 2) -> list:
+    """The tables of ``requests`` (each ``(name, keyword arguments)``, name one of ``similarity``, ``bayes``,
+    ``spectral``, ``dtw``, ``task``, ``drift``, ``vowels``), the missing ones in parallel processes."""
+    jobs = []
+    for name, kw in requests:
+        if name not in _TABLES:
+            raise ValueError(f"table must be one of {sorted(_TABLES)}, got {name!r}")
+        if "n_jobs" in kw:
+            raise ValueError("n_jobs is the executor's: leave it out of a request")
+        jobs.append((name, tuple(sorted(kw.items()))))
+    return run_jobs(_table_job, jobs, n_jobs=n_jobs, desc="Chapter 7 tables", cost=lambda j: _TABLE_COST[j[0]])
+
+
+#: Section 7.6's repetitions: subject-noise trials and HMM seeds; the state-count sweep; Bayes frame lengths.
+TRIALS = quick_or_full((0, 1), (0, 1, 2))
+SEEDS = quick_or_full((0, 1), (0, 1, 2))
+N_STATES = quick_or_full((1, 2, 4, 8), tuple(range(1, 11)))
+KAPPAS = (1, 2, 3)
+
+
+def chapter_tables(trials=TRIALS, seeds=SEEDS, n_states=N_STATES, kappas=KAPPAS) -> list:
+    """The requests of every table Chapter 7 shows (for :func:`compute_tables`, which computes them up front).
+
+    Only the order of the work depends on this list: a table left out is computed when the chapter asks for it.
+    """
+    req = [("similarity", {"trial": 0, "seed": 0}), ("task", {"trial": 0, "seed": 0}), ("drift", {"seed": 0}),
+           ("vowels", {"seed": 0})]
+    req += [("similarity", {"trial": 0, "seed": 0, "columns": (c,)}) for c in SIGNALS]
+    req += [("similarity", {"trial": 0, "seed": 0, "transforms": ["G"] * 5, "kappa1": k1, "kappa2": k2})
+            for k1, k2 in ((1, 1), (16, 8))]
+    req += [("similarity", {"trial": 0, "seed": 0, "n_states": n}) for n in n_states]
+    req += [("similarity", {"trial": t, "seed": s}) for t in trials for s in seeds]
+    req += [("bayes", {"trial": 0, "kappa": k}) for k in kappas]
+    req += [(name, {"trial": t}) for t in trials for name in ("bayes", "spectral", "dtw")]
+    seen, out = set(), []
+    for name, kw in req:
+        key = (name, repr(sorted(kw.items())))
+        if key not in seen:
+            seen.add(key)
+            out.append((name, kw))
+    return out
+
