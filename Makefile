@@ -29,9 +29,9 @@ test: $(STAMP)
 	rm -rf _build/quick
 	HCS_QUICK=1 HCS_PROGRESS=0 $(VENV)/bin/jupyter-book build . -W -n --keep-going --all --path-output _build/quick
 
+# Every benchmark: each prints ratios against a baseline run in the same process.
 bench: $(STAMP)
-	$(VENV)/bin/python benchmarks/bench_sim.py
-	$(VENV)/bin/python benchmarks/bench_control.py
+	for b in benchmarks/bench_*.py; do echo "== $$b"; $(VENV)/bin/python $$b; done
 
 clean:
 	rm -rf _build .hcs_cache
