@@ -109,7 +109,8 @@ def _encode(v, arrays: dict):
         return {"__dict__": {k: _encode(x, arrays) for k, x in v.items()}}
     if isinstance(v, Estimator):
         params = v.get_params(deep=False)
-        state = {k: x for k, x in vars(v).items() if k not in params}
+        skip = getattr(v, "_transient", ())        # run-time state (a drive's random stream), not the model
+        state = {k: x for k, x in vars(v).items() if k not in params and k not in skip}
         return {"__class__": _qualname(v), "params": _encode(params, arrays), "state": _encode(state, arrays)}
     if dataclasses.is_dataclass(v) and not isinstance(v, type):
         fields = {f.name: getattr(v, f.name) for f in dataclasses.fields(v)}

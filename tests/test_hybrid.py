@@ -1,0 +1,187 @@
+"""The hybrid controller of Chapter 5 (hcs_lib.learning.hybrid)."""
+import numpy as np
+import pytest
+from sklearn.base import clone
+
+from hcs_lib._estimator import NotFittedError
+from hcs_lib.learning import hybrid as H
+from hcs_lib.learning.hybrid import HybridModel
+from hcs_lib.plant import control, roads, sim, subjects
+from hcs_lib.plant.input_space import InputSpace
+from hcs_lib.plant.runs import MPH_TO_MPS
+
+SPACE = InputSpace.short(2, 2, 6)
+
+
+@pytest.fixture(scope="module")
+def data():
+    road = roads.make_road(1, 5000.0)
+    run = subjects.drive_subject("Moe", road, seed=3)
+    return road, run
+
+
+@pytest.fixture(scope="module")
+def model(data):
+    road, run = data
+    return HybridModel(SPACE, n_codes=64, eps_s=0.0, random_state=5).fit([run], [road])
+
+
+def _steps(model, data):
+    road, run = data
+    X, Y = model.steering_.training_data([run], [road])
+    labels = SPACE.labels()
+    return X, X[:, labels.index("phi(k)")], Y[:, 1]
+
+
+def test_priors_are_the_action_frequencies_of_the_data(model, data):
+    X, phi0, phi1 = _steps(model, data)
+    p = subjects.SUBJECTS["Moe"]
+    acts = sim.label_actions(np.ravel(np.column_stack([phi0, phi1])), p.dphi_g, p.dphi_b)[::2]   # independent labeller
+    gas = phi0 >= 0
+    want = np.zeros(8)
+    for a in range(1, 9):
+        pool = gas if a <= 4 else ~gas
+        want[a - 1] = np.sum(acts[pool] == a) / pool.sum()
+    np.testing.assert_allclose(model.priors_, want, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(model.priors_data_, want, atol=1e-12)
+    assert abs(model.priors_[:4].sum() - 1) < 1e-12 and abs(model.priors_[4:].sum() - 1) < 1e-12
+    # the increments were read off the run: they are the subject's own
+    assert model.dphi_g_ == pytest.approx(p.dphi_g) and model.dphi_b_ == pytest.approx(p.dphi_b)
+    assert model.counts_.sum() == len(X)
+
+
+def test_emission_rows_sum_to_one_and_are_floored(model):
+    assert model.emission_.shape == (8, 64)
+    np.testing.assert_allclose(model.emission_.sum(axis=1), 1.0)
+    assert model.emission_.min() > 0
+
+
+def test_posterior_rows_sum_to_one_and_vanish_on_inadmissible_actions(model, data):
+    X, phi0, _ = _steps(model, data)
+    P = model.posterior(X[:500], phi0[:500])
+    assert P.shape == (500, 8)
+    np.testing.assert_allclose(P.sum(axis=1), 1.0)
+    gas = phi0[:500] >= 0
+    assert np.all(P[gas, 4:] == 0) and np.all(P[~gas, :4] == 0)
+    # eq 5-19 by hand for one vector: b_i(l) P(A_i), normalised over the active pedal
+    l = model.codes(X[:1])[0]
+    part = slice(0, 4) if gas[0] else slice(4, 8)
+    joint = model.emission_[part, l] * model.priors_[part]
+    np.testing.assert_allclose(P[0, part], joint / joint.sum())
+
+
+def test_action_statistics_recover_a_code_to_action_mapping():
+    # a synthetic driver whose pedal action is a function of the code alone
+    rng = np.random.default_rng(0)
+    mapping = rng.integers(1, 9, size=32)
+    codes = rng.integers(0, 32, size=20000)
+    actions = mapping[codes]
+    counts, priors, emis = H.action_statistics(codes, actions, 32, rho=1e-4)
+    post = H.posterior_table(emis, priors)
+    for l in range(32):
+        a = mapping[l]
+        part = slice(0, 4) if a <= 4 else slice(4, 8)
+        assert np.argmax(post[l, part]) + part.start == a - 1
+        assert post[l, a - 1] > 0.99
+    with pytest.raises(ValueError, match="1..8"):
+        H.action_statistics(codes, np.zeros_like(codes), 32)
+    with pytest.raises(ValueError, match="codes"):
+        H.action_statistics(codes, actions, 16)
+
+
+def test_a_seeded_drive_repeats_exactly_and_another_seed_differs(model):
+    road = roads.make_road(4, 1500.0)
+    a = control.drive(model, road, 2000, v0=20.0)[0]
+    b = control.drive(model, road, 2000, v0=20.0)[0]
+    np.testing.assert_array_equal(a["phi"], b["phi"])
+    np.testing.assert_array_equal(a["x"], b["x"])
+    model.set_params(random_state=6)            # the same fitted model, another stream of draws
+    try:
+        c = control.drive(model, road, 2000, v0=20.0)[0]
+    finally:
+        model.set_params(random_state=5)
+    n = min(len(a["phi"]), len(c["phi"]))
+    assert not np.array_equal(a["phi"][:n], c["phi"][:n])
+
+
+def test_drawn_actions_follow_the_posterior(model, data):
+    # Monte Carlo: one input vector driven as 20,000 cars at once; action frequencies = eq 5-19
+    X, phi0, _ = _steps(model, data)
+    i = int(np.flatnonzero(phi0 > 0)[10])
+    model.reset([None] * 20000)
+    zeta = np.repeat(X[i:i + 1], 20000, axis=0)
+    out = model.act(zeta, 0)[:, 1]
+    acts = H.pedal_actions(np.full(20000, phi0[i]), out, model.dphi_g_, model.dphi_b_)
+    freq = np.bincount(acts, minlength=9)[1:] / 20000
+    P = model.posterior(X[i:i + 1], phi0[i:i + 1])[0]
+    assert np.all(np.abs(freq - P) < 4 * np.sqrt(P * (1 - P) / 20000) + 1e-9)
+
+
+def test_save_and_load_give_identical_actions(model, tmp_path):
+    path = model.save(tmp_path / "hybrid.npz")
+    back = HybridModel.load(path)
+    road = roads.make_road(4, 1500.0)
+    a = control.drive(model, road, 1500, v0=20.0)[0]
+    b = control.drive(back, road, 1500, v0=20.0)[0]
+    np.testing.assert_array_equal(a["phi"], b["phi"])
+    np.testing.assert_array_equal(a["delta"], b["delta"])
+    np.testing.assert_array_equal(back.priors_, model.priors_)
+
+
+@pytest.mark.parametrize("eps", [0.002, 0.01])
+def test_the_prior_modification_preserves_probability(data, eps):
+    road, run = data
+    m = HybridModel(SPACE, n_codes=64, eps_s=eps, random_state=0).fit([run], [road])
+    d, p = m.priors_ - m.priors_data_, m.priors_
+    up, down = (2, 1) if m.modification_ == "5-25" else (3, 0)
+    assert m.modification_ == ("5-26" if m.priors_data_[2] == 0 else "5-25")
+    np.testing.assert_allclose(d[up], eps, atol=1e-15)
+    np.testing.assert_allclose(d[down], -eps, atol=1e-15)
+    assert np.count_nonzero(d) == 2
+    np.testing.assert_allclose([p[:4].sum(), p[4:].sum()], 1.0)
+    assert np.all(p >= 0)
+    with pytest.raises(ValueError, match="exceeds"):
+        HybridModel(SPACE, n_codes=64, eps_s=0.99).fit([run], [road])
+
+
+def test_rule_5_27_releases_the_brake_below_v_min(data):
+    road, run = data
+    m = HybridModel(SPACE, n_codes=64, eps_s=0.0, v_min_mph=200.0, random_state=0).fit([run], [road])
+    assert m.v_min_ == pytest.approx(200.0 * MPH_TO_MPS)
+    X, phi0, _ = _steps(m, data)
+    brake, gas = np.flatnonzero(phi0 < 0)[:50], np.flatnonzero(phi0 > 0)[:200]
+    m.reset([None] * len(brake))
+    out = m.act(X[brake], 0)[:, 1]
+    np.testing.assert_allclose(out, m.dphi_g_)                # A8 every time: the gas at dphi_g
+    assert m.vmin_count_.tolist() == [1] * len(brake)
+    m.reset([None] * len(gas))
+    out = m.act(X[gas], 0)[:, 1]
+    assert np.all(out >= 0)                                   # our rule for the gas: no switch to the brake
+    assert m.vmin_count_.sum() == 0
+    assert clone(m).get_params()["v_min_mph"] == 200.0
+
+
+def test_eps_is_chosen_on_the_validation_road(data):
+    road, run = data
+    val = roads.make_road(4, 1500.0)
+    m = HybridModel(SPACE, n_codes=64, random_state=0, n_check=2).fit([run], [road], validation_road=val)
+    assert m.eps_s_ in H.EPS_GRID
+    tried = m.eps_trials_["eps"]
+    assert tried[-1] == m.eps_s_ or not m.stable_on_validation_
+    assert np.all(m.eps_trials_["n_finished"][:-1] < 2)      # every smaller value failed
+    with pytest.raises(ValueError, match="validation_road"):
+        HybridModel(SPACE, n_codes=64).fit([run], [road])
+
+
+def test_bad_parameters_and_unfitted_use_are_refused(data):
+    road, run = data
+    for kw, err in (({"n_codes": 100}, ValueError), ({"eps_s": -0.1}, ValueError), ({"rho": 0}, ValueError),
+                    ({"eps_grid": (0.01, 0.0)}, ValueError), ({"steering": "Ck"}, TypeError),
+                    ({"space": InputSpace(n_rx=4, n_ry=4)}, ValueError)):
+        args = dict(space=SPACE, eps_s=0.0, n_codes=64) | kw
+        with pytest.raises(err):
+            HybridModel(**args).fit([run], [road])
+    with pytest.raises(NotFittedError):
+        HybridModel(SPACE).posterior(np.zeros((1, SPACE.n_in)), [0.0])
+    with pytest.raises(ValueError, match="no pedal action"):
+        H.pedal_actions([0.0], [123.0], 100.0, 200.0)
