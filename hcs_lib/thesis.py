@@ -88,3 +88,14 @@ CH4_CQ_UNITS, CH4_CQ_EPOCHS, CH4_CK_EPOCH_SHARE = 12, 11_000, 1 / 3
 CH4_EIG_RATIOS = (0.44, 0.05)
 #: Section 4.1.4: Harpo's Cq model loses the road within this many seconds on road #5.
 CH4_HARPO_CQ_LOST_S = 5.0
+
+#: Table 5-2: per run, v_min (mi/h), eps_s and the priors modified (eq 5-25: A2, A3; eq 5-26: A1, A4).
+TABLE_5_2 = {"Larry": (50, 0.010, "5-25"), "Moe": (45, 0.005, "5-26"), "Groucho": (40, 0.005, "5-26"),
+             "Harpo": (40, 0.005, "5-26")}
+#: Section 5.1.5: rule 5-27 fires about this often per 20 km test run.
+CH5_VMIN_PER_20KM = 1.0
+#: Section 5.3.1: the largest curve completion-time difference (Harpo's), in % and s; Larry's and
+#: Groucho's are below 0.5 %; the model's first brake relative to the human's (s, > 0: later).
+CH5_CURVE_MAX_DIFF = (2.5, 0.34)
+CH5_CURVE_SMALL_DIFF = 0.5
+CH5_BRAKE_ONSET = {"Larry": 0.5, "Moe": -0.5, "Groucho": 0.25, "Harpo": 1.0}

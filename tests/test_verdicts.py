@@ -12,6 +12,7 @@ from hcs_lib.experiments.verdicts import (
     Verdict,
     ch03,
     ch04,
+    ch05,
     ch07,
     compare,
     judge,
@@ -298,8 +299,38 @@ def test_one_sided_example_verdicts():
 def test_every_verdict_function_is_tested():
     """A new verdict function must get a test above."""
     src = open(__file__).read()
-    for mod in (ch03, ch04, ch07):
+    for mod in (ch03, ch04, ch05, ch07):
         for name in mod.__all__:
             if name.endswith("_verdict"):
                 assert f"{mod.__name__.rsplit('.', 1)[1]}.{name}(" in src, f"{mod.__name__}.{name} has no test"
     assert verdicts.NOT_JUDGED == "not judged in quick mode"
+
+
+# ---------------------------------------------------------------------------- Chapter 5
+
+def test_less_stable_verdict():
+    ck = {"Larry": 0.9, "Moe": 0.8, "Groucho": 0.95}
+    flips(lambda good, q: ch05.less_stable_verdict({k: v - (0.2 if good else -0.01) for k, v in ck.items()}, ck,
+                                                   quick=q))
+    with pytest.raises(ValueError):
+        ch05.less_stable_verdict({"a": 1.0}, {"b": 1.0}, quick=False)
+
+
+def test_modification_verdict():
+    eps = {"Larry": 0.01, "Moe": 0.0}
+    chosen = {"Larry": 1.0, "Moe": 1.0}
+    flips(lambda good, q: ch05.modification_verdict(chosen, {"Larry": 0.4 if good else 1.0, "Moe": 1.0}, eps,
+                                                    quick=q))
+    # no subject needed a modification: the claim is not supported
+    assert ch05.modification_verdict(chosen, chosen, {"Larry": 0.0}, quick=False).holds is False
+
+
+def test_vmin_verdict():
+    flips(lambda good, q: ch05.vmin_verdict(1.3 if good else 7.0, quick=q))
+    with pytest.raises(ValueError):
+        ch05.vmin_verdict(float("nan"), quick=False)
+
+
+def test_curve_time_verdict():
+    flips(lambda good, q: ch05.curve_time_verdict({"Larry": 0.4, "Harpo": 2.0 if good else -4.0}, quick=q))
+    assert ch05.curve_time_verdict({"Larry": float("nan")}, quick=False).holds is None

@@ -1,0 +1,247 @@
+"""Chapter 5's experiments: the hybrid continuous/discontinuous controller on the four runs of Chapter 4.
+
+Each run X^(1,2), X^(3,1), X^(4,1), X^(5,2) (:data:`~hcs_lib.experiments.ch04.RUNS`) gets a
+:class:`~hcs_lib.learning.hybrid.HybridModel` on the input space Chapter 4 selected for it
+(eqs 4-1..4-3, Table 4-1 as this book chose it), with Chapter 4's linear Ck model as its
+steering, L = 512 codes (section 5.2.1), eps_s chosen on validation road #4 and the
+model then tested on road #5.  The controller is stochastic: every figure of merit is
+taken over :data:`N_DRIVES` drives (one batch, each car its own draws).
+
+Fitted models are cached as plain arrays (never a pickle); drives are cached as their
+statistics and one example run.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .._cache import cached
+from .._config import QUICK, quick_or_full
+from .._estimator import from_arrays
+from .._executor import run_jobs
+from ..learning.hybrid import EPS_GRID, HybridModel, pedal_actions
+from ..plant.control import drive
+from ..plant.input_space import input_vectors
+from ..plant.roads import HORIZON, OFFROAD_DXI, Road, Segment
+from ..plant.runs import COLUMNS, MPS_TO_MPH, Run
+from ..plant.sim import DT
+from ..plant.subjects import SUBJECTS, drive_subject, run_seed
+from . import ch04
+from .data import book_road, load_run
+
+__all__ = ["RUNS", "N_CODES", "N_DRIVES", "N_CHECK", "fit_hybrid", "fit_hybrids", "road5_drives", "drive_stats",
+           "STAT_NAMES", "curve_road", "curve_drives", "switch_near_edge", "posterior_stretch", "switch_waits",
+           "profiles", "example_run", "vmin_per_20km", "subject_increments"]
+
+RUNS = ch04.RUNS
+#: L of eq 5-17 (section 5.2.1: 512 levels).
+N_CODES = quick_or_full(64, 512)
+#: Stochastic drives of each hybrid model over road #5 (one batch).
+N_DRIVES = quick_or_full(3, 10)
+#: Drives per eps_s value on road #4 when eps_s is chosen.
+N_CHECK = quick_or_full(2, 4)
+#: Statistics of a drive (:func:`drive_stats`).
+STAT_NAMES = ("finished", "km", "max_dxi", "offroad_share", "excursions", "brake_share", "switches_per_km",
+              "mean_mph", "vmin_fired")
+
+
+def _check(subject):
+    if subject not in RUNS:
+        raise ValueError(f"subject must be one of {sorted(RUNS)} (the runs of Chapters 4 and 5), got {subject!r}")
+
+
+def fit_hybrid(subject: str, eps_s: float | None = None, n_codes: int = N_CODES) -> HybridModel:
+    """The hybrid model of ``subject``'s run (cached): Chapter 4's space and linear Ck steering.
+
+    ``eps_s=None`` chooses eps_s on road #4 (deviation 44); 0 switches the modification off.
+    """
+    _check(subject)
+    k = ch04.selected_k(subject)
+    road = RUNS[subject]
+    params = {"subject": subject, "road": road, "k": k, "eps_s": None if eps_s is None else float(eps_s),
+              "n_codes": int(n_codes), "n_check": N_CHECK, "grid": list(EPS_GRID), "lost": ch04.LOST}
+
+    def compute():
+        steering = ch04.fit_model(subject, "Ck", k)
+        m = HybridModel(ch04.space_k(k), n_codes=int(n_codes), eps_s=eps_s, steering=steering, n_check=N_CHECK,
+                        lost=ch04.LOST, random_state=0)
+        m.fit([load_run(subject, road)], [book_road(road)], validation_road=book_road(4))
+        return m.to_arrays()
+
+    return from_arrays(cached("ch05_model", params, compute, deps=__name__))
+
+
+def fit_hybrids(specs, n_jobs: int = 2) -> list:
+    """:func:`fit_hybrid` for each (subject[, eps_s]) of ``specs``, the missing ones in parallel."""
+    return run_jobs(fit_hybrid, [tuple(s) for s in specs], n_jobs=n_jobs, desc="Chapter 5 models")
+
+
+def _n_steps(road):
+    return int(np.ceil(road.drive_length / 5.0 / DT))
+
+
+def drive_stats(run, road: Road, dphi_g: float, dphi_b: float, vmin_fired: int = 0) -> np.ndarray:
+    """The figures of merit of one drive (:data:`STAT_NAMES`): whether it finished, km driven,
+    max |d_xi|, share of time off the road (|d_xi| > 5 m), excursions off it, share of time
+    braking, gas/brake switches (A4, A8) per km, mean speed (mi/h), firings of rule 5-27."""
+    d = np.abs(np.asarray(run["d_xi"]))
+    off = d > OFFROAD_DXI
+    km = max(float(np.nanmax(run["s"]) - np.nanmin(run["s"])) / 1000.0, 1e-9) if "s" in run.columns \
+        else float(np.sum(np.hypot(np.diff(run["x"]), np.diff(run["y"])))) / 1000.0
+    phi = np.asarray(run["phi"])
+    acts = pedal_actions(phi[:-1], phi[1:], dphi_g, dphi_b)
+    return np.array([float(run.finished), km, float(d.max()), float(off.mean()),
+                     float(np.count_nonzero(off[1:] & ~off[:-1]) + off[0]), float(np.mean(phi < 0)),
+                     float(np.count_nonzero((acts == 4) | (acts == 8)) / max(km, 1e-9)),
+                     float(np.mean(np.hypot(run["v_xi"], run["v_eta"])) * MPS_TO_MPH), float(vmin_fired)])
+
+
+def road5_drives(subject: str, eps_s: float | None = None, n: int = N_DRIVES, seed: int = 0) -> dict:
+    """``n`` stochastic drives of the hybrid model over test road #5 from rest (cached).
+
+    Returns ``stats`` (n, len(STAT_NAMES)) and the first drive's columns as ``run__<column>``.
+    """
+    _check(subject)
+    params = {"subject": subject, "eps_s": None if eps_s is None else float(eps_s), "n": int(n), "seed": int(seed),
+              "n_codes": N_CODES, "lost": ch04.LOST}
+
+    def compute():
+        m = fit_hybrid(subject, eps_s).set_params(random_state=int(seed))
+        road = book_road(5)
+        runs = drive(m, [road] * int(n), _n_steps(road), v0=0.0, stop_offroad=ch04.LOST)
+        stats = np.array([drive_stats(r, road, m.dphi_g_, m.dphi_b_, int(f)) for r, f in zip(runs, m.vmin_count_)])
+        return {"stats": stats} | {f"run__{c}": runs[0][c] for c in (*COLUMNS, "s")} | {
+            "finished": np.array(runs[0].finished)}
+
+    return cached("ch05_drives", params, compute, deps=__name__)
+
+
+def example_run(drives: dict) -> Run:
+    """The first drive stored by :func:`road5_drives` as a :class:`~hcs_lib.plant.runs.Run`."""
+    cols = {c: drives[f"run__{c}"] for c in (*COLUMNS, "s")}
+    return Run(cols, {"finished": bool(drives["finished"])})
+
+
+# ------------------------------------------------------------------ section 5.3.1: the sample curve
+#: The curve of section 5.3.1: a 75 m straight, then a 150 m radius, 120 degree turn.
+CURVE_STRAIGHT, CURVE_RADIUS, CURVE_SWEEP_DEG = 75.0, 150.0, 120.0
+#: Straight before the 75 m (the car settles at its own speed there) and after the turn (m).
+CURVE_LEAD, CURVE_OUT = 400.0, 200.0
+
+
+def curve_road() -> Road:
+    """The road of section 5.3.1, built (our random roads need not hold it): a lead-in, the 75 m
+    straight, the 150 m / 120 degree right turn, a straight out."""
+    b = np.deg2rad(CURVE_SWEEP_DEG)
+    return Road([Segment("S", CURVE_LEAD + CURVE_STRAIGHT), Segment("C", CURVE_RADIUS * b, CURVE_RADIUS, b),
+                 Segment("S", CURVE_OUT + HORIZON)], name="section 5.3.1 curve")
+
+
+def _curve_times(run):
+    """(time the 75 m straight starts, time the turn ends, first brake onset after the straight starts)."""
+    s0 = CURVE_LEAD
+    s1 = CURVE_LEAD + CURVE_STRAIGHT + CURVE_RADIUS * np.deg2rad(CURVE_SWEEP_DEG)
+    s, t, phi = np.asarray(run["s"]), np.asarray(run["t"]), np.asarray(run["phi"])
+    i0, i1 = np.searchsorted(s, s0), np.searchsorted(s, s1)
+    if i1 >= len(s):
+        return np.nan, np.nan, np.nan
+    brake = np.flatnonzero(phi[i0:i1] < 0)
+    return t[i0], t[i1], (t[i0 + brake[0]] if brake.size else np.nan)
+
+
+def curve_drives(subject: str, n: int = N_DRIVES, seed: int = 0) -> dict:
+    """The virtual human and ``n`` drives of the hybrid model through :func:`curve_road` (cached).
+
+    Both start at the human's mean speed on his training run.  Returns ``human`` and
+    ``model`` (n, 3) (times at which the straight starts and the turn ends, brake onset),
+    and the human's and the first model drive's columns (``human__<c>``, ``model__<c>``).
+    """
+    _check(subject)
+    params = {"subject": subject, "n": int(n), "seed": int(seed), "n_codes": N_CODES, "lead": CURVE_LEAD}
+
+    def compute():
+        road = curve_road()
+        X = load_run(subject, RUNS[subject])
+        v0 = float(np.mean(X["v_eta"]))
+        human = drive_subject(subject, road, seed=run_seed(subject, 1, 0), v0=v0)
+        m = fit_hybrid(subject).set_params(random_state=int(seed))
+        model = drive(m, [road] * int(n), _n_steps(road), v0=v0, stop_offroad=ch04.LOST)
+        hs = drive(ch04.fit_model(subject, "Ck", ch04.selected_k(subject)), road, _n_steps(road), v0=v0,
+                   stop_offroad=ch04.LOST)[0]
+        out = {"human": np.array(_curve_times(human)), "model": np.array([_curve_times(r) for r in model]),
+               "ck": np.array(_curve_times(hs)), "v0": np.array(v0)}
+        for name, r in (("human", human), ("model", model[0])):
+            for c in ("t", "v_xi", "v_eta", "delta", "phi", "d_xi", "s"):
+                out[f"{name}__{c}"] = np.asarray(r[c])
+        return out
+
+    return cached("ch05_curve", params, compute, deps=__name__)
+
+
+# ------------------------------------------------------------------ Figs 5-2, 5-11, 5-12
+def switch_near_edge(run, dphi_g: float, dphi_b: float, window: float = 3.0) -> float:
+    """Fig. 5-2: the time t_s of the gas-to-brake switch (A4) followed, within ``window`` s, by the
+    largest |d_xi| of the run: where braking at t_s kept the car on the road."""
+    phi = np.asarray(run["phi"])
+    acts = pedal_actions(phi[:-1], phi[1:], dphi_g, dphi_b)
+    sw = np.flatnonzero(acts == 4) + 1
+    if sw.size == 0:
+        raise ValueError("the run never switches from the gas to the brake")
+    n = int(round(window / DT))
+    d = np.abs(np.asarray(run["d_xi"]))
+    peak = np.array([d[i:i + n].max() for i in sw])
+    return float(run["t"][sw[int(np.argmax(peak))]])
+
+
+def posterior_stretch(model: HybridModel, run, road: Road, t0: float, t1: float) -> dict:
+    """Fig. 5-11: the posterior P(A_i | O) of eq 5-19 along a stretch [t0, t1] of ``model``'s own drive."""
+    X, _, k = input_vectors(run, road, model.space)
+    t = np.asarray(run["t"])[k]
+    sel = (t >= t0) & (t <= t1)
+    i_phi = model.space.labels().index("phi(k)")
+    return {"t": t[sel], "P": model.posterior(X[sel], X[sel, i_phi]), "phi": X[sel, i_phi]}
+
+
+def switch_waits(model: HybridModel, zeta, n: int = quick_or_full(2000, 20000), max_steps: int = 150) -> dict:
+    """Fig. 5-12's Monte-Carlo check: ``n`` cars all seeing the input vector ``zeta`` draw actions
+    step after step from the controller's own stream; returns the share of them that switched
+    pedal within m steps (m = 1..max_steps) and the posterior p of the switch."""
+    zeta = np.atleast_2d(np.asarray(zeta, dtype=np.float64))
+    i_phi = model.space.labels().index("phi(k)")
+    phi = float(zeta[0, i_phi])
+    p = float(model.posterior(zeta, [phi])[0, 3 if phi >= 0 else 7])
+    model.reset([None] * int(n))
+    first = np.full(int(n), max_steps + 1)
+    Z = np.repeat(zeta, int(n), axis=0)
+    for m in range(1, max_steps + 1):
+        nxt = model.act(Z, m)[:, 1]
+        switched = (nxt < 0) if phi >= 0 else (nxt >= 0)
+        first = np.where(switched & (first > max_steps), m, first)
+    share = np.array([np.mean(first <= m) for m in range(1, max_steps + 1)])
+    return {"m": np.arange(1, max_steps + 1), "share": share, "p": p}
+
+
+def profiles(subject: str) -> dict:
+    """Stability profiles (the s-curve grid of Fig. 4-11) of the hybrid and the linear Ck model (cached)."""
+    _check(subject)
+    params = {"subject": subject, "radii": ch04.RADII.tolist(), "speeds": ch04.SPEEDS_MPH.tolist(),
+              "lost": ch04.LOST, "n_codes": N_CODES, "quick": QUICK}
+
+    def compute():
+        hy = ch04.profile(fit_hybrid(subject))
+        ck = ch04.profile(ch04.fit_model(subject, "Ck", ch04.selected_k(subject)))
+        return {"hybrid": hy["max_dxi"], "ck": ck["max_dxi"], "hybrid_finished": hy["finished"],
+                "ck_finished": ck["finished"]}
+
+    return cached("ch05_profiles", params, compute, deps=__name__)
+
+
+def vmin_per_20km(stats: np.ndarray) -> float:
+    """Mean firings of rule 5-27 per 20 km over the drives of :func:`road5_drives`."""
+    i, j = STAT_NAMES.index("vmin_fired"), STAT_NAMES.index("km")
+    return float(np.sum(stats[:, i]) / np.sum(stats[:, j]) * 20.0)
+
+
+def subject_increments(subject: str) -> tuple:
+    """The virtual subject's own (dphi_g, dphi_b) (its design parameters, Table 5-1's counterpart)."""
+    p = SUBJECTS[subject]
+    return float(p.dphi_g), float(p.dphi_b)
