@@ -10,6 +10,7 @@ parts:
       - file: chapters/ch02_experimental_design
       - file: chapters/ch03_cascade_ndekf
       - file: chapters/ch04_continuous_hcs
+      - file: chapters/ch05_discontinuous_hcs
       - file: chapters/ch06_model_validation
       - file: chapters/ch07_human_to_human
   - caption: Appendices

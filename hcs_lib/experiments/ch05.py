@@ -30,7 +30,7 @@ from .data import book_road, load_run
 
 __all__ = ["RUNS", "N_CODES", "N_DRIVES", "N_CHECK", "fit_hybrid", "fit_hybrids", "road5_drives", "drive_stats",
            "STAT_NAMES", "curve_road", "curve_drives", "switch_near_edge", "posterior_stretch", "switch_waits",
-           "profiles", "example_run", "vmin_per_20km", "subject_increments"]
+           "profiles", "example_run", "vmin_per_20km", "subject_increments", "chapter_work"]
 
 RUNS = ch04.RUNS
 #: L of eq 5-17 (section 5.2.1: 512 levels).
@@ -79,24 +79,28 @@ def _n_steps(road):
     return int(np.ceil(road.drive_length / 5.0 / DT))
 
 
-def drive_stats(run, road: Road, dphi_g: float, dphi_b: float, vmin_fired: int = 0) -> np.ndarray:
+def drive_stats(run, vmin_fired: int = 0) -> np.ndarray:
     """The figures of merit of one drive (:data:`STAT_NAMES`): whether it finished, km driven,
     max |d_xi|, share of time off the road (|d_xi| > 5 m), excursions off it, share of time
-    braking, gas/brake switches (A4, A8) per km, mean speed (mi/h), firings of rule 5-27."""
+    braking, gas/brake switches per km (the sign of phi changing: actions A4 and A8 for a
+    hybrid model or a human, any crossing for a continuous model), mean speed (mi/h), and
+    firings of rule 5-27."""
     d = np.abs(np.asarray(run["d_xi"]))
     off = d > OFFROAD_DXI
-    km = max(float(np.nanmax(run["s"]) - np.nanmin(run["s"])) / 1000.0, 1e-9) if "s" in run.columns \
-        else float(np.sum(np.hypot(np.diff(run["x"]), np.diff(run["y"])))) / 1000.0
-    phi = np.asarray(run["phi"])
-    acts = pedal_actions(phi[:-1], phi[1:], dphi_g, dphi_b)
+    km = float(np.sum(np.hypot(np.diff(run["x"]), np.diff(run["y"])))) / 1000.0
+    brake = np.asarray(run["phi"]) < 0
+    switches = int(np.count_nonzero(brake[1:] != brake[:-1]))
     return np.array([float(run.finished), km, float(d.max()), float(off.mean()),
-                     float(np.count_nonzero(off[1:] & ~off[:-1]) + off[0]), float(np.mean(phi < 0)),
-                     float(np.count_nonzero((acts == 4) | (acts == 8)) / max(km, 1e-9)),
-                     float(np.mean(np.hypot(run["v_xi"], run["v_eta"])) * MPS_TO_MPH), float(vmin_fired)])
+                     float(np.count_nonzero(off[1:] & ~off[:-1]) + off[0]), float(brake.mean()),
+                     switches / max(km, 1e-9), float(np.mean(np.hypot(run["v_xi"], run["v_eta"])) * MPS_TO_MPH),
+                     float(vmin_fired)])
 
 
 def road5_drives(subject: str, eps_s: float | None = None, n: int = N_DRIVES, seed: int = 0) -> dict:
     """``n`` stochastic drives of the hybrid model over test road #5 from rest (cached).
+
+    ``eps_s``: None for the model as fitted (eps_s chosen on road #4), a number to drive the same
+    model with that modification instead (0: none; :meth:`HybridModel.set_eps`).
 
     Returns ``stats`` (n, len(STAT_NAMES)) and the first drive's columns as ``run__<column>``.
     """
@@ -105,10 +109,12 @@ def road5_drives(subject: str, eps_s: float | None = None, n: int = N_DRIVES, se
               "n_codes": N_CODES, "lost": ch04.LOST}
 
     def compute():
-        m = fit_hybrid(subject, eps_s).set_params(random_state=int(seed))
+        m = fit_hybrid(subject).set_params(random_state=int(seed))
+        if eps_s is not None:
+            m.set_eps(eps_s)             # the same statistics, other priors (eps_s = 0: unmodified)
         road = book_road(5)
         runs = drive(m, [road] * int(n), _n_steps(road), v0=0.0, stop_offroad=ch04.LOST)
-        stats = np.array([drive_stats(r, road, m.dphi_g_, m.dphi_b_, int(f)) for r, f in zip(runs, m.vmin_count_)])
+        stats = np.array([drive_stats(r, int(f)) for r, f in zip(runs, m.vmin_count_)])
         return {"stats": stats} | {f"run__{c}": runs[0][c] for c in (*COLUMNS, "s")} | {
             "finished": np.array(runs[0].finished)}
 
@@ -201,7 +207,7 @@ def posterior_stretch(model: HybridModel, run, road: Road, t0: float, t1: float)
     return {"t": t[sel], "P": model.posterior(X[sel], X[sel, i_phi]), "phi": X[sel, i_phi]}
 
 
-def switch_waits(model: HybridModel, zeta, n: int = quick_or_full(2000, 20000), max_steps: int = 150) -> dict:
+def switch_waits(model: HybridModel, zeta, n: int = quick_or_full(1000, 5000), max_steps: int = 100) -> dict:
     """Fig. 5-12's Monte-Carlo check: ``n`` cars all seeing the input vector ``zeta`` draw actions
     step after step from the controller's own stream; returns the share of them that switched
     pedal within m steps (m = 1..max_steps) and the posterior p of the switch."""
@@ -233,6 +239,16 @@ def profiles(subject: str) -> dict:
                 "ck_finished": ck["finished"]}
 
     return cached("ch05_profiles", params, compute, deps=__name__)
+
+
+def chapter_work(n_jobs: int = 2) -> None:
+    """Everything this chapter computes, the independent parts side by side: the four models,
+    then their road-#5 drives (with and without the prior modification), curve drives and profiles."""
+    fit_hybrids([(s,) for s in RUNS], n_jobs=n_jobs)
+    jobs = [(s,) for s in RUNS] + [(s, 0.0) for s in RUNS]
+    run_jobs(road5_drives, jobs, n_jobs=n_jobs, desc="Chapter 5 drives")
+    run_jobs(curve_drives, [(s,) for s in RUNS], n_jobs=n_jobs, desc="Chapter 5 curves")
+    run_jobs(profiles, [(s,) for s in RUNS], n_jobs=n_jobs, desc="Chapter 5 profiles")
 
 
 def vmin_per_20km(stats: np.ndarray) -> float:

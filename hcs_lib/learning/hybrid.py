@@ -353,6 +353,18 @@ class HybridModel(Estimator, Controller):
         P[down] -= eps
         return P
 
+    def set_eps(self, eps_s: float):
+        """Re-derive the priors and the posterior of a fitted model for another eps_s (0: none), as
+        ``fit`` would with that eps_s and the same data (the codebook and emissions stay); returns self.
+
+        The modification (5-25 or 5-26) is the one the data call for (section 5.1.5).
+        """
+        check_fitted(self, "priors_data_", "fit(runs, roads)")
+        eps = check_real("eps_s", eps_s, low=0, high=1, high_open=True)
+        self.modification_ = "5-26" if self.priors_data_[2] == 0 else "5-25"
+        self._set_eps(eps)
+        return self
+
     def _set_eps(self, eps):
         self.priors_ = self._modified_priors(eps) if eps > 0 else self.priors_data_.copy()
         self.eps_s_ = float(eps)
