@@ -76,27 +76,29 @@ def _local_call(fn, job):
 
 
 def _remote_call(fn, job, expected):
-    """On a Dask worker: compute ``fn(*job)``; return the arrays of its one top-level cached call."""
+    """On a Dask worker: compute ``fn(*job)``; return the arrays of every top-level cached call it made,
+    by file name (a job's prerequisites, e.g. a model its result is computed from, come back too)."""
     global _IN_WORKER
     from threadpoolctl import threadpool_limits
     _IN_WORKER = True
     box = {}
 
     def keep(path, compute):
-        box["arrays"] = compute()
-        return box["arrays"]
+        box[path.name] = compute()
+        return box[path.name]
 
     with threadpool_limits(1), _cache.top_level_paths() as seen, _cache.on_miss(keep):
         fn(*job)
-    if seen.names[:1] != [expected]:
-        raise WorkerMismatch(f"the worker's key for {fn.__name__}{job} is {seen.names[:1]}, this machine asked for "
+    if expected not in seen.names:
+        raise WorkerMismatch(f"the worker's keys for {fn.__name__}{job} are {seen.names}, this machine asked for "
                              f"{expected!r}: install the same hcs_lib on the workers and give them the same HCS_QUICK")
-    if "arrays" in box:
-        return box["arrays"]
-    got = _cache._read(_cache.cache_dir() / expected)     # it was in the worker's own cache
-    if got is None:
-        raise RuntimeError(f"the worker's cached {expected} could not be read back")
-    return got
+    for name in seen.names:
+        if name not in box:                                # it was in the worker's own cache
+            got = _cache._read(_cache.cache_dir() / name)
+            if got is None:
+                raise RuntimeError(f"the worker's cached {name} could not be read back")
+            box[name] = got
+    return box
 
 
 def _probe(fn, job):
@@ -132,11 +134,12 @@ def run_jobs(fn, jobs, n_jobs: int = 2, desc: str | None = None, cost=None) -> l
     address = None if serial else scheduler_address()
     if serial or (address is None and n_jobs == 1):
         return [fn(*j) for j in jobs]
-    missing = {}
+    missing, seen = {}, set()
     for i, j in enumerate(jobs):
         name = _probe(fn, j)
-        if name is not None and name not in missing.values():
+        if name is not None and j not in seen:      # the first missing piece (it may be a prerequisite)
             missing[i] = name
+            seen.add(j)
     order = sorted(missing, key=(lambda i: -cost(jobs[i])) if cost else None)
     desc = desc or fn.__name__
     if address is not None:
@@ -179,12 +182,20 @@ def _on_dask(fn, jobs, order, missing, address, desc):
     try:
         with Client(address, set_as_default=False) as client:
             futures = {client.submit(_remote_call, fn, jobs[i], missing[i], pure=False,
-                                     key=f"{fn.__name__}-{missing[i]}"): i for i in order}
+                                     key=f"{fn.__name__}-{missing[i]}-{i}"): i for i in order}
             for fut in as_completed(futures):
                 i = futures[fut]
-                arrays = fut.result()             # a job that raised raises here, with its own error
-                with _cache.on_miss(lambda path, compute, a=arrays: a):
-                    fn(*jobs[i])                  # stores the worker's arrays under this machine's key
+                results = fut.result()             # a job that raised raises here, with its own error
+
+                def store(path, compute, got=results, i=i):
+                    if path.name not in got:
+                        raise WorkerMismatch(f"{fn.__name__}{jobs[i]} needs {path.name}, which the worker did not "
+                                             f"compute (it computed {sorted(got)}): install the same hcs_lib on "
+                                             "the workers and give them the same HCS_QUICK")
+                    return got[path.name]
+
+                with _cache.on_miss(store):
+                    fn(*jobs[i])                  # stores the worker's arrays under this machine's keys
                 if bar is not None:
                     bar.update(1)
     finally:

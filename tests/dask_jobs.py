@@ -41,3 +41,10 @@ def outer(n: int):
         got = run_jobs(square, [(i,) for i in range(n)])
         return {"values": np.array([int(r["value"]) for r in got]), "pids": np.array([int(r["pid"]) for r in got])}
     return cached("test_executor_outer", {"n": int(n)}, compute)
+
+
+def after_square(i: int, tag: str):
+    """A cached job with a prerequisite: square(i) is looked up (cached) before its own key is known."""
+    base = int(square(i)["value"])
+    return cached("test_executor_after", {"i": int(i), "tag": tag, "base": base},
+                  lambda: {"value": np.array(base + len(tag)), "pid": np.array(os.getpid())})

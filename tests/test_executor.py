@@ -91,6 +91,12 @@ def test_jobs_run_in_parallel_inside_a_cached_computation(cache):
     assert got["values"].tolist() == [0, 1, 4]
 
 
+def test_jobs_sharing_a_prerequisite_are_all_computed(cache):
+    # both jobs' first missing piece is square(3): each must still get its own result
+    out = run_jobs(dask_jobs.after_square, [(3, "a"), (3, "bb"), (2, "a")])
+    assert [int(r["value"]) for r in out] == [10, 11, 5]
+
+
 def test_an_uncached_job_runs_here(cache):
     out = run_jobs(dask_jobs.uncached, [(1,), (2,)])
     assert [int(r["pid"]) for r in out] == [os.getpid()] * 2
@@ -191,11 +197,21 @@ def test_dask_results_are_identical_to_the_local_run(cache, cluster, monkeypatch
     # memory, and each worker's own cache holds what it computed
     log = cluster["client"].run_on_scheduler(
         lambda dask_scheduler: [(str(t.key), t.start, t.finish, t.timestamp) for t in dask_scheduler.transition_log])
-    done = {k for k, a, b, ts in log if k.startswith("run_trial-") and (a, b) == ("processing", "memory") and ts >= t0}
+    done = {k.rsplit("-", 1)[0] for k, a, b, ts in log
+            if k.startswith("run_trial-") and (a, b) == ("processing", "memory") and ts >= t0}
     names = {f.name for f in cache.glob("ch03_trial-*.npz")}
     assert done == {"run_trial-" + n for n in names}
     on_workers = [f.name for f in cluster["root"].glob("worker*_cache/ch03_trial-*.npz")]
     assert sorted(on_workers) == sorted(names)
+
+
+def test_dask_jobs_sharing_a_prerequisite_all_come_back(cache, cluster, monkeypatch):
+    monkeypatch.setenv("HCS_DASK_SCHEDULER", cluster["address"])
+    out = run_jobs(dask_jobs.after_square, [(5, "a"), (5, "bb"), (4, "a")])
+    assert [int(r["value"]) for r in out] == [26, 27, 17]
+    assert os.getpid() not in {int(r["pid"]) for r in out}
+    # the prerequisites came back too: this machine's cache holds them
+    assert len(list(cache.glob("test_executor_square-*.npz"))) == 2
 
 
 def test_dask_worker_error_surfaces(cache, cluster, monkeypatch):

@@ -185,3 +185,60 @@ def test_bad_parameters_and_unfitted_use_are_refused(data):
         HybridModel(SPACE).posterior(np.zeros((1, SPACE.n_in)), [0.0])
     with pytest.raises(ValueError, match="no pedal action"):
         H.pedal_actions([0.0], [123.0], 100.0, 200.0)
+
+
+# ---- the modern baseline: behaviour cloning of the actions (pedal="mlp")
+
+def test_mlp_classifier_learns_a_mapping_and_respects_the_allowed_classes():
+    from hcs_lib.learning.mlp import MLPClassifier
+    rng = np.random.default_rng(1)
+    X = rng.uniform(-1, 1, size=(3000, 2))
+    y = (X[:, 0] > 0).astype(int) + 2 * (X[:, 1] > 0)          # four quadrants, four classes
+    allowed = np.ones((3000, 4), bool)
+    c = MLPClassifier(hidden=(16,), lr=1e-2, max_epochs=40, patience=5, random_state=0).fit(
+        X[:2000], y[:2000], X[2000:], y[2000:], n_classes=4)
+    P = c.predict_proba(X[2000:])
+    assert np.mean(P.argmax(1) == y[2000:]) > 0.95
+    np.testing.assert_allclose(P.sum(1), 1.0)
+    allowed[:, 3] = False
+    P = c.predict_proba(X[2000:], allowed[2000:])
+    assert np.all(P[:, 3] == 0) and np.allclose(P.sum(1), 1.0)
+    assert clone(c).get_params() == c.get_params()
+    with pytest.raises(ValueError, match="allowed"):
+        c.fit(X, y, allowed=allowed, n_classes=4)              # label 3 not allowed
+
+
+@pytest.fixture(scope="module")
+def cloned(data):
+    from hcs_lib.learning.mlp import MLPClassifier
+    road, run = data
+    clf = MLPClassifier(hidden=(16,), max_epochs=5, patience=2, random_state=0)
+    return HybridModel(SPACE, eps_s=0.0, pedal="mlp", classifier=clf, random_state=2).fit([run], [road])
+
+
+def test_cloned_pedal_is_a_controller_like_the_hybrid(cloned, data, tmp_path):
+    X, phi0, _ = _steps(cloned, data)
+    P = cloned.posterior(X[:300], phi0[:300])
+    np.testing.assert_allclose(P.sum(1), 1.0)
+    gas = phi0[:300] >= 0
+    assert np.all(P[gas, 4:] == 0) and np.all(P[~gas, :4] == 0)
+    road = roads.make_road(4, 1200.0)
+    a = control.drive(cloned, road, 1200, v0=20.0)[0]
+    b = control.drive(HybridModel.load(cloned.save(tmp_path / "bc.npz")), road, 1200, v0=20.0)[0]
+    np.testing.assert_array_equal(a["phi"], b["phi"])
+    assert not hasattr(cloned, "codebook_")
+
+
+def test_a_modified_prior_reweights_the_cloned_posterior(cloned, data):
+    X, phi0, _ = _steps(cloned, data)
+    gas = np.flatnonzero(phi0 > 0)[:200]
+    before = cloned.posterior(X[gas], phi0[gas])
+    try:
+        cloned.set_eps(0.01)
+        after = cloned.posterior(X[gas], phi0[gas])
+        up = 2 if cloned.modification_ == "5-25" else 3
+        assert np.all(after[:, up] > before[:, up])
+        np.testing.assert_allclose(after.sum(1), 1.0)
+    finally:
+        cloned.set_eps(0.0)
+    np.testing.assert_allclose(cloned.posterior(X[gas], phi0[gas]), before)

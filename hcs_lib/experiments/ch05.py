@@ -19,6 +19,7 @@ from .._config import QUICK, quick_or_full
 from .._estimator import from_arrays
 from .._executor import run_jobs
 from ..learning.hybrid import EPS_GRID, HybridModel, pedal_actions
+from ..learning.mlp import MLPClassifier
 from ..plant.control import drive
 from ..plant.input_space import input_vectors
 from ..plant.roads import HORIZON, OFFROAD_DXI, Road, Segment
@@ -30,7 +31,7 @@ from .data import book_road, load_run
 
 __all__ = ["RUNS", "N_CODES", "N_DRIVES", "N_CHECK", "fit_hybrid", "fit_hybrids", "road5_drives", "drive_stats",
            "STAT_NAMES", "curve_road", "curve_drives", "switch_near_edge", "posterior_stretch", "switch_waits",
-           "profiles", "example_run", "vmin_per_20km", "subject_increments", "chapter_work"]
+           "profiles", "example_run", "vmin_per_20km", "subject_increments", "chapter_work", "BC"]
 
 RUNS = ch04.RUNS
 #: L of eq 5-17 (section 5.2.1: 512 levels).
@@ -49,21 +50,31 @@ def _check(subject):
         raise ValueError(f"subject must be one of {sorted(RUNS)} (the runs of Chapters 4 and 5), got {subject!r}")
 
 
-def fit_hybrid(subject: str, eps_s: float | None = None, n_codes: int = N_CODES) -> HybridModel:
+#: The behaviour-cloning baseline's classifier (pedal="mlp"): two tanh layers of 64, Adam.
+BC = dict(hidden=(64, 64), lr=1e-3, batch_size=256, max_epochs=quick_or_full(5, 100), patience=quick_or_full(2, 10))
+
+
+def fit_hybrid(subject: str, eps_s: float | None = None, n_codes: int = N_CODES, pedal: str = "vq") -> HybridModel:
     """The hybrid model of ``subject``'s run (cached): Chapter 4's space and linear Ck steering.
 
     ``eps_s=None`` chooses eps_s on road #4 (deviation 44); 0 switches the modification off.
+    ``pedal="mlp"``: the behaviour-cloning baseline (a softmax classifier over the actions, :data:`BC`)
+    in place of the thesis's code-based pedal model, all else the same.
     """
     _check(subject)
+    if pedal not in ("vq", "mlp"):
+        raise ValueError(f"pedal must be 'vq' or 'mlp', got {pedal!r}")
     k = ch04.selected_k(subject)
     road = RUNS[subject]
     params = {"subject": subject, "road": road, "k": k, "eps_s": None if eps_s is None else float(eps_s),
-              "n_codes": int(n_codes), "n_check": N_CHECK, "grid": list(EPS_GRID), "lost": ch04.LOST}
+              "n_codes": int(n_codes), "n_check": N_CHECK, "grid": list(EPS_GRID), "lost": ch04.LOST,
+              "pedal": pedal, "bc": {a: list(b) if isinstance(b, tuple) else b for a, b in BC.items()}}
 
     def compute():
         steering = ch04.fit_model(subject, "Ck", k)
         m = HybridModel(ch04.space_k(k), n_codes=int(n_codes), eps_s=eps_s, steering=steering, n_check=N_CHECK,
-                        lost=ch04.LOST, random_state=0)
+                        lost=ch04.LOST, pedal=pedal, classifier=MLPClassifier(random_state=0, **BC),
+                        random_state=0)
         m.fit([load_run(subject, road)], [book_road(road)], validation_road=book_road(4))
         return m.to_arrays()
 
@@ -96,20 +107,22 @@ def drive_stats(run, vmin_fired: int = 0) -> np.ndarray:
                      float(vmin_fired)])
 
 
-def road5_drives(subject: str, eps_s: float | None = None, n: int = N_DRIVES, seed: int = 0) -> dict:
+def road5_drives(subject: str, eps_s: float | None = None, n: int = N_DRIVES, seed: int = 0,
+                 pedal: str = "vq") -> dict:
     """``n`` stochastic drives of the hybrid model over test road #5 from rest (cached).
 
     ``eps_s``: None for the model as fitted (eps_s chosen on road #4), a number to drive the same
-    model with that modification instead (0: none; :meth:`HybridModel.set_eps`).
+    model with that modification instead (0: none; :meth:`HybridModel.set_eps`); ``pedal`` as in
+    :func:`fit_hybrid`.
 
     Returns ``stats`` (n, len(STAT_NAMES)) and the first drive's columns as ``run__<column>``.
     """
     _check(subject)
     params = {"subject": subject, "eps_s": None if eps_s is None else float(eps_s), "n": int(n), "seed": int(seed),
-              "n_codes": N_CODES, "lost": ch04.LOST}
+              "n_codes": N_CODES, "lost": ch04.LOST, "pedal": pedal}
 
     def compute():
-        m = fit_hybrid(subject).set_params(random_state=int(seed))
+        m = fit_hybrid(subject, pedal=pedal).set_params(random_state=int(seed))
         if eps_s is not None:
             m.set_eps(eps_s)             # the same statistics, other priors (eps_s = 0: unmodified)
         road = book_road(5)
@@ -227,16 +240,19 @@ def switch_waits(model: HybridModel, zeta, n: int = quick_or_full(1000, 5000), m
 
 
 def profiles(subject: str) -> dict:
-    """Stability profiles (the s-curve grid of Fig. 4-11) of the hybrid and the linear Ck model (cached)."""
+    """Stability profiles (the s-curve grid of Fig. 4-11) of the hybrid model, the behaviour-cloning
+    baseline and the linear Ck model (cached)."""
     _check(subject)
     params = {"subject": subject, "radii": ch04.RADII.tolist(), "speeds": ch04.SPEEDS_MPH.tolist(),
               "lost": ch04.LOST, "n_codes": N_CODES, "quick": QUICK}
 
     def compute():
-        hy = ch04.profile(fit_hybrid(subject))
-        ck = ch04.profile(ch04.fit_model(subject, "Ck", ch04.selected_k(subject)))
-        return {"hybrid": hy["max_dxi"], "ck": ck["max_dxi"], "hybrid_finished": hy["finished"],
-                "ck_finished": ck["finished"]}
+        out = {}
+        for name, model in (("hybrid", fit_hybrid(subject)), ("bc", fit_hybrid(subject, pedal="mlp")),
+                            ("ck", ch04.fit_model(subject, "Ck", ch04.selected_k(subject)))):
+            prof = ch04.profile(model)
+            out[name], out[f"{name}_finished"] = prof["max_dxi"], prof["finished"]
+        return out
 
     return cached("ch05_profiles", params, compute, deps=__name__)
 
@@ -244,8 +260,8 @@ def profiles(subject: str) -> dict:
 def chapter_work(n_jobs: int = 2) -> None:
     """Everything this chapter computes, the independent parts side by side: the four models,
     then their road-#5 drives (with and without the prior modification), curve drives and profiles."""
-    fit_hybrids([(s,) for s in RUNS], n_jobs=n_jobs)
-    jobs = [(s,) for s in RUNS] + [(s, 0.0) for s in RUNS]
+    fit_hybrids([(s,) for s in RUNS] + [(s, None, N_CODES, "mlp") for s in RUNS], n_jobs=n_jobs)
+    jobs = [(s,) for s in RUNS] + [(s, 0.0) for s in RUNS] + [(s, None, N_DRIVES, 0, "mlp") for s in RUNS]
     run_jobs(road5_drives, jobs, n_jobs=n_jobs, desc="Chapter 5 drives")
     run_jobs(curve_drives, [(s,) for s in RUNS], n_jobs=n_jobs, desc="Chapter 5 curves")
     run_jobs(profiles, [(s,) for s in RUNS], n_jobs=n_jobs, desc="Chapter 5 profiles")

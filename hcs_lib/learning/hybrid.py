@@ -34,7 +34,7 @@ import numba as nb
 import numpy as np
 from sklearn.base import clone
 
-from .._estimator import Estimator, check_fitted, check_int, check_real
+from .._estimator import Estimator, check_choice, check_fitted, check_int, check_real
 from ..plant.control import Controller, drive
 from ..plant.input_space import InputSpace, Normalizer
 from ..plant.roads import Road
@@ -42,6 +42,7 @@ from ..plant.runs import MPH_TO_MPS
 from ..plant.sim import DT, VehicleParams, _pedal_next
 from ..validation.vq import LBGQuantizer, _assign
 from .hcs_model import HCSModel
+from .mlp import MLPClassifier
 from .networks import CascadeNetwork
 
 __all__ = ["HybridModel", "N_ACTIONS", "EPS_GRID", "pedal_actions", "pedal_increments", "linear_ck",
@@ -155,15 +156,15 @@ def posterior_table(emission, priors) -> np.ndarray:
 
 
 @nb.njit(cache=True)
-def _act_kernel(codes, phi, v, post_gas, post_brake, v_min, u, dg, db, phi_min, phi_max, fired):
-    """Draw each car's action (eq 5-5, with rule 5-27) and return phi(k+1)."""
-    n = codes.size
+def _act_kernel(P, phi, v, v_min, u, dg, db, phi_min, phi_max, fired):
+    """Draw each car's action from its row of ``P`` (n, 8) (eq 5-5, with rule 5-27); return phi(k+1)."""
+    n = phi.size
     out = np.empty(n)
     p = np.empty(4)
     for c in range(n):
         gas = phi[c] >= 0.0
         for j in range(4):
-            p[j] = post_gas[codes[c], j] if gas else post_brake[codes[c], j]
+            p[j] = P[c, j] if gas else P[c, 4 + j]
         if v[c] < v_min:
             if not gas:                       # eq 5-27: release the brake
                 for j in range(4):
@@ -223,6 +224,14 @@ class HybridModel(Estimator, Controller):
         Stochastic drives per eps_s on the validation road (one batch).
     lost : float
         A validation drive fails once |d_xi| exceeds this many metres.
+    pedal : {"vq", "mlp"}
+        "vq": the thesis's pedal model (codes, single-state action models, eq 5-19); "mlp": the
+        modern baseline, behaviour cloning of the actions: a softmax classifier over the active
+        pedal's four actions on the same normalised zeta (trained on one half of the steps,
+        stopped on the other), sampled the same way, with the same rules 5-25..5-27 (a modified
+        prior reweights its posterior by P'(A_i) / P(A_i)).
+    classifier : MLPClassifier or None
+        The classifier of ``pedal="mlp"`` (cloned; None: ``MLPClassifier()``).
     random_state : int or None
         Seeds the drives' random action draws: the stream restarts at every drive, so a
         seeded drive repeats exactly and another seed gives another drive.
@@ -231,10 +240,11 @@ class HybridModel(Estimator, Controller):
     ----------
     steering_ : HCSModel
     norm_ : Normalizer, of the pedal input vectors
-    codebook_ : (n_codes, n_in) in normalised units; ``quantizer_`` the fitted LBGQuantizer
-    counts_ : (8, n_codes) training steps per action and code
+    codebook_ : (n_codes, n_in) in normalised units; ``quantizer_`` the fitted LBGQuantizer (``pedal="vq"``)
+    counts_ : (8, n_codes) training steps per action and code (``pedal="vq"``)
+    classifier_ : the fitted MLPClassifier (``pedal="mlp"``)
     priors_ : (8,) P(A_i) as used (modified by eps_s); ``priors_data_`` as counted (eqs 5-20/5-21)
-    emission_ : (8, n_codes) the emission vectors b_i, rows summing to one (floored)
+    emission_ : (8, n_codes) the emission vectors b_i, rows summing to one (floored; ``pedal="vq"``)
     eps_s_ : float, the eps_s used; ``modification_`` "5-25", "5-26" or "none"
     eps_trials_ : dict of the validation search (``eps``, ``n_finished``) when eps_s was chosen
     v_min_ : float, m/s
@@ -246,7 +256,7 @@ class HybridModel(Estimator, Controller):
 
     def __init__(self, space: InputSpace, n_codes: int = 512, eps_s=None, v_min_mph=None, steering=None,
                  rho: float = 1e-4, dphi_g=None, dphi_b=None, eps_grid=EPS_GRID, n_check: int = 4,
-                 lost: float = 20.0, random_state=None):
+                 lost: float = 20.0, pedal: str = "vq", classifier=None, random_state=None):
         self.space = space
         self.n_codes = n_codes
         self.eps_s = eps_s
@@ -258,6 +268,8 @@ class HybridModel(Estimator, Controller):
         self.eps_grid = eps_grid
         self.n_check = n_check
         self.lost = lost
+        self.pedal = pedal
+        self.classifier = classifier
         self.random_state = random_state
 
     # ------------------------------------------------------------- validation
@@ -286,6 +298,9 @@ class HybridModel(Estimator, Controller):
             raise ValueError(f"eps_grid must be non-empty, non-negative and increasing, got {self.eps_grid!r}")
         check_int("n_check", self.n_check, low=1)
         check_real("lost", self.lost, low=0, low_open=True)
+        check_choice("pedal", self.pedal, ("vq", "mlp"))
+        if self.classifier is not None and not isinstance(self.classifier, MLPClassifier):
+            raise TypeError(f"classifier must be an MLPClassifier, got {type(self.classifier).__name__}")
         if self.steering is not None:
             if not isinstance(self.steering, HCSModel):
                 raise TypeError(f"steering must be an HCSModel (a linear Ck model), got {type(self.steering).__name__}")
@@ -317,17 +332,26 @@ class HybridModel(Estimator, Controller):
         dg = float(self.dphi_g) if self.dphi_g is not None else g
         db = float(self.dphi_b) if self.dphi_b is not None else b
         actions = pedal_actions(phi0, phi1, dg, db) - 1
-        if len(X) < self.n_codes:
+        if self.pedal == "vq" and len(X) < self.n_codes:
             raise ValueError(f"{len(X)} training vectors are too few for {self.n_codes} codes; lower n_codes")
         norm = Normalizer().fit(X)
         Z = norm.transform(X)
-        vq = LBGQuantizer(n_codewords=int(self.n_codes)).fit(Z)
-        codes = vq.predict(Z)
-        counts, priors, emis = action_statistics(codes, actions + 1, int(self.n_codes), self.rho)
-
-        self.steering_, self.norm_, self.quantizer_ = st, norm, vq
-        self.codebook_ = np.ascontiguousarray(vq.codebook_)
-        self.counts_, self.priors_data_, self.emission_ = counts, priors, emis
+        if self.pedal == "vq":
+            vq = LBGQuantizer(n_codewords=int(self.n_codes)).fit(Z)
+            codes = vq.predict(Z)
+            counts, priors, emis = action_statistics(codes, actions + 1, int(self.n_codes), self.rho)
+            self.quantizer_, self.codebook_ = vq, np.ascontiguousarray(vq.codebook_)
+            self.counts_, self.emission_ = counts, emis
+        else:
+            priors = action_statistics(np.zeros_like(actions), actions + 1, 1, None)[1]
+            gas = phi0 >= 0
+            allowed = np.column_stack([np.repeat(gas[:, None], 4, 1), np.repeat(~gas[:, None], 4, 1)])
+            perm = np.random.default_rng(0 if self.random_state is None else self.random_state).permutation(len(Z))
+            va, tr = perm[:len(Z) // 2], perm[len(Z) // 2:]
+            clf = MLPClassifier() if self.classifier is None else clone(self.classifier)
+            self.classifier_ = clf.fit(Z[tr], actions[tr], Z[va], actions[va], allowed[tr], allowed[va],
+                                       n_classes=N_ACTIONS)
+        self.steering_, self.norm_, self.priors_data_ = st, norm, priors
         self.dphi_g_, self.dphi_b_ = dg, db
         self._i_phi, self._i_v = i_phi, i_v
         self.modification_ = "5-26" if priors[2] == 0 else "5-25"
@@ -370,10 +394,12 @@ class HybridModel(Estimator, Controller):
         self.eps_s_ = float(eps)
         if eps == 0:
             self.modification_ = "none"
-        post = posterior_table(self.emission_, self.priors_)
-        self.posterior_table_ = post                                   # P(A_i | S_l), eq 5-19
-        self._post_gas = np.ascontiguousarray(post[:, _GAS])
-        self._post_brake = np.ascontiguousarray(post[:, _BRAKE])
+        if self.pedal == "vq":
+            self.posterior_table_ = posterior_table(self.emission_, self.priors_)     # P(A_i | S_l), eq 5-19
+        else:   # the classifier's posterior holds the data's priors: reweight by the modified ones (Bayes)
+            self._ratio = np.where(self.priors_data_ > 0, self.priors_ / np.where(self.priors_data_ > 0,
+                                                                                 self.priors_data_, 1.0), 0.0)
+            self.posterior_table_ = None
 
     def _choose_eps(self, road):
         kind = self.modification_
@@ -401,17 +427,30 @@ class HybridModel(Estimator, Controller):
     def posterior(self, zeta, phi) -> np.ndarray:
         """P(A_i | S_l) of eq 5-19 for raw input vectors ``zeta`` (n, n_in) and pedals ``phi`` (n,):
         (n, 8), each row summing to one over the active pedal's four actions, zero elsewhere."""
-        check_fitted(self, "posterior_table_", "fit(runs, roads)")
+        check_fitted(self, "priors_", "fit(runs, roads)")
         Z = self.norm_.transform(np.atleast_2d(np.asarray(zeta, dtype=np.float64)))
         phi = np.broadcast_to(np.asarray(phi, dtype=np.float64), (len(Z),))
         if not (np.all(np.isfinite(Z)) and np.all(np.isfinite(phi))):
             raise ValueError("zeta and phi must be finite")
-        codes = _assign(np.ascontiguousarray(Z), self.codebook_)[0]
-        P = self.posterior_table_[codes].copy()
+        return self._probs(np.ascontiguousarray(Z), phi)
+
+    def _probs(self, Z, phi):
+        """(n, 8) action probabilities for normalised inputs ``Z`` and pedals ``phi``, zero off the active pedal."""
         gas = phi >= 0
-        P[gas, 4:] = 0.0
-        P[~gas, :4] = 0.0
-        return P
+        if self.pedal == "vq":
+            P = self.posterior_table_[_assign(Z, self.codebook_)[0]]
+        else:
+            allowed = np.zeros((len(Z), N_ACTIONS), bool)
+            allowed[gas, :4] = True
+            allowed[~gas, 4:] = True
+            P = self.classifier_.predict_proba(Z, allowed) * self._ratio[None, :]
+        P = np.where(np.column_stack([np.repeat(gas[:, None], 4, 1), np.repeat(~gas[:, None], 4, 1)]), P, 0.0)
+        tot = P.sum(axis=1)
+        none = tot <= 0           # a pedal the data never used: hold it
+        if none.any():
+            P[none, np.where(gas[none], 0, 4)] = 1.0
+            tot = np.where(none, 1.0, tot)
+        return P / tot[:, None]
 
     def codes(self, zeta) -> np.ndarray:
         """The LBG code S_l (eq 5-17) of each raw input vector."""
@@ -420,7 +459,7 @@ class HybridModel(Estimator, Controller):
         return _assign(np.ascontiguousarray(Z), self.codebook_)[0]
 
     def reset(self, roads) -> None:
-        check_fitted(self, "posterior_table_", "fit(runs, roads)")
+        check_fitted(self, "priors_", "fit(runs, roads)")
         self._rng = np.random.default_rng(self.random_state)
         self.vmin_count_ = np.zeros(len(roads), dtype=np.int64)
 
@@ -431,11 +470,11 @@ class HybridModel(Estimator, Controller):
         zeta = np.asarray(zeta, dtype=np.float64)
         delta = self.steering_.predict(zeta)[:, 0]
         Z = np.ascontiguousarray(self.norm_.transform(zeta))
-        codes = _assign(Z, self.codebook_)[0]
+        phi_k = np.ascontiguousarray(zeta[:, self._i_phi])
+        P = self._probs(Z, phi_k)
         u = self._rng.random(len(zeta))
-        phi = _act_kernel(codes, np.ascontiguousarray(zeta[:, self._i_phi]), np.ascontiguousarray(zeta[:, self._i_v]),
-                          self._post_gas, self._post_brake, self.v_min_, u, self.dphi_g_, self.dphi_b_,
-                          _PHI_MIN, _PHI_MAX, self.vmin_count_)
+        phi = _act_kernel(P, phi_k, np.ascontiguousarray(zeta[:, self._i_v]), self.v_min_, u, self.dphi_g_,
+                          self.dphi_b_, _PHI_MIN, _PHI_MAX, self.vmin_count_)
         return np.column_stack([delta, phi])
 
     def initial_controls(self):

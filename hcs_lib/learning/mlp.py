@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._estimator import (
+    Estimator,
     Regressor,
     check_choice,
     check_fit_data,
@@ -25,7 +26,7 @@ from .._estimator import (
 )
 from .quickprop import EXPLODE, DivergenceError
 
-__all__ = ["MLPRegressor"]
+__all__ = ["MLPRegressor", "MLPClassifier"]
 
 
 class MLPRegressor(Regressor):
@@ -194,3 +195,121 @@ class MLPRegressor(Regressor):
             if i < len(self.weights_) - 1:
                 h = np.tanh(h)
         return h[:, 0] if self._y1d else h
+
+
+class MLPClassifier(Estimator):
+    """Softmax classifier over classes 0..C-1 that may be restricted per sample (PyTorch, Adam).
+
+    The modern baseline of Chapter 5: behaviour cloning of discrete actions.  Tanh hidden
+    layers, one logit per class; ``allowed`` (n, C) marks the classes a sample may take
+    (the active pedal's four actions), and the softmax and the cross-entropy run over
+    those only.  Adam with mini-batches, early stopping on the validation cross-entropy
+    (the best check's weights are kept); weights are copied to NumPy after ``fit``.
+
+    Attributes
+    ----------
+    weights_ : list of (W, b); ``n_classes_``; ``history_`` (train/val cross-entropy per epoch);
+    ``best_epoch_``
+    """
+
+    def __init__(self, hidden=(64, 64), lr: float = 1e-3, batch_size: int = 256, max_epochs: int = 100,
+                 patience: int = 10, random_state: int = 0):
+        self.hidden = hidden
+        self.lr = lr
+        self.batch_size = batch_size
+        self.max_epochs = max_epochs
+        self.patience = patience
+        self.random_state = random_state
+
+    def _check_params(self):
+        MLPRegressor(hidden=self.hidden, lr=self.lr, batch_size=self.batch_size, max_epochs=self.max_epochs,
+                     patience=self.patience, random_state=self.random_state)._check_params()
+
+    @staticmethod
+    def _checked(X, y, allowed, n_classes, name):
+        X, _ = check_xy(X, None, name)
+        y = np.asarray(y)
+        if y.shape != (len(X),) or not np.issubdtype(y.dtype, np.integer):
+            raise ValueError(f"the labels of {name} must be ({len(X)},) integers")
+        if y.min() < 0 or y.max() >= n_classes:
+            raise ValueError(f"labels must lie in 0..{n_classes - 1}")
+        A = np.ones((len(X), n_classes), bool) if allowed is None else np.asarray(allowed, bool)
+        if A.shape != (len(X), n_classes) or not A[np.arange(len(X)), y].all():
+            raise ValueError(f"allowed for {name} must be ({len(X)}, {n_classes}) booleans admitting each label")
+        return X, y, A
+
+    def fit(self, X, y, X_val=None, y_val=None, allowed=None, allowed_val=None, n_classes: int | None = None):
+        import torch
+
+        self._check_params()
+        C = int(np.max(y)) + 1 if n_classes is None else check_int("n_classes", n_classes, low=2)
+        X, y, A = self._checked(X, y, allowed, C, "X")
+        if (X_val is None) != (y_val is None):
+            raise ValueError("give both X_val and y_val, or neither")
+        if X_val is None:
+            X_val, y_val, A_val = X, y, A
+        else:
+            X_val, y_val, A_val = self._checked(X_val, y_val, allowed_val, C, "X_val")
+        torch.set_num_threads(1)
+        torch.manual_seed(int(self.random_state))
+        sizes = (X.shape[1], *(int(h) for h in self.hidden), C)
+        layers = []
+        for a, b in zip(sizes[:-1], sizes[1:]):
+            layers += [torch.nn.Linear(a, b), torch.nn.Tanh()]
+        net = torch.nn.Sequential(*layers[:-1]).double()
+        T = {k: torch.from_numpy(np.ascontiguousarray(v)) for k, v in
+             (("X", X), ("y", y.astype(np.int64)), ("A", A), ("Xv", X_val), ("yv", y_val.astype(np.int64)),
+              ("Av", A_val))}
+
+        def loss(Xb, yb, Ab):
+            logits = net(Xb).masked_fill(~Ab, -1e30)
+            return torch.nn.functional.cross_entropy(logits, yb)
+
+        opt = torch.optim.Adam(net.parameters(), lr=self.lr)
+        gen = torch.Generator().manual_seed(int(self.random_state))
+        hist = {"train_ce": [], "val_ce": []}
+        best, since, state = np.inf, 0, None
+        for _ in range(int(self.max_epochs)):
+            perm = torch.randperm(len(X), generator=gen)
+            for i in range(0, len(X), int(self.batch_size)):
+                idx = perm[i:i + int(self.batch_size)]
+                opt.zero_grad()
+                loss(T["X"][idx], T["y"][idx], T["A"][idx]).backward()
+                opt.step()
+            with torch.no_grad():
+                tr, va = float(loss(T["X"], T["y"], T["A"])), float(loss(T["Xv"], T["yv"], T["Av"]))
+            if not (np.isfinite(tr) and np.isfinite(va)):
+                raise DivergenceError(f"training diverged at epoch {len(hist['train_ce']) + 1}: the cross-entropy "
+                                      "is not finite; lower lr, or scale X to about [-1, 1]")
+            hist["train_ce"].append(tr)
+            hist["val_ce"].append(va)
+            if va < best:
+                best, since = va, 0
+                state = [p.detach().numpy().copy() for p in net.parameters()]
+                self.best_epoch_ = len(hist["val_ce"])
+            else:
+                since += 1
+                if since >= int(self.patience):
+                    break
+        self.weights_ = [(state[i], state[i + 1]) for i in range(0, len(state), 2)]
+        self.n_classes_ = C
+        self.history_ = hist
+        return self
+
+    def predict_proba(self, X, allowed=None) -> np.ndarray:
+        """(n, C) class probabilities, zero outside ``allowed``, each row summing to one."""
+        check_fitted(self, "weights_", "fit(X, y)")
+        X, _ = check_xy(X, None)
+        h = X
+        for i, (W, b) in enumerate(self.weights_):
+            h = h @ W.T + b
+            if i < len(self.weights_) - 1:
+                h = np.tanh(h)
+        if allowed is not None:
+            A = np.asarray(allowed, bool)
+            if A.shape != h.shape or not A.any(axis=1).all():
+                raise ValueError(f"allowed must be {h.shape} booleans with at least one class per row")
+            h = np.where(A, h, -np.inf)
+        h = h - h.max(axis=1, keepdims=True)
+        e = np.exp(h)
+        return e / e.sum(axis=1, keepdims=True)
