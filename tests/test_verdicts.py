@@ -334,3 +334,9 @@ def test_vmin_verdict():
 def test_curve_time_verdict():
     flips(lambda good, q: ch05.curve_time_verdict({"Larry": 0.4, "Harpo": 2.0 if good else -4.0}, quick=q))
     assert ch05.curve_time_verdict({"Larry": float("nan")}, quick=False).holds is None
+
+
+def test_observables_verdict():
+    single = {"Larry": -0.6, "Moe": -0.7}
+    flips(lambda good, q: ch05.observables_verdict(single, {"Larry": -0.9 if good else -0.5, "Moe": -0.8},
+                                                   quick=q))

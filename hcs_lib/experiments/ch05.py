@@ -18,20 +18,23 @@ from .._cache import cached
 from .._config import QUICK, quick_or_full
 from .._estimator import from_arrays
 from .._executor import run_jobs
-from ..learning.hybrid import EPS_GRID, HybridModel, pedal_actions
+from ..learning.hybrid import EPS_GRID, HybridModel, linear_ck, pedal_actions
 from ..learning.mlp import MLPClassifier
 from ..plant.control import drive
-from ..plant.input_space import input_vectors
+from ..plant.input_space import Normalizer, input_vectors
 from ..plant.roads import HORIZON, OFFROAD_DXI, Road, Segment
 from ..plant.runs import COLUMNS, MPS_TO_MPH, Run
 from ..plant.sim import DT
 from ..plant.subjects import SUBJECTS, drive_subject, run_seed
+from ..validation.hmm import DiscreteHMM
+from ..validation.vq import LBGQuantizer
 from . import ch04
 from .data import book_road, load_run
 
 __all__ = ["RUNS", "N_CODES", "N_DRIVES", "N_CHECK", "fit_hybrid", "fit_hybrids", "road5_drives", "drive_stats",
            "STAT_NAMES", "curve_road", "curve_drives", "switch_near_edge", "posterior_stretch", "switch_waits",
-           "profiles", "example_run", "vmin_per_20km", "subject_increments", "chapter_work", "BC"]
+           "profiles", "example_run", "vmin_per_20km", "subject_increments", "chapter_work", "BC",
+           "OBS_CONFIGS", "observable_comparison"]
 
 RUNS = ch04.RUNS
 #: L of eq 5-17 (section 5.2.1: 512 levels).
@@ -265,6 +268,79 @@ def chapter_work(n_jobs: int = 2) -> None:
     run_jobs(road5_drives, jobs, n_jobs=n_jobs, desc="Chapter 5 drives")
     run_jobs(curve_drives, [(s,) for s in RUNS], n_jobs=n_jobs, desc="Chapter 5 curves")
     run_jobs(profiles, [(s,) for s in RUNS], n_jobs=n_jobs, desc="Chapter 5 profiles")
+    run_jobs(observable_comparison, [(s,) for s in RUNS], n_jobs=n_jobs, desc="Chapter 5 n_O, n_s")
+
+
+#: Section 5.1.3's comparison: (n_O, n_s) of the sequence models set beside the thesis's n_O = n_s = 1.
+OBS_CONFIGS = ((1, 1), (0, 1), (0, 2), (0, 4))     # n_O = 0 stands for n_O = m (the run's k)
+
+
+def observable_comparison(subject: str, n_codes: int = N_CODES, rho: float = 1e-4, seed: int = 0) -> dict:
+    """Section 5.1.3, tested: the pedal model of the thesis (n_x = n_u = m, one observable, one state)
+    against models of n_x = n_u = 1 inputs seen as sequences of n_O = m codes by n_s-state HMMs (cached).
+
+    Every model is trained on the first half of the run's steps and scored on the second half:
+    the mean log-probability (nats per step) it gives the action the subject actually took, over
+    all test steps and over the switches (A4, A8) alone.  The priors here get one added count per
+    action, so that an action the first half never took keeps a chance.  Returns, per configuration of
+    :data:`OBS_CONFIGS`, ``ll_all`` and ``ll_switch``, and the n_O, n_s used; ``prior_all`` and
+    ``prior_switch`` score the priors alone, the reference of no input at all.
+    """
+    _check(subject)
+    k = ch04.selected_k(subject)
+    params = {"subject": subject, "k": k, "n_codes": int(n_codes), "rho": float(rho), "seed": int(seed),
+              "configs": [list(c) for c in OBS_CONFIGS]}
+
+    def compute():
+        run, road = load_run(subject, RUNS[subject]), book_road(RUNS[subject])
+        out = {"n_O": [], "n_s": [], "ll_all": [], "ll_switch": []}
+        for n_obs, n_states in OBS_CONFIGS:
+            m = k if n_obs == 0 else 1
+            space = ch04.space_k(k if n_obs == 1 else 1)
+            X, Y = linear_ck(space).training_data([run], [road])
+            i_phi = space.labels().index("phi(k)")
+            acts = pedal_actions(X[:, i_phi], Y[:, 1], *subject_increments(subject))
+            half = len(X) // 2
+            norm = Normalizer().fit(X[:half])
+            Z = norm.transform(X)
+            vq = LBGQuantizer(n_codewords=int(n_codes)).fit(Z[:half])
+            codes = vq.predict(Z)
+            # O(k) = codes k-m+1..k (eq 5-16); steps without m codes of history are left out
+            idx = np.arange(m - 1, len(X))
+            seqs = np.stack([codes[idx - (m - 1) + j] for j in range(m)], axis=1)
+            tr, te = idx < half, idx >= half
+            a_tr, a_te = acts[idx][tr], acts[idx][te]
+            # priors with one added count per action (an action the first half never took keeps a chance)
+            n_a = np.bincount(a_tr, minlength=9)[1:] + 1.0
+            priors = np.concatenate([n_a[:4] / n_a[:4].sum(), n_a[4:] / n_a[4:].sum()])
+            ll = np.empty((int(te.sum()), 8))
+            for a in range(1, 9):
+                train = list(seqs[tr][a_tr == a])
+                if train:
+                    hmm = DiscreteHMM(n_states, int(n_codes), random_state=[seed, a]).fit(train)
+                    ll[:, a - 1] = hmm.floor(rho).log_likelihood(list(seqs[te]))
+                else:                 # never taken in the first half: every sequence equally likely
+                    ll[:, a - 1] = -m * np.log(n_codes)
+                ll[:, a - 1] += np.log(priors[a - 1])
+            gas = X[idx][te, i_phi] >= 0
+            ll[gas, 4:] = -np.inf
+            ll[~gas, :4] = -np.inf
+            top = ll.max(axis=1, keepdims=True)
+            logpost = ll - top - np.log(np.exp(ll - top).sum(axis=1, keepdims=True))
+            got = logpost[np.arange(len(a_te)), a_te - 1]
+            sw = (a_te == 4) | (a_te == 8)
+
+            if n_obs == 1:            # the reference: the priors alone (no input at all)
+                lp = np.log(priors[a_te - 1])
+                out["prior_all"] = float(np.mean(lp))
+                out["prior_switch"] = float(np.mean(lp[sw])) if sw.any() else np.nan
+            out["n_O"].append(m)
+            out["n_s"].append(n_states)
+            out["ll_all"].append(float(np.mean(got)))
+            out["ll_switch"].append(float(np.mean(got[sw])) if sw.any() else np.nan)
+        return {key: np.array(v) for key, v in out.items()}
+
+    return cached("ch05_nobs", params, compute, deps=__name__)
 
 
 def vmin_per_20km(stats: np.ndarray) -> float:

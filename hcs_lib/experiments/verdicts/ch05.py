@@ -12,7 +12,8 @@ import numpy as np
 
 from . import Verdict, judge, listing, spell
 
-__all__ = ["less_stable_verdict", "modification_verdict", "vmin_verdict", "curve_time_verdict"]
+__all__ = ["less_stable_verdict", "modification_verdict", "vmin_verdict", "curve_time_verdict",
+           "observables_verdict"]
 
 
 def less_stable_verdict(hybrid_share: Mapping[str, float], ck_share: Mapping[str, float],
@@ -76,3 +77,21 @@ def curve_time_verdict(diff_pct: Mapping[str, float], thesis_max: float = 2.5, q
                  "{worst}, {big:.1f} %)",
                  "does not hold: {worst}'s model differs by {big:.1f} % from his human's time (thesis: at most "
                  "{thesis_max:g} %)", quick=quick, worst=worst, big=abs(vals[worst]), thesis_max=thesis_max)
+
+
+def observables_verdict(single: Mapping[str, float], best_sequence: Mapping[str, float],
+                        quick: bool | None = None) -> Verdict:
+    """Section 5.1.3: single-observable, single-state models work better than n_O > 1, n_s > 1.
+
+    Per subject, the held-out mean log-probability of the actions taken (higher is better) of the
+    thesis's model and of the best sequence model; holds when the thesis's is higher for every subject.
+    """
+    names = [n for n in single if n in best_sequence]
+    if not names:
+        raise ValueError("no subject has both scores")
+    better = [n for n in names if single[n] > best_sequence[n]]
+    return judge(len(better) == len(names),
+                 "holds: the single-state, single-observable model predicts the held-out actions better than "
+                 "every sequence model for all {n} subjects",
+                 "holds for {n_better} of the {n} subjects ({which}) only",
+                 quick=quick, n=spell(len(names)), n_better=spell(len(better)), which=listing(better))
