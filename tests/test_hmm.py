@@ -161,3 +161,13 @@ def test_printed_weighting_alone_breaks_monotonicity():
         np.testing.assert_allclose(m.transmat_.sum(axis=1), 1.0)
     assert np.all(np.diff(h["corrected"]) >= -1e-9 * np.abs(h["corrected"][1:]))
     assert np.sum(np.diff(h["printed-weights"]) < 0) >= 3
+
+
+def test_centroid_sums_equal_add_at_exactly():
+    from hcs_lib.validation import vq
+    rng = np.random.default_rng(3)
+    V = rng.normal(size=(5000, 12)) * 37.0
+    idx = rng.integers(0, 64, size=5000)
+    want = np.zeros((64, 12))
+    np.add.at(want, idx, V)
+    np.testing.assert_array_equal(vq._centroid_sums(V, idx, 64), want)

@@ -56,6 +56,16 @@ def _assign(V, Q):
     return idx, dist
 
 
+@nb.njit(cache=True)
+def _centroid_sums(V, idx, L):
+    """Sum of the rows of V in each cell, added in row order (what ``np.add.at`` computes, faster)."""
+    s = np.zeros((L, V.shape[1]))
+    for t in range(V.shape[0]):
+        for m in range(V.shape[1]):
+            s[idx[t], m] += V[t, m]
+    return s
+
+
 def _check_data(V, name="data", n_features=None):
     V = np.asarray(V, dtype=np.float64)
     if V.ndim != 2 or V.shape[0] == 0 or V.shape[1] == 0:
@@ -175,8 +185,7 @@ class LBGQuantizer(Estimator):
                 break
             prev = D
             counts = np.bincount(idx, minlength=Q.shape[0])
-            sums = np.zeros_like(Q)
-            np.add.at(sums, idx, V)
+            sums = _centroid_sums(V, idx, Q.shape[0])
             empty = counts == 0
             Q = np.where(empty[:, None], Q, sums / np.maximum(counts, 1)[:, None])
             if empty.any():
