@@ -242,3 +242,29 @@ def test_a_modified_prior_reweights_the_cloned_posterior(cloned, data):
     finally:
         cloned.set_eps(0.0)
     np.testing.assert_allclose(cloned.posterior(X[gas], phi0[gas]), before)
+
+
+# ---- the alternative architecture of Fig. 5-13 (pedal="switched")
+
+def test_switched_pedal_switches_by_codes_and_otherwise_follows_its_continuous_models(data, tmp_path):
+    road, run = data
+    m = HybridModel(SPACE, n_codes=64, eps_s=0.0, v_min_mph=200.0, pedal="switched", random_state=0).fit([run],
+                                                                                                       [road])
+    p = m.priors_data_
+    assert np.all(p[[1, 2, 5, 6]] == 0) and p[0] + p[3] == pytest.approx(1) and p[4] + p[7] == pytest.approx(1)
+    X, phi0, phi1 = _steps(m, data)
+    # the gas model is least squares on the gas steps that did not switch
+    keep = (phi0 >= 0) & (phi1 >= 0)
+    A = np.column_stack([m.norm_.transform(X[keep]), np.ones(keep.sum())])
+    np.testing.assert_allclose(m.pedal_models_[0], np.linalg.lstsq(A, phi1[keep], rcond=None)[0])
+    gas, brake = np.flatnonzero(phi0 > 0)[:100], np.flatnonzero(phi0 < 0)[:50]
+    m.reset([None] * len(gas))
+    out = m.act(X[gas], 0)[:, 1]      # below v_min the gas may not switch: the continuous model sets phi
+    Zg = np.column_stack([m.norm_.transform(X[gas]), np.ones(len(gas))])
+    np.testing.assert_allclose(out, np.clip(Zg @ m.pedal_models_[0], 0, 4000))
+    m.reset([None] * len(brake))
+    np.testing.assert_allclose(m.act(X[brake], 0)[:, 1], m.dphi_g_)     # rule 5-27: the brake is released
+    back = HybridModel.load(m.save(tmp_path / "switched.npz"))
+    m.reset([None] * len(gas))
+    back.reset([None] * len(gas))
+    np.testing.assert_array_equal(back.act(X[gas], 0), m.act(X[gas], 0))

@@ -33,7 +33,7 @@ from .data import book_road, load_run
 
 __all__ = ["RUNS", "N_CODES", "N_DRIVES", "N_CHECK", "fit_hybrid", "fit_hybrids", "road5_drives", "drive_stats",
            "STAT_NAMES", "curve_road", "curve_drives", "switch_near_edge", "posterior_stretch", "switch_waits",
-           "profiles", "example_run", "vmin_per_20km", "subject_increments", "chapter_work", "BC",
+           "profiles", "example_run", "vmin_per_20km", "subject_increments", "chapter_work", "BC", "PEDALS",
            "OBS_CONFIGS", "observable_comparison"]
 
 RUNS = ch04.RUNS
@@ -53,6 +53,8 @@ def _check(subject):
         raise ValueError(f"subject must be one of {sorted(RUNS)} (the runs of Chapters 4 and 5), got {subject!r}")
 
 
+#: The pedal models compared: the thesis's, the alternative architecture of Fig. 5-13, behaviour cloning.
+PEDALS = {"vq": "hybrid (thesis)", "switched": "Fig. 5-13: switched continuous", "mlp": "behaviour cloning"}
 #: The behaviour-cloning baseline's classifier (pedal="mlp"): two tanh layers of 64, Adam.
 BC = dict(hidden=(64, 64), lr=1e-3, batch_size=256, max_epochs=quick_or_full(5, 100), patience=quick_or_full(2, 10))
 
@@ -62,11 +64,12 @@ def fit_hybrid(subject: str, eps_s: float | None = None, n_codes: int = N_CODES,
 
     ``eps_s=None`` chooses eps_s on road #4 (deviation 44); 0 switches the modification off.
     ``pedal="mlp"``: the behaviour-cloning baseline (a softmax classifier over the actions, :data:`BC`)
-    in place of the thesis's code-based pedal model, all else the same.
+    in place of the thesis's code-based pedal model, all else the same; ``pedal="switched"``: the
+    alternative architecture of Fig. 5-13 (see :class:`~hcs_lib.learning.hybrid.HybridModel`).
     """
     _check(subject)
-    if pedal not in ("vq", "mlp"):
-        raise ValueError(f"pedal must be 'vq' or 'mlp', got {pedal!r}")
+    if pedal not in PEDALS:
+        raise ValueError(f"pedal must be one of {list(PEDALS)}, got {pedal!r}")
     k = ch04.selected_k(subject)
     road = RUNS[subject]
     params = {"subject": subject, "road": road, "k": k, "eps_s": None if eps_s is None else float(eps_s),
@@ -252,6 +255,7 @@ def profiles(subject: str) -> dict:
     def compute():
         out = {}
         for name, model in (("hybrid", fit_hybrid(subject)), ("bc", fit_hybrid(subject, pedal="mlp")),
+                            ("switched", fit_hybrid(subject, pedal="switched")),
                             ("ck", ch04.fit_model(subject, "Ck", ch04.selected_k(subject)))):
             prof = ch04.profile(model)
             out[name], out[f"{name}_finished"] = prof["max_dxi"], prof["finished"]
@@ -263,8 +267,8 @@ def profiles(subject: str) -> dict:
 def chapter_work(n_jobs: int = 2) -> None:
     """Everything this chapter computes, the independent parts side by side: the four models,
     then their road-#5 drives (with and without the prior modification), curve drives and profiles."""
-    fit_hybrids([(s,) for s in RUNS] + [(s, None, N_CODES, "mlp") for s in RUNS], n_jobs=n_jobs)
-    jobs = [(s,) for s in RUNS] + [(s, 0.0) for s in RUNS] + [(s, None, N_DRIVES, 0, "mlp") for s in RUNS]
+    fit_hybrids([(s, None, N_CODES, p) for p in PEDALS for s in RUNS], n_jobs=n_jobs)
+    jobs = [(s, None, N_DRIVES, 0, p) for p in PEDALS for s in RUNS] + [(s, 0.0) for s in RUNS]
     run_jobs(road5_drives, jobs, n_jobs=n_jobs, desc="Chapter 5 drives")
     run_jobs(curve_drives, [(s,) for s in RUNS], n_jobs=n_jobs, desc="Chapter 5 curves")
     run_jobs(profiles, [(s,) for s in RUNS], n_jobs=n_jobs, desc="Chapter 5 profiles")

@@ -54,6 +54,8 @@ N_ACTIONS = 8
 EPS_GRID = (0.0, 0.0025, 0.005, 0.0075, 0.01, 0.015, 0.02, 0.03, 0.05)
 _GAS, _BRAKE = slice(0, 4), slice(4, 8)
 _PHI_MIN, _PHI_MAX = VehicleParams().phi_min, VehicleParams().phi_max
+#: The weakest brake force (N) a continuous brake model may give: the brake stays active until a switch.
+_BRAKE_MIN = 1.0
 
 
 def linear_ck(space: InputSpace, random_state=0) -> HCSModel:
@@ -224,8 +226,12 @@ class HybridModel(Estimator, Controller):
         Stochastic drives per eps_s on the validation road (one batch).
     lost : float
         A validation drive fails once |d_xi| exceeds this many metres.
-    pedal : {"vq", "mlp"}
-        "vq": the thesis's pedal model (codes, single-state action models, eq 5-19); "mlp": the
+    pedal : {"vq", "mlp", "switched"}
+        "vq": the thesis's pedal model (codes, single-state action models, eq 5-19); "switched":
+        the alternative architecture of Fig. 5-13: two continuous (linear least-squares) pedal
+        models, one for phi >= 0 and one for phi < 0, fitted on the steps that do not switch,
+        and four single-state switch/no-switch models on the same codes (stored as A1/A4 for the
+        gas and A5/A8 for the brake) that decide when to switch, to -dphi_b or +dphi_g; "mlp": the
         modern baseline, behaviour cloning of the actions: a softmax classifier over the active
         pedal's four actions on the same normalised zeta (trained on one half of the steps,
         stopped on the other), sampled the same way, with the same rules 5-25..5-27 (a modified
@@ -243,6 +249,8 @@ class HybridModel(Estimator, Controller):
     codebook_ : (n_codes, n_in) in normalised units; ``quantizer_`` the fitted LBGQuantizer (``pedal="vq"``)
     counts_ : (8, n_codes) training steps per action and code (``pedal="vq"``)
     classifier_ : the fitted MLPClassifier (``pedal="mlp"``)
+    pedal_models_ : [gas, brake] coefficients of the continuous pedal models on (normalised zeta, 1)
+        (``pedal="switched"``)
     priors_ : (8,) P(A_i) as used (modified by eps_s); ``priors_data_`` as counted (eqs 5-20/5-21)
     emission_ : (8, n_codes) the emission vectors b_i, rows summing to one (floored; ``pedal="vq"``)
     eps_s_ : float, the eps_s used; ``modification_`` "5-25", "5-26" or "none"
@@ -298,7 +306,7 @@ class HybridModel(Estimator, Controller):
             raise ValueError(f"eps_grid must be non-empty, non-negative and increasing, got {self.eps_grid!r}")
         check_int("n_check", self.n_check, low=1)
         check_real("lost", self.lost, low=0, low_open=True)
-        check_choice("pedal", self.pedal, ("vq", "mlp"))
+        check_choice("pedal", self.pedal, ("vq", "mlp", "switched"))
         if self.classifier is not None and not isinstance(self.classifier, MLPClassifier):
             raise TypeError(f"classifier must be an MLPClassifier, got {type(self.classifier).__name__}")
         if self.steering is not None:
@@ -331,17 +339,28 @@ class HybridModel(Estimator, Controller):
             g, b = pedal_increments(phi0, phi1)
         dg = float(self.dphi_g) if self.dphi_g is not None else g
         db = float(self.dphi_b) if self.dphi_b is not None else b
-        actions = pedal_actions(phi0, phi1, dg, db) - 1
-        if self.pedal == "vq" and len(X) < self.n_codes:
+        if self.pedal == "switched":      # Fig. 5-13: only whether the pedal switches is discrete
+            gas = phi0 >= 0
+            actions = np.where(gas, np.where(phi1 < 0, 3, 0), np.where(phi1 >= 0, 7, 4))
+        else:
+            actions = pedal_actions(phi0, phi1, dg, db) - 1
+        if self.pedal != "mlp" and len(X) < self.n_codes:
             raise ValueError(f"{len(X)} training vectors are too few for {self.n_codes} codes; lower n_codes")
         norm = Normalizer().fit(X)
         Z = norm.transform(X)
-        if self.pedal == "vq":
+        if self.pedal in ("vq", "switched"):
             vq = LBGQuantizer(n_codewords=int(self.n_codes)).fit(Z)
             codes = vq.predict(Z)
             counts, priors, emis = action_statistics(codes, actions + 1, int(self.n_codes), self.rho)
             self.quantizer_, self.codebook_ = vq, np.ascontiguousarray(vq.codebook_)
             self.counts_, self.emission_ = counts, emis
+            if self.pedal == "switched":  # the two continuous pedal models, fitted on the steps that do not switch
+                self.pedal_models_ = []
+                for part in (actions == 0, actions == 4):
+                    if part.sum() <= Z.shape[1]:
+                        raise ValueError("too few steps on one pedal to fit its continuous model")
+                    A = np.column_stack([Z[part], np.ones(int(part.sum()))])
+                    self.pedal_models_.append(np.linalg.lstsq(A, phi1[part], rcond=None)[0])
         else:
             priors = action_statistics(np.zeros_like(actions), actions + 1, 1, None)[1]
             gas = phi0 >= 0
@@ -394,7 +413,7 @@ class HybridModel(Estimator, Controller):
         self.eps_s_ = float(eps)
         if eps == 0:
             self.modification_ = "none"
-        if self.pedal == "vq":
+        if self.pedal != "mlp":
             self.posterior_table_ = posterior_table(self.emission_, self.priors_)     # P(A_i | S_l), eq 5-19
         else:   # the classifier's posterior holds the data's priors: reweight by the modified ones (Bayes)
             self._ratio = np.where(self.priors_data_ > 0, self.priors_ / np.where(self.priors_data_ > 0,
@@ -437,7 +456,7 @@ class HybridModel(Estimator, Controller):
     def _probs(self, Z, phi):
         """(n, 8) action probabilities for normalised inputs ``Z`` and pedals ``phi``, zero off the active pedal."""
         gas = phi >= 0
-        if self.pedal == "vq":
+        if self.pedal != "mlp":
             P = self.posterior_table_[_assign(Z, self.codebook_)[0]]
         else:
             allowed = np.zeros((len(Z), N_ACTIONS), bool)
@@ -475,6 +494,13 @@ class HybridModel(Estimator, Controller):
         u = self._rng.random(len(zeta))
         phi = _act_kernel(P, phi_k, np.ascontiguousarray(zeta[:, self._i_v]), self.v_min_, u, self.dphi_g_,
                           self.dphi_b_, _PHI_MIN, _PHI_MAX, self.vmin_count_)
+        if self.pedal == "switched":       # no switch: the active pedal's continuous model sets the force
+            gas = phi_k >= 0
+            stay = (phi >= 0) == gas
+            Z1 = np.column_stack([Z, np.ones(len(Z))])
+            cont = np.where(gas, np.clip(Z1 @ self.pedal_models_[0], 0.0, _PHI_MAX),
+                            np.clip(Z1 @ self.pedal_models_[1], _PHI_MIN, -_BRAKE_MIN))
+            phi = np.where(stay, cont, phi)
         return np.column_stack([delta, phi])
 
     def initial_controls(self):
