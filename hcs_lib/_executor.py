@@ -137,9 +137,10 @@ def run_jobs(fn, jobs, n_jobs: int = 2, desc: str | None = None, cost=None) -> l
     missing, seen = {}, set()
     for i, j in enumerate(jobs):
         name = _probe(fn, j)
-        if name is not None and j not in seen:      # the first missing piece (it may be a prerequisite)
+        key = repr(j)                             # jobs may hold lists: compare them by their text
+        if name is not None and key not in seen:    # the first missing piece (it may be a prerequisite)
             missing[i] = name
-            seen.add(j)
+            seen.add(key)
     order = sorted(missing, key=(lambda i: -cost(jobs[i])) if cost else None)
     desc = desc or fn.__name__
     if address is not None:

@@ -48,3 +48,8 @@ def after_square(i: int, tag: str):
     base = int(square(i)["value"])
     return cached("test_executor_after", {"i": int(i), "tag": tag, "base": base},
                   lambda: {"value": np.array(base + len(tag)), "pid": np.array(os.getpid())})
+
+
+def listed(values: list):
+    """A cached job whose argument is a list (jobs need not be hashable)."""
+    return cached("test_executor_listed", {"values": list(values)}, lambda: {"value": np.array(sum(values))})

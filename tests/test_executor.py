@@ -97,6 +97,13 @@ def test_jobs_sharing_a_prerequisite_are_all_computed(cache):
     assert [int(r["value"]) for r in out] == [10, 11, 5]
 
 
+def test_jobs_may_hold_lists(cache):
+    out = run_jobs(dask_jobs.square, [(2, 0.0), (3, 0.0)])
+    assert [int(r["value"]) for r in out] == [4, 9]
+    out = run_jobs(dask_jobs.listed, [([1, 2],), ([1, 2],), ([3],)])
+    assert [int(r["value"]) for r in out] == [3, 3, 3]
+
+
 def test_an_uncached_job_runs_here(cache):
     out = run_jobs(dask_jobs.uncached, [(1,), (2,)])
     assert [int(r["pid"]) for r in out] == [os.getpid()] * 2
