@@ -33,7 +33,7 @@ def _linear_driver_run(road, n=6000, seed=0):
 def test_linear_ck_recovers_a_known_linear_controller():
     road = roads.make_road(3, 3000.0)
     space, w, run = _linear_driver_run(road)
-    model = HCSModel(space, networks.CascadeNetwork(trainer="ndekf", max_hidden=0, epochs_per_unit=10),
+    model = HCSModel(space, networks.CascadeNetwork(trainer="ndekf", max_hidden=0, epochs_per_unit=10, random_state=0),
                      random_state=0).fit([run], [road])
     X, Y, _ = input_space.input_vectors(run, road, space)
     assert np.abs(run["d_xi"]).max() < 5          # the generating controller keeps the road
