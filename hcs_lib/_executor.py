@@ -79,15 +79,14 @@ def _remote_call(fn, job, expected):
     """On a Dask worker: compute ``fn(*job)``; return the arrays of every top-level cached call it made,
     by file name (a job's prerequisites, e.g. a model its result is computed from, come back too)."""
     global _IN_WORKER
-    from threadpoolctl import threadpool_limits
-    _IN_WORKER = True
+    _IN_WORKER = True                 # (each cached computation limits BLAS to one thread itself)
     box = {}
 
     def keep(path, compute):
         box[path.name] = compute()
         return box[path.name]
 
-    with threadpool_limits(1), _cache.top_level_paths() as seen, _cache.on_miss(keep):
+    with _cache.top_level_paths() as seen, _cache.on_miss(keep):
         fn(*job)
     if expected not in seen.names:
         raise WorkerMismatch(f"the worker's keys for {fn.__name__}{job} are {seen.names}, this machine asked for "

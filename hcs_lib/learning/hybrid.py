@@ -81,6 +81,12 @@ def _label(phi0, phi1, dg, db, phi_min, phi_max, atol):
     return out
 
 
+def _active_pedal(phi) -> np.ndarray:
+    """(n, 8) booleans: the four actions of the pedal active at each phi (A1..A4 for the gas, A5..A8 the brake)."""
+    gas = np.asarray(phi) >= 0
+    return np.concatenate([np.repeat(gas[:, None], 4, axis=1), np.repeat(~gas[:, None], 4, axis=1)], axis=1)
+
+
 def pedal_actions(phi_k, phi_next, dphi_g: float, dphi_b: float, params: VehicleParams | None = None,
                   atol: float = 1e-6) -> np.ndarray:
     """The action (1..8) of each transition phi(k) -> phi(k+1) (eqs 5-6..5-13); ValueError if one fits none."""
@@ -363,8 +369,7 @@ class HybridModel(Estimator, Controller):
                     self.pedal_models_.append(np.linalg.lstsq(A, phi1[part], rcond=None)[0])
         else:
             priors = action_statistics(np.zeros_like(actions), actions + 1, 1, None)[1]
-            gas = phi0 >= 0
-            allowed = np.column_stack([np.repeat(gas[:, None], 4, 1), np.repeat(~gas[:, None], 4, 1)])
+            allowed = _active_pedal(phi0)
             perm = np.random.default_rng(0 if self.random_state is None else self.random_state).permutation(len(Z))
             va, tr = perm[:len(Z) // 2], perm[len(Z) // 2:]
             clf = MLPClassifier() if self.classifier is None else clone(self.classifier)
@@ -456,14 +461,12 @@ class HybridModel(Estimator, Controller):
     def _probs(self, Z, phi):
         """(n, 8) action probabilities for normalised inputs ``Z`` and pedals ``phi``, zero off the active pedal."""
         gas = phi >= 0
+        allowed = _active_pedal(phi)
         if self.pedal != "mlp":
             P = self.posterior_table_[_assign(Z, self.codebook_)[0]]
         else:
-            allowed = np.zeros((len(Z), N_ACTIONS), bool)
-            allowed[gas, :4] = True
-            allowed[~gas, 4:] = True
             P = self.classifier_.predict_proba(Z, allowed) * self._ratio[None, :]
-        P = np.where(np.column_stack([np.repeat(gas[:, None], 4, 1), np.repeat(~gas[:, None], 4, 1)]), P, 0.0)
+        P = np.where(allowed, P, 0.0)
         tot = P.sum(axis=1)
         none = tot <= 0           # a pedal the data never used: hold it
         if none.any():
