@@ -59,8 +59,12 @@ PEDALS = {"vq": "hybrid (thesis)", "switched": "Fig. 5-13: switched continuous",
 BC = dict(hidden=(64, 64), lr=1e-3, batch_size=256, max_epochs=quick_or_full(5, 100), patience=quick_or_full(2, 10))
 
 
-def fit_hybrid(subject: str, eps_s: float | None = None, n_codes: int = N_CODES, pedal: str = "vq") -> HybridModel:
+def fit_hybrid(subject: str, eps_s: float | None = None, n_codes: int = N_CODES, pedal: str = "vq",
+               k: int | None = None) -> HybridModel:
     """The hybrid model of ``subject``'s run (cached): Chapter 4's space and linear Ck steering.
+
+    ``k``: the input space {x^k, u^k, z^10} of eq 5-14 (and of the Ck steering model); None for the
+    k Chapter 4 selected for the run (Table 4-1); Chapter 8 varies it (Fig. 8-3).
 
     ``eps_s=None`` chooses eps_s on road #4 (deviation 44); 0 switches the modification off.
     ``pedal="mlp"``: the behaviour-cloning baseline (a softmax classifier over the actions, :data:`BC`)
@@ -70,7 +74,11 @@ def fit_hybrid(subject: str, eps_s: float | None = None, n_codes: int = N_CODES,
     _check(subject)
     if pedal not in PEDALS:
         raise ValueError(f"pedal must be one of {list(PEDALS)}, got {pedal!r}")
-    k = ch04.selected_k(subject)
+    if k is None:
+        k = ch04.selected_k(subject)
+    elif isinstance(k, bool) or int(k) != k or k < 1:
+        raise ValueError(f"k must be a positive integer (or None for Chapter 4's choice), got {k!r}")
+    k = int(k)
     road = RUNS[subject]
     params = {"subject": subject, "road": road, "k": k, "eps_s": None if eps_s is None else float(eps_s),
               "n_codes": int(n_codes), "n_check": N_CHECK, "grid": list(EPS_GRID), "lost": ch04.LOST,
@@ -88,7 +96,7 @@ def fit_hybrid(subject: str, eps_s: float | None = None, n_codes: int = N_CODES,
 
 
 def fit_hybrids(specs, n_jobs: int = 2) -> list:
-    """:func:`fit_hybrid` for each (subject[, eps_s]) of ``specs``, the missing ones in parallel."""
+    """:func:`fit_hybrid` for each (subject[, eps_s, n_codes, pedal, k]) of ``specs``, the missing ones in parallel."""
     return run_jobs(fit_hybrid, [tuple(s) for s in specs], n_jobs=n_jobs, desc="Chapter 5 models")
 
 
