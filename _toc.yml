@@ -13,6 +13,7 @@ parts:
       - file: chapters/ch05_discontinuous_hcs
       - file: chapters/ch06_model_validation
       - file: chapters/ch07_human_to_human
+      - file: chapters/ch08_human_to_model
   - caption: Appendices
     chapters:
       - file: chapters/appA_human_control_data

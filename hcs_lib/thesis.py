@@ -99,3 +99,29 @@ CH5_VMIN_PER_20KM = 1.0
 CH5_CURVE_MAX_DIFF = (2.5, 0.34)
 CH5_CURVE_SMALL_DIFF = 0.5
 CH5_BRAKE_ONSET = {"Larry": 0.5, "Moe": -0.5, "Groucho": 0.25, "Harpo": 1.0}
+
+# Chapter 8: human-to-model similarity sigma (eq 6-15) under the encoding of eq 8-1, each
+# subject's run against the model's drive over test road #5.
+#: Table 8-1: subject -> {"xu": all five signals, "u": delta and phi only} -> model -> sigma.
+#: "priors" is the hybrid model with uniform lambda_i (eqs 8-3/8-4, rule 5-27 enforced); None
+#: where the table's entry is 0 because the model was unstable over road #5 (its footnote d).
+TABLE_8_1 = {
+    "Larry": {"xu": {"Cq": 0.100, "Ck": 0.161, "priors": None, "hybrid": 0.450},
+              "u": {"Cq": 0.128, "Ck": 0.432, "priors": None, "hybrid": 0.657}},
+    "Moe": {"xu": {"Cq": 0.087, "Ck": 0.088, "priors": 0.046, "hybrid": 0.555},
+            "u": {"Cq": 0.117, "Ck": 0.146, "priors": 0.187, "hybrid": 0.594}},
+    "Groucho": {"xu": {"Cq": 0.101, "Ck": 0.096, "priors": 0.014, "hybrid": 0.457},
+                "u": {"Cq": 0.319, "Ck": 0.172, "priors": 0.132, "hybrid": 0.561}},
+    "Harpo": {"xu": {"Cq": None, "Ck": 0.003, "priors": 0.012, "hybrid": 0.578},
+              "u": {"Cq": None, "Ck": 0.003, "priors": 0.024, "hybrid": 0.609}},
+}
+#: Table 8-2: rows the hybrid models of Larry, Moe, Groucho, Harpo; columns the humans in the same order.
+TABLE_8_2 = ((0.450, 0.329, 0.315, 0.069), (0.126, 0.555, 0.338, 0.217), (0.152, 0.377, 0.457, 0.206),
+             (0.013, 0.134, 0.127, 0.578))
+#: Table 8-3: the same for the Ck models.
+TABLE_8_3 = ((0.161, 0.166, 0.118, 0.157), (0.056, 0.088, 0.063, 0.041), (0.056, 0.066, 0.096, 0.040),
+             (0.006, 0.008, 0.012, 0.003))
+#: Section 8.3 (Fig. 8-3): the k of {x^k, u^k, z^10} at which every subject's d(X, Gamma_k) is smallest.
+CH8_BEST_K = 3
+#: Fig. 8-3 stops at this k (footnote 1 of section 8.3: VQ distortion grows with the dimension).
+CH8_MAX_K = 6

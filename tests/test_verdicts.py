@@ -1,4 +1,4 @@
-"""Verdicts are code: every judgement of a thesis claim in Chapters 3, 4 and 7 comes from a
+"""Verdicts are code: every judgement of a thesis claim in Chapters 3, 4, 5, 7 and 8 comes from a
 function tested here on plain synthetic numbers, once where the claim clearly holds and once
 where it clearly fails (so that each test can fail), and in quick mode, where nothing is judged."""
 import numpy as np
@@ -14,6 +14,7 @@ from hcs_lib.experiments.verdicts import (
     ch04,
     ch05,
     ch07,
+    ch08,
     compare,
     judge,
     listing,
@@ -299,7 +300,7 @@ def test_one_sided_example_verdicts():
 def test_every_verdict_function_is_tested():
     """A new verdict function must get a test above."""
     src = open(__file__).read()
-    for mod in (ch03, ch04, ch05, ch07):
+    for mod in (ch03, ch04, ch05, ch07, ch08):
         for name in mod.__all__:
             if name.endswith("_verdict"):
                 assert f"{mod.__name__.rsplit('.', 1)[1]}.{name}(" in src, f"{mod.__name__}.{name} has no test"
@@ -340,3 +341,64 @@ def test_observables_verdict():
     single = {"Larry": -0.6, "Moe": -0.7}
     flips(lambda good, q: ch05.observables_verdict(single, {"Larry": -0.9 if good else -0.5, "Moe": -0.8},
                                                    quick=q))
+
+
+# ---------------------------------------------------------------------------- Chapter 8
+SUBJ = ("Larry", "Moe", "Groucho", "Harpo")
+
+
+def test_continuous_verdict():
+    cq = dict(zip(SUBJ, (0.10, 0.09, 0.10, 0.0)))
+    ck = dict(zip(SUBJ, (0.16, 0.09, 0.10, 0.003)))
+    hyb = dict(zip(SUBJ, (0.45, 0.55, 0.46, 0.58)))
+    flips(lambda good, q: ch08.continuous_verdict(hyb if good else {**hyb, "Moe": 0.15}, cq, ck, quick=q))
+    v = ch08.continuous_verdict(hyb, cq, ck, quick=False)
+    assert v["low"] == "Larry" and v["low_ratio"] == pytest.approx(0.45 / 0.16)
+    # a subject whose continuous models all scored 0 (lost the road) gives an infinite ratio, not a crash
+    assert v["ratio"]["Harpo"] == pytest.approx(0.58 / 0.003)
+    assert ch08.continuous_verdict({"a": 0.3}, {"a": 0.0}, {"a": 0.0}, quick=False).holds is True
+    with pytest.raises(ValueError):
+        ch08.continuous_verdict({"a": float("nan")}, {"a": 0.1}, {"a": 0.1}, quick=False)
+    with pytest.raises(ValueError):
+        ch08.continuous_verdict(hyb, cq, ck, factor=0.5, quick=False)
+
+
+def test_self_similarity_verdict():
+    self_sim = dict(zip(SUBJ, (0.6, 0.6, 0.5, 0.7)))
+    cont = dict(zip(SUBJ, (0.1, 0.1, 0.1, 0.0)))
+    # the midpoints are 0.35, 0.35, 0.3, 0.35
+    flips(lambda good, q: ch08.self_similarity_verdict(dict(zip(SUBJ, (0.5, 0.4, 0.45, 0.36 if good else 0.34))),
+                                                       cont, self_sim, quick=q))
+    v = ch08.self_similarity_verdict(dict(zip(SUBJ, (0.3, 0.3, 0.3, 0.7))), cont, self_sim, quick=False)
+    assert v.holds is False and v["share"]["Harpo"] == pytest.approx(1.0) and v["lo"] == pytest.approx(0.5)
+
+
+def test_priors_verdict():
+    hyb = dict(zip(SUBJ, (0.45, 0.55, 0.46, 0.58)))
+    flips(lambda good, q: ch08.priors_verdict(hyb, dict(zip(SUBJ, (0.0, 0.05, 0.01, 0.58 if not good else 0.02))),
+                                              quick=q))
+
+
+def test_matching_verdict_and_diagonal_rows():
+    T = np.array(thesis.TABLE_8_2)
+    assert ch08.diagonal_rows(T).all()
+    assert ch08.diagonal_rows(np.array(thesis.TABLE_8_3)).tolist() == [False, True, True, False]
+    flips(lambda good, q: ch08.matching_verdict(T if good else T[::-1], SUBJ, expect_diagonal=True, quick=q))
+    flips(lambda good, q: ch08.matching_verdict(np.array(thesis.TABLE_8_3) if good else T, SUBJ,
+                                                expect_diagonal=False, model="Ck", quick=q))
+    no = ch08.matching_verdict(T[[1, 0, 2, 3]], SUBJ, expect_diagonal=True, quick=False)
+    assert "Larry" in no.text and "Moe" in no.text and "Groucho" in no.text
+    with pytest.raises(ValueError):
+        ch08.diagonal_rows(np.ones((2, 3)))
+    with pytest.raises(ValueError):
+        ch08.diagonal_rows(np.array([[1.0, np.nan], [0.0, 1.0]]))
+    with pytest.raises(ValueError):
+        ch08.matching_verdict(T, SUBJ[:3], expect_diagonal=True, quick=False)
+
+
+def test_best_k_verdict():
+    flips(lambda good, q: ch08.best_k_verdict(dict(zip(SUBJ, (3, 3, 3, 3 if good else 5))), thesis.CH8_BEST_K,
+                                              quick=q))
+    assert "5 for Harpo" in ch08.best_k_verdict({"Larry": 3, "Harpo": 5}, quick=False).text
+    with pytest.raises(ValueError):
+        ch08.best_k_verdict({}, quick=False)
