@@ -7,6 +7,7 @@ parts:
       - file: book/references
   - caption: The thesis, chapter by chapter
     chapters:
+      - file: chapters/ch01_introduction
       - file: chapters/ch02_experimental_design
       - file: chapters/ch03_cascade_ndekf
       - file: chapters/ch04_continuous_hcs
