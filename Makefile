@@ -3,6 +3,8 @@ SHELL := /bin/bash
 .SHELLFLAGS := -euo pipefail -c
 PY ?= python3.11
 VENV := .venv
+# The banner on every page of a quick build: its numbers come from shrunken experiments.
+QUICK_BANNER := Quick build (HCS_QUICK=1): every experiment is shrunk, so no number here is the book's, and no claim of the thesis is judged. Build with make book for the real one.
 STAMP := $(VENV)/.installed
 
 .PHONY: book test env bench clean
@@ -27,7 +29,10 @@ test: $(STAMP)
 	$(VENV)/bin/ruff check hcs_lib tests benchmarks scripts conftest.py
 	HCS_QUICK=1 HCS_PROGRESS=0 $(VENV)/bin/python -m pytest -q --nbval-lax --nbval-current-env --nbval-cell-timeout=1200 tests chapters
 	rm -rf _build/quick
-	HCS_QUICK=1 HCS_PROGRESS=0 $(VENV)/bin/jupyter-book build . -W -n --keep-going --all --path-output _build/quick
+	mkdir -p _build
+	sed 's|^html:|html:\n  announcement: "$(QUICK_BANNER)"|' _config.yml > _build/_config_quick.yml
+	HCS_QUICK=1 HCS_PROGRESS=0 $(VENV)/bin/jupyter-book build . -W -n --keep-going --all --path-output _build/quick \
+		--config _build/_config_quick.yml
 
 # Every benchmark: each prints ratios against a baseline run in the same process.
 bench: $(STAMP)
