@@ -33,6 +33,7 @@ test: $(STAMP)
 	sed 's|^html:|html:\n  announcement: "$(QUICK_BANNER)"|' _config.yml > _build/_config_quick.yml
 	HCS_QUICK=1 HCS_PROGRESS=0 $(VENV)/bin/jupyter-book build . -W -n --keep-going --all --path-output _build/quick \
 		--config _build/_config_quick.yml
+	$(VENV)/bin/python scripts/check_html.py _build/quick/_build/html --banner "$(QUICK_BANNER)"
 
 # Every benchmark: each prints ratios against a baseline run in the same process.
 bench: $(STAMP)

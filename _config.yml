@@ -21,6 +21,8 @@ bibtex_bibfiles:
   - book/references.bib
 
 sphinx:
+  extra_extensions:
+    - sphinx-mathjax-offline   # MathJax 3 shipped with the build: formulas render offline
   config:
     nb_execution_raise_on_error: true
     nb_execution_show_tb: true
