@@ -7,7 +7,7 @@ VENV := .venv
 QUICK_BANNER := Quick build (HCS_QUICK=1): every experiment is shrunk, so no number here is the book's, and no claim of the thesis is judged. Build with make book for the real one.
 STAMP := $(VENV)/.installed
 
-.PHONY: book test env bench clean
+.PHONY: book test env bench clean drive
 
 $(STAMP): environment.txt pyproject.toml
 	test -x $(VENV)/bin/python || $(PY) -m venv $(VENV)
@@ -38,6 +38,12 @@ test: $(STAMP)
 # Every benchmark: each prints ratios against a baseline run in the same process.
 bench: $(STAMP)
 	for b in benchmarks/bench_*.py; do echo "== $$b"; $(VENV)/bin/python $$b; done
+
+# Drive the simulator yourself and record the run: make drive ROAD=1 NAME=me (writes runs/NAME-roadROAD.npz).
+ROAD ?= 1
+NAME ?= reader
+drive: $(STAMP)
+	$(VENV)/bin/hcs-drive --road $(ROAD) --name $(NAME) --out runs/$(NAME)-road$(ROAD).npz
 
 clean:
 	rm -rf _build .hcs_cache
