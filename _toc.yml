@@ -19,3 +19,4 @@ parts:
     chapters:
       - file: chapters/appA_human_control_data
       - file: chapters/appB_hmm_training
+      - file: chapters/appC_your_driving
