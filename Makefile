@@ -7,7 +7,7 @@ VENV := .venv
 QUICK_BANNER := Quick build (HCS_QUICK=1): every experiment is shrunk, so no number here is the book's, and no claim of the thesis is judged. Build with make book for the real one.
 STAMP := $(VENV)/.installed
 
-.PHONY: book test env bench clean drive
+.PHONY: book test env bench clean drive chapter
 
 $(STAMP): environment.txt pyproject.toml
 	test -x $(VENV)/bin/python || $(PY) -m venv $(VENV)
@@ -38,6 +38,12 @@ test: $(STAMP)
 # Every benchmark: each prints ratios against a baseline run in the same process.
 bench: $(STAMP)
 	for b in benchmarks/bench_*.py; do echo "== $$b"; $(VENV)/bin/python $$b; done
+
+# One chapter executed, every page built (citations and links work): make chapter CH=ch08_human_to_model [QUICK=1]
+CH ?= ch01_introduction
+QUICK ?= 0
+chapter: $(STAMP)
+	HCS_PROGRESS=0 $(VENV)/bin/python scripts/build_chapter.py $(CH) $(if $(filter 1,$(QUICK)),--quick,)
 
 # Drive the simulator yourself and record the run: make drive ROAD=1 NAME=me (writes runs/NAME-roadROAD.npz).
 ROAD ?= 1
