@@ -54,7 +54,9 @@ def test_scripted_events_record_a_run_that_loads_and_replays_exactly(scripted):
     loaded = Run.load(out)
     assert len(loaded.t) == len(run.t) == int(round(24.0 / sim.DT)) + 1
     np.testing.assert_array_equal(loaded.phi, run.phi)
-    assert loaded.meta["provenance"]["driver"] == "script" and loaded.meta["provenance"]["finished"] is False
+    prov = loaded.meta["provenance"]
+    assert prov["driver"] == "script" and prov["finished"] is False and prov["road"] == "road #1"
+    assert prov["dphi_g"] == 250.0 and prov["dphi_b"] == 700.0 and prov["started"] and prov["hcs_lib_version"]
     # the car moved and stayed on the road, steered and used both pedals: the events reached the controls
     assert run.speed[-1] > 10 and np.abs(run.d_xi).max() < 5 and np.ptp(run.delta) > 0.01
     assert run.phi.max() > 0

@@ -57,6 +57,15 @@ LEFT, MIDDLE, RIGHT = 1, 2, 3
 FLUSH_STEPS = int(round(1.0 / DT))
 
 
+def _library_version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("hcs_lib")
+    except PackageNotFoundError:     # pragma: no cover - a source tree that is not installed
+        return "unknown"
+
+
 def _pygame():
     try:
         os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
@@ -250,7 +259,8 @@ class Recorder:
         return {"provenance": {"source": "hcs_lib.plant.recorder (mouse)", "driver": self.name,
                                "road": self.road.name, "dphi_g": self.dphi_g, "dphi_b": self.dphi_b,
                                "steer_span": self.steer_span, "started": self._started,
-                               "recorder_version": RECORDER_VERSION, "finished": bool(finished)}}
+                               "recorder_version": RECORDER_VERSION, "hcs_lib_version": _library_version(),
+                               "simulator": "hcs_lib.plant.sim (RK4, 50 Hz)", "finished": bool(finished)}}
 
     def _as_run(self, rows, finished):
         return Run({c: np.asarray(v, dtype=np.float64) for c, v in rows.items()}, self._meta(finished))
