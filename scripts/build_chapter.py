@@ -7,7 +7,7 @@ missing-glue warnings are suppressed, so a glue error of the chapter itself show
 strict builds of ``make test`` and ``make book``).  Results come from
 ``.hcs_cache/`` as usual, so a chapter whose prerequisites are cached rebuilds in its own time.
 
-Usage: ``python scripts/build_chapter.py CHAPTER [--quick] [--out DIR]``; CHAPTER is a file name of
+Usage: ``python scripts/build_chapter.py CHAPTER [--quick] [--strict] [--out DIR]``; CHAPTER is a file name of
 ``chapters/`` with or without ``.md``.  The HTML lands in ``DIR/_build/html`` (default ``_build/chapter``).
 """
 from __future__ import annotations
@@ -44,6 +44,7 @@ def main(argv=None) -> int:
     ap.add_argument("chapter")
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--out", default=str(ROOT / "_build" / "chapter"))
+    ap.add_argument("--strict", action="store_true", help="turn warnings into errors (-W -n), as make book does")
     args = ap.parse_args(argv)
     chapter = Path(args.chapter).name.removesuffix(".md")
     cfg = ROOT / "_build" / f"_config_{chapter}.yml"
@@ -52,6 +53,8 @@ def main(argv=None) -> int:
     env = dict(os.environ, HCS_QUICK="1" if args.quick else "0")
     jb = Path(sys.executable).with_name("jupyter-book")
     cmd = [str(jb), "build", str(ROOT), "--all", "--keep-going", "--path-output", args.out, "--config", str(cfg)]
+    if args.strict:
+        cmd[2:2] = ["-W", "-n"]
     print(" ".join(cmd), flush=True)
     return subprocess.call(cmd, env=env, cwd=ROOT)
 
