@@ -4,7 +4,7 @@ SHELL := /bin/bash
 PY ?= python3.11
 VENV := .venv
 # The banner on every page of a quick build: its numbers come from shrunken experiments.
-QUICK_BANNER := Quick build (HCS_QUICK=1): every experiment is shrunk, so no number here is the book's, and no claim of the thesis is judged. Build with make book for the real one.
+QUICK_BANNER := Quick build (HCS_QUICK=1): every experiment is shrunk, so no number on this page is a result of the book and no claim of the thesis is judged. Run make book for the full-size build.
 STAMP := $(VENV)/.installed
 
 .PHONY: book test env bench clean drive chapter
