@@ -402,3 +402,12 @@ def test_best_k_verdict():
     assert "5 for Harpo" in ch08.best_k_verdict({"Larry": 3, "Harpo": 5}, quick=False).text
     with pytest.raises(ValueError):
         ch08.best_k_verdict({}, quick=False)
+
+
+def test_chapter8_verdicts_say_none_in_words():
+    v = ch08.self_similarity_verdict({"a": 0.1, "b": 0.1}, {"a": 0.1, "b": 0.1}, {"a": 0.9, "b": 0.9}, quick=False)
+    assert v.holds is False and "holds for none of the two subjects" in v.text
+    v = ch08.continuous_verdict({"a": 0.3, "b": 0.1}, {"a": 0.1, "b": 0.1}, {"a": 0.1, "b": 0.1}, quick=False)
+    assert "holds for one of the two subjects (a)" in v.text
+    v = ch08.matching_verdict(np.array([[0.1, 0.9], [0.9, 0.1]]), ["a", "b"], expect_diagonal=True, quick=False)
+    assert "none of the two hybrid models" in v.text

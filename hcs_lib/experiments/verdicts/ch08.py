@@ -17,6 +17,13 @@ __all__ = ["continuous_verdict", "self_similarity_verdict", "priors_verdict", "m
            "diagonal_rows"]
 
 
+def _some(ok, n):
+    """``"two of the four subjects (Larry and Moe)"``, or ``"none of the four subjects"``."""
+    if not ok:
+        return f"none of the {spell(n)} subjects"
+    return f"{spell(len(ok))} of the {spell(n)} subjects ({listing(ok)})"
+
+
 def _common(*maps):
     names = [n for n in maps[0] if all(n in m for m in maps[1:])]
     if not names:
@@ -45,9 +52,9 @@ def continuous_verdict(hybrid: Mapping[str, float], cq: Mapping[str, float], ck:
     return judge(len(ok) == len(names),
                  "holds: for every subject the hybrid model's σ is at least {factor:g} times the better "
                  "continuous model's (smallest ratio {low_ratio:.1f}, {low})",
-                 "holds for {n_ok} of the {n} subjects ({which}); the smallest ratio of the hybrid model's σ to "
-                 "the better continuous model's is {low_ratio:.2f} ({low})",
-                 quick=quick, factor=factor, n_ok=spell(len(ok)), n=spell(len(names)), which=listing(ok, "none"),
+                 "holds for {some}; the smallest ratio of the hybrid model's σ to the better continuous model's "
+                 "is {low_ratio:.2f} ({low})",
+                 quick=quick, factor=factor, some=_some(ok, len(names)), n_ok=len(ok),
                  low=low, low_ratio=float(ratio[low]), ratio=ratio)
 
 
@@ -65,9 +72,9 @@ def self_similarity_verdict(hybrid: Mapping[str, float], continuous: Mapping[str
     return judge(len(ok) == len(names),
                  "holds: every hybrid model's σ lies nearer its human's self-similarity than the continuous "
                  "models' (at {lo:.0%} to {hi:.0%} of it)",
-                 "holds for {n_ok} of the {n} subjects ({which}): the hybrid models' σ reaches {lo:.0%} to "
-                 "{hi:.0%} of the human's self-similarity",
-                 quick=quick, n_ok=spell(len(ok)), n=spell(len(names)), which=listing(ok, "none"),
+                 "holds for {some}: the hybrid models' σ reaches {lo:.0%} to {hi:.0%} of the human's "
+                 "self-similarity",
+                 quick=quick, some=_some(ok, len(names)), n_ok=len(ok),
                  lo=float(min(share.values())), hi=float(max(share.values())), share=share)
 
 
@@ -80,8 +87,8 @@ def priors_verdict(hybrid: Mapping[str, float], priors: Mapping[str, float], qui
     ok = [n for n in names if priors[n] < hybrid[n]]
     return judge(len(ok) == len(names),
                  "holds: for every subject the priors alone give a smaller σ than the full hybrid model",
-                 "holds for {n_ok} of the {n} subjects ({which}) only: elsewhere the priors alone do as well as "
-                 "the codes", quick=quick, n_ok=spell(len(ok)), n=spell(len(names)), which=listing(ok, "none"))
+                 "holds for {some} only: elsewhere the priors alone do as well as the codes",
+                 quick=quick, some=_some(ok, len(names)), n_ok=len(ok))
 
 
 def diagonal_rows(table) -> np.ndarray:
@@ -110,9 +117,10 @@ def matching_verdict(table, names: Sequence[str], expect_diagonal: bool, model: 
     f = dict(quick=quick, model=model, n_own=spell(len(own)), n=spell(len(names)), own=listing(own, "none"),
              other=listing(other, "none"))
     if expect_diagonal:
-        return judge(not other, "holds: each of the {n} {model} models is most similar to its own human",
-                     "does not hold in full: {n_own} of the {n} {model} models are most similar to their own human "
-                     "({own}); not {other}'s", **f)
+        no = ("does not hold: none of the {n} {model} models is most similar to its own human" if not own else
+              "does not hold in full: {n_own} of the {n} {model} models are most similar to their own human "
+              "({own}); not {other}'s")
+        return judge(not other, "holds: each of the {n} {model} models is most similar to its own human", no, **f)
     return judge(bool(other), "holds: not every {model} model is most similar to its own human ({other}'s is not)",
                  "does not hold: every {model} model is most similar to its own human, which the thesis found only "
                  "for the hybrid models", **f)
