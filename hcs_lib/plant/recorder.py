@@ -43,7 +43,7 @@ import numpy as np
 
 from .roads import Road, make_road, s_curve
 from .runs import COLUMNS, Run
-from .sim import DT, VehicleParams, pedal_step
+from .sim import DT, VehicleParams, _pedal_next
 from .sim import rk4_step as _rk4_step
 
 __all__ = ["MouseState", "pedal_action", "steering_from_x", "x_from_steering", "Recorder", "FollowScript",
@@ -219,8 +219,9 @@ class Recorder:
                 self.mouse.handle(ev, pygame)
             delta = steering_from_x(self.mouse.x, w, p.delta_max, self.steer_span)
             if self.step > 0:          # the first row holds the car at rest with the pedal at 0
-                self.phi = float(pedal_step(self.phi, pedal_action(self.phi, self.mouse.buttons), self.dphi_g,
-                                            self.dphi_b, p))
+                # the action is always one of the active pedal's (pedal_action), so the kernel needs no checks
+                self.phi = float(_pedal_next(self.phi, pedal_action(self.phi, self.mouse.buttons), self.dphi_g,
+                                             self.dphi_b, p.phi_min, p.phi_max))
             d = road.project(self.state[3], self.state[4], s_hint=self.s)
             self.s = d[0]
             self._append(rows, delta, d[1])
