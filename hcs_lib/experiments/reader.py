@@ -42,7 +42,8 @@ __all__ = ["READER_ENV", "MIN_SECONDS", "K", "N_CODES", "N_DRIVES", "road_of", "
 READER_ENV = "HCS_READER_RUNS"
 #: A run shorter than this (s) is refused: too little to model.
 MIN_SECONDS = 60.0
-#: The input space {x^k, u^k, z^10} of the reader's models (Chapter 8 found k = 3 enough).
+#: The input space {x^k, u^k, z^10} of the reader's models: the thesis's section 8.3 found k = 3 enough
+#: (this book's Fig. 8-3 tests that for the virtual subjects); another k: ``reader_models(runs, k)``.
 K = 3
 #: Codebook size of the reader's hybrid model (section 5.2.1), and its drives over road #5.
 N_CODES = quick_or_full(64, 512)
