@@ -15,6 +15,7 @@ parts:
       - file: chapters/ch06_model_validation
       - file: chapters/ch07_human_to_human
       - file: chapters/ch08_human_to_model
+      - file: chapters/ch09_conclusion
   - caption: Appendices
     chapters:
       - file: chapters/appA_human_control_data

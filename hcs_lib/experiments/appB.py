@@ -13,15 +13,17 @@ import numpy as np
 from .._config import quick_or_full
 from ..validation.hmm import DiscreteHMM
 
-__all__ = ["FORMS", "LENGTHS", "reestimation_forms"]
+__all__ = ["FORMS", "LENGTHS", "N_ITER", "reestimation_forms"]
 
 #: The re-estimation forms compared.
 FORMS = ("corrected", "printed-weights", "printed")
 #: Lengths of the training sequences (unequal: the printed weighting's error bites there).
 LENGTHS = (150, 300, 600, 1200, 2400)
+#: Baum-Welch iterations of every form (no convergence test: all run this many).
+N_ITER = quick_or_full(60, 200)
 
 
-def reestimation_forms(lengths=LENGTHS, n_iter: int = quick_or_full(60, 200), n_states: int = 4,
+def reestimation_forms(lengths=LENGTHS, n_iter: int = N_ITER, n_states: int = 4,
                        n_symbols: int = 16, source_seed: int = 11) -> dict:
     """Train one start with each form of :data:`FORMS` for exactly ``n_iter`` iterations.
 

@@ -5,7 +5,7 @@ from collections.abc import Mapping
 
 from . import Verdict, judge
 
-__all__ = ["baum_welch_verdict"]
+__all__ = ["baum_welch_verdict", "record_claim"]
 
 
 def baum_welch_verdict(drops: Mapping[str, int], row_deviation: Mapping[str, float], n_iter: int,
@@ -28,3 +28,18 @@ def baum_welch_verdict(drops: Mapping[str, int], row_deviation: Mapping[str, flo
                  "{pw} times in {n_iter} iterations",
                  quick=quick, n_iter=int(n_iter), c=int(drops["corrected"]), pw=int(drops["printed-weights"]),
                  p=int(drops["printed"]), row_dev=float(row_deviation["printed"]))
+
+
+def record_claim(res: Mapping, n_iter: int) -> Verdict:
+    """Judge Appendix B's claim from :func:`hcs_lib.experiments.appB.reestimation_forms`'s ``res`` and
+    record it on the scoreboard (Appendix B and Chapter 9, which runs before it in the book, both call
+    this with the same run).  Returns the verdict."""
+    from . import scoreboard
+
+    drops = res["drops"]
+    v = baum_welch_verdict(drops, res["row_deviation"], n_iter)
+    scoreboard.record("appB_hmm_training", {"appB.baum_welch": v},
+                      {"appB.baum_welch": f"likelihood lowered in {drops['corrected']} / {drops['printed-weights']} / "
+                                          f"{drops['printed']} of {n_iter} iterations (corrected / printed "
+                                          "weighting / printed)"})
+    return v

@@ -203,11 +203,15 @@ def entries(kind: str | None = None) -> list:
 
 
 _MARK = {"holds": "✓ holds", "fails": "✗ does not hold", "not judged": "– not judged", "pending": "… pending"}
+#: The marks of the "1998 against today" rows: ``holds`` there means the thesis's method held its own.
+_MODERN_MARK = {"holds": "1998 holds its own", "fails": "today's wins", "not judged": "– not judged",
+                "pending": "… pending"}
 
 
 def board(kind: str = "thesis") -> list:
     """Rows for a table: [where, claim, verdict mark, verdict text, key numbers]."""
-    return [[e.claim.where, e.claim.statement, _MARK[e.status], e.text, e.evidence] for e in entries(kind)]
+    marks = _MODERN_MARK if kind == "modern" else _MARK
+    return [[e.claim.where, e.claim.statement, marks[e.status], e.text, e.evidence] for e in entries(kind)]
 
 
 def board_counts(kind: str = "thesis") -> dict:
