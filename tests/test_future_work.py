@@ -155,3 +155,20 @@ def test_switched_subject_changes_strategy_only_after_the_switch():
     assert np.abs(sw["v_xi"][2500:] - plain["v_xi"][2500:len(sw)]).max() > 0.5
     with pytest.raises(ValueError, match="delays differ"):
         C9.SwitchedSubject("Larry", "Harpo", 10, 1)
+
+
+# ------------------------------------------------------------------ two runs in one call
+
+def test_run_similarity_of_a_run_with_itself_is_one_and_with_another_driver_less():
+    from hcs_lib.experiments.compare import run_similarity
+
+    road = roads.make_road(1, 3000.0)
+    larry = subjects.drive_subject("Larry", road, seed=1)
+    larry2 = subjects.drive_subject("Larry", road, seed=2)
+    zeppo = subjects.drive_subject("Zeppo", road, seed=1)
+    assert run_similarity(larry, larry) == pytest.approx(1.0)
+    assert run_similarity(larry, zeppo) < run_similarity(larry, larry2)
+    with pytest.raises(TypeError, match="Run"):
+        run_similarity(larry, np.zeros((10, 5)))
+    with pytest.raises(ValueError, match="names among"):
+        run_similarity(larry, zeppo, columns=("delta", "speed"))
