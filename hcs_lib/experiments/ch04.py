@@ -33,7 +33,7 @@ from ..learning.hcs_model import HCSModel
 from ..learning.mlp import MLPRegressor
 from ..learning.ndekf import output_epochs
 from ..learning.networks import CascadeNetwork, rms
-from ..plant.control import drive, stability_profile
+from ..plant.control import drive, stability_profile, steps_to_drive
 from ..plant.input_space import InputSpace, Normalizer
 from ..plant.roads import OFFROAD_DXI
 from ..plant.runs import MPS_TO_MPH
@@ -41,8 +41,8 @@ from ..plant.sim import DT
 from .data import book_road, load_run
 
 __all__ = ["RUNS", "N_R", "KS", "RADII", "SPEEDS_MPH", "CQ", "CK", "MLP", "LOST", "space_k", "fit_model",
-           "fit_models", "chapter_fits", "selection_sweep", "selection_sweeps", "selected_k", "drive_test_road",
-           "lost_at",
+           "fit_models", "chapter_fits", "selection_sweep", "selection_sweeps", "selected_k", "resolve_k",
+           "drive_test_road", "lost_at",
            "profile", "kept_share",
            "ck_first_epoch", "cq_curve", "SEEDS", "repeated_trainings", "switching_pca", "curve_speeds",
            "worst_point", "phi_statistics", "PHI_STAT_NAMES", "switch_neighbours", "plot_controls",
@@ -93,6 +93,19 @@ def _check_subject(subject):
         raise ValueError(f"subject must be one of {sorted(RUNS)} (the runs of Chapter 4), got {subject!r}")
 
 
+def _check_k(k) -> int:
+    if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 1:
+        raise ValueError(f"k (the input history of eq 4-1) must be a positive integer, got {k!r}")
+    return int(k)
+
+
+def resolve_k(subject: str, k: int | None) -> int:
+    """The history k of {x^k, u^k, z^10} for ``subject``'s run: ``k`` itself (a positive integer), or
+    for None the k that Chapter 4 selected (:func:`selected_k`)."""
+    _check_subject(subject)
+    return selected_k(subject) if k is None else _check_k(k)
+
+
 def fit_model(subject: str, kind: str, k: int, seed: int = _SEED) -> HCSModel:
     """The ``kind`` model ("Cq", "Ck" linear, "Ck+1" with one hidden unit, "MLP") of ``subject``'s run.
 
@@ -101,8 +114,7 @@ def fit_model(subject: str, kind: str, k: int, seed: int = _SEED) -> HCSModel:
     """
     _check_subject(subject)
     _network(kind, seed)    # validates kind
-    if int(k) != k or k < 1:
-        raise ValueError(f"k must be a positive integer, got {k!r}")
+    k = _check_k(k)
     road = RUNS[subject]
     params = {"subject": subject, "road": road, "kind": kind, "k": int(k), "n_r": N_R, "seed": int(seed),
               "cq": CQ, "ck": CK, "mlp": {a: list(b) if isinstance(b, tuple) else b for a, b in MLP.items()}}
@@ -151,8 +163,7 @@ def chapter_fits(selected: dict) -> list:
 
 
 def _drive_one(model, road, v0=0.0):
-    n = int(np.ceil(road.drive_length / 5.0 / DT))     # enough for the road at 5 m/s
-    (run,) = drive(model, road, n, v0=v0, stop_offroad=LOST)
+    (run,) = drive(model, road, steps_to_drive(road), v0=v0, stop_offroad=LOST)
     return run
 
 

@@ -20,7 +20,7 @@ from .._estimator import from_arrays
 from .._executor import run_jobs
 from ..learning.hybrid import EPS_GRID, HybridModel, linear_ck, pedal_actions
 from ..learning.mlp import MLPClassifier
-from ..plant.control import drive
+from ..plant.control import drive, steps_to_drive
 from ..plant.input_space import Normalizer, input_vectors
 from ..plant.roads import HORIZON, OFFROAD_DXI, Road, Segment
 from ..plant.runs import COLUMNS, MPS_TO_MPH, Run
@@ -74,11 +74,7 @@ def fit_hybrid(subject: str, eps_s: float | None = None, n_codes: int = N_CODES,
     _check(subject)
     if pedal not in PEDALS:
         raise ValueError(f"pedal must be one of {list(PEDALS)}, got {pedal!r}")
-    if k is None:
-        k = ch04.selected_k(subject)
-    elif isinstance(k, bool) or int(k) != k or k < 1:
-        raise ValueError(f"k must be a positive integer (or None for Chapter 4's choice), got {k!r}")
-    k = int(k)
+    k = ch04.resolve_k(subject, k)
     road = RUNS[subject]
     params = {"subject": subject, "road": road, "k": k, "eps_s": None if eps_s is None else float(eps_s),
               "n_codes": int(n_codes), "n_check": N_CHECK, "grid": list(EPS_GRID), "lost": ch04.LOST,
@@ -98,10 +94,6 @@ def fit_hybrid(subject: str, eps_s: float | None = None, n_codes: int = N_CODES,
 def fit_hybrids(specs, n_jobs: int = 2) -> list:
     """:func:`fit_hybrid` for each (subject[, eps_s, n_codes, pedal, k]) of ``specs``, the missing ones in parallel."""
     return run_jobs(fit_hybrid, [tuple(s) for s in specs], n_jobs=n_jobs, desc="Chapter 5 models")
-
-
-def _n_steps(road):
-    return int(np.ceil(road.drive_length / 5.0 / DT))
 
 
 def drive_stats(run, vmin_fired: int = 0) -> np.ndarray:
@@ -140,7 +132,7 @@ def road5_drives(subject: str, eps_s: float | None = None, n: int = N_DRIVES, se
         if eps_s is not None:
             m.set_eps(eps_s)             # the same statistics, other priors (eps_s = 0: unmodified)
         road = book_road(5)
-        runs = drive(m, [road] * int(n), _n_steps(road), v0=0.0, stop_offroad=ch04.LOST)
+        runs = drive(m, [road] * int(n), steps_to_drive(road), v0=0.0, stop_offroad=ch04.LOST)
         stats = np.array([drive_stats(r, int(f)) for r, f in zip(runs, m.vmin_count_)])
         return {"stats": stats} | {f"run__{c}": runs[0][c] for c in (*COLUMNS, "s")} | {
             "finished": np.array(runs[0].finished)}
@@ -197,8 +189,8 @@ def curve_drives(subject: str, n: int = N_DRIVES, seed: int = 0) -> dict:
         v0 = float(np.mean(X["v_eta"]))
         human = drive_subject(subject, road, seed=run_seed(subject, 1, 0), v0=v0)
         m = fit_hybrid(subject).set_params(random_state=int(seed))
-        model = drive(m, [road] * int(n), _n_steps(road), v0=v0, stop_offroad=ch04.LOST)
-        hs = drive(ch04.fit_model(subject, "Ck", ch04.selected_k(subject)), road, _n_steps(road), v0=v0,
+        model = drive(m, [road] * int(n), steps_to_drive(road), v0=v0, stop_offroad=ch04.LOST)
+        hs = drive(ch04.fit_model(subject, "Ck", ch04.selected_k(subject)), road, steps_to_drive(road), v0=v0,
                    stop_offroad=ch04.LOST)[0]
         out = {"human": np.array(_curve_times(human)), "model": np.array([_curve_times(r) for r in model]),
                "ck": np.array(_curve_times(hs)), "v0": np.array(v0)}

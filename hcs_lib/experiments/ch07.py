@@ -44,9 +44,18 @@ ROADS = (1, 2, 3)
 N_SUBJ = len(SUBJECT_NAMES)
 
 
+def _check_columns(columns) -> tuple:
+    columns = (columns,) if isinstance(columns, str) else tuple(columns)
+    unknown = [c for c in columns if c not in TRANSFORMS]
+    if not columns or unknown:
+        raise ValueError(f"columns must be signal names among {list(TRANSFORMS)}; got {list(columns)!r} "
+                         f"({', '.join(map(repr, unknown)) or 'none'} unknown)")
+    return columns
+
+
 def run_signals(run, columns=SIGNALS) -> np.ndarray:
-    """The (t, D) data set X of a run with the given columns."""
-    return np.column_stack([getattr(run, c) for c in columns])
+    """The (t, D) data set X of a run with the given columns (names of :data:`TRANSFORMS`)."""
+    return np.column_stack([getattr(run, c) for c in _check_columns(columns)])
 
 
 def row_index(k: int):
@@ -77,7 +86,7 @@ def similarity_tables(trial: int = 0, seed: int = 0, columns=SIGNALS, transforms
     P(O(i,j,k) | lambda_(l,k)) / P(O(l,k,k) | lambda_(l,k)).  ``n_iter`` gives the Baum-Welch
     iterations of every model.
     """
-    columns = tuple(columns)
+    columns = _check_columns(columns)
     transforms = tuple(TRANSFORMS[c] for c in columns) if transforms is None else tuple(transforms)
     params = _key(trial, seed=int(seed), columns=list(columns), transforms=list(transforms), kappa1=kappa1,
                   kappa2=kappa2, n_symbols=n_symbols, n_states=n_states)

@@ -28,7 +28,7 @@ from .._cache import cached
 from .._config import QUICK, quick_or_full
 from .._executor import run_jobs
 from ..learning.hybrid import HybridModel, posterior_table
-from ..plant.control import drive
+from ..plant.control import drive, steps_to_drive
 from ..validation.similarity import SymbolEncoder, cross_log_probabilities, fit_hmms, sigma_table
 from . import ch04
 from . import ch05 as C5
@@ -72,14 +72,6 @@ def _check_kind(kind):
         raise ValueError(f"kind must be one of {list(KINDS)}, got {kind!r}")
 
 
-def _resolve_k(subject, k):
-    if k is None:
-        return ch04.selected_k(subject)
-    if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 1:
-        raise ValueError(f"k must be a positive integer (or None for Chapter 4's choice), got {k!r}")
-    return int(k)
-
-
 def priors_only(model: HybridModel) -> HybridModel:
     """The hybrid model with uniform lambda_i (eqs 8-3/8-4): each action drawn with its prior alone.
 
@@ -100,7 +92,7 @@ def model_for(subject: str, kind: str, k: int | None = None, seed: int = ch04.SE
     of Chapters 4 and 5; ``seed`` is the training seed of a continuous model."""
     _check_subject(subject)
     _check_kind(kind)
-    k = _resolve_k(subject, k)
+    k = ch04.resolve_k(subject, k)
     if kind in CONTINUOUS:
         return ch04.fit_model(subject, kind, k, seed)
     m = C5.fit_hybrid(subject, pedal=_PEDAL[kind], k=k)
@@ -126,13 +118,13 @@ def drives(subject: str, kind: str, k: int | None = None, road: int = 5, n: int 
         raise ValueError(f"n must be a positive integer, got {n!r}")
     if kind in CONTINUOUS and n > len(ch04.SEEDS):
         raise ValueError(f"a continuous model has {len(ch04.SEEDS)} training seeds (ch04.SEEDS); n={n} is too many")
-    k = _resolve_k(subject, k)
+    k = ch04.resolve_k(subject, k)
     params = {"subject": subject, "kind": kind, "k": k, "road": int(road), "n": int(n), "seed": int(seed),
               "lost": ch04.LOST, "length": ROAD_LENGTH, "quick": QUICK}
 
     def compute():
         rd = book_road(int(road))
-        steps = C5._n_steps(rd)
+        steps = steps_to_drive(rd)
         if kind in CONTINUOUS:
             runs = [drive(model_for(subject, kind, k, s), rd, steps, v0=0.0, stop_offroad=ch04.LOST)[0]
                     for s in ch04.SEEDS[:n]]

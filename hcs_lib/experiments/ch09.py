@@ -29,13 +29,12 @@ from ..learning.hcs_model import HCSModel
 from ..learning.networks import CascadeNetwork
 from ..learning.spsa import spsa_minimize
 from ..plant import subjects as _subjects
-from ..plant.control import Controller, SubjectController, drive
+from ..plant.control import Controller, SubjectController, drive, steps_to_drive
 from ..plant.roads import s_curve
 from ..plant.runs import MPH_TO_MPS
 from ..plant.sim import DT
 from ..validation.monitor import SimilarityMonitor, first_alarm
 from . import ch04
-from . import ch05 as C5
 from .ch07 import SIGNALS, TRANSFORMS, run_signals
 from .ch08 import HMM_SEEDS, KAPPA1, KAPPA2, N_STATES, N_SYMBOLS, compare
 from .data import ROAD_LENGTH, book_road, load_run
@@ -173,7 +172,7 @@ def optimise(subject: str, seeds=SPSA_SEEDS, n_iter: int = SPSA["n_iter"], a: fl
         both = np.vstack([theta0, res.best_theta])
         held = tight_turning(model, both, HELD_RADII, HELD_SPEEDS_MPH)
         rd = book_road(5)
-        runs = drive(LinearSteering(model, both), [rd] * len(both), C5._n_steps(rd), v0=0.0, stop_offroad=ch04.LOST)
+        runs = drive(LinearSteering(model, both), [rd] * len(both), steps_to_drive(rd), v0=0.0, stop_offroad=ch04.LOST)
         out = {"theta0": theta0, "theta": res.best_theta, "loss": res.loss, "evaluated_at": res.evaluated_at,
                "J0": float(res.loss[0, 0]), "J": res.best_loss, "H0": float(held[0]), "H": held[1:],
                "n_points": np.array(res.n_points // len(seeds)),

@@ -13,18 +13,31 @@ import numpy as np
 
 from .._cache import cached
 from .._config import quick_or_full
+from ..plant import roads as _roads
 from ..plant.roads import Road, make_road
 from ..plant.runs import COLUMNS, Run
 from ..plant.subjects import SUBJECT_NAMES, SUBJECTS, SUBJECTS_VERSION, drive_subject, run_seed
 
 __all__ = ["ROAD_LENGTH", "book_road", "load_run"]
 
+#: The road rule of the book's roads, as the library ships it (see :func:`book_road`).
+_BOOK_P_STRAIGHT = _roads.P_CURVE_TO_STRAIGHT
 #: Length of the book's roads #1..#5 (m): 20 km at full size, 3 km in quick mode.
 ROAD_LENGTH = quick_or_full(3000.0, 20000.0)
 
 
 def book_road(k: int) -> Road:
-    """Road #k (1..5) at the book's length (:data:`ROAD_LENGTH`): the road the book's runs use."""
+    """Road #k (1..5) at the book's length (:data:`ROAD_LENGTH`): the road the book's runs use.
+
+    The book's roads follow the road rule as the library ships it.  Every cached result
+    rests on them, so a changed :data:`~hcs_lib.plant.roads.P_CURVE_TO_STRAIGHT` is refused
+    here rather than silently mixed with results cached for the old roads: build other roads
+    with ``make_road(k, length, p_curve_to_straight=...)`` instead.
+    """
+    if _roads.P_CURVE_TO_STRAIGHT != _BOOK_P_STRAIGHT:
+        raise ValueError(f"roads.P_CURVE_TO_STRAIGHT was changed to {_roads.P_CURVE_TO_STRAIGHT!r}; the book's roads "
+                         f"and every result cached for them use {_BOOK_P_STRAIGHT}. Put it back, and build a road "
+                         "with another rule by make_road(k, length, p_curve_to_straight=...) (not cached)")
     return make_road(k, ROAD_LENGTH)
 
 

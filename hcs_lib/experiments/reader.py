@@ -24,13 +24,12 @@ import numpy as np
 from .._cache import cached
 from .._config import QUICK, quick_or_full
 from ..learning.hybrid import HybridModel, linear_ck
-from ..plant.control import drive
+from ..plant.control import drive, steps_to_drive
 from ..plant.roads import Road, make_road, s_curve
 from ..plant.runs import COLUMNS, OPTIONAL, Run
 from ..plant.sim import DT
 from ..plant.subjects import SUBJECT_NAMES
 from . import ch04
-from . import ch05 as C5
 from .ch07 import SIGNALS, run_signals
 from .ch08 import compare
 from .data import book_road, load_run
@@ -201,7 +200,7 @@ def reader_models(runs: dict, k: int = K, seed: int = 0) -> dict:
                           random_state=seed).fit(rs, roads, validation_road=book_road(4))
         d_ck = ch04.drive_test_road(ck, 5)
         road5 = book_road(5)
-        d_h = drive(hyb, [road5] * N_DRIVES, C5._n_steps(road5), v0=0.0, stop_offroad=ch04.LOST)
+        d_h = drive(hyb, [road5] * N_DRIVES, steps_to_drive(road5), v0=0.0, stop_offroad=ch04.LOST)
         drives_ = [d_ck] + list(d_h)
         sets = [run_signals(r) for r in rs] + [run_signals(d) if d.finished else None for d in drives_]
         S = compare(sets, SIGNALS, [int(seed), 101], n_jobs=2)

@@ -35,11 +35,11 @@ import numpy as np
 from sklearn.base import clone
 
 from .._estimator import Estimator, check_choice, check_fitted, check_int, check_real
-from ..plant.control import Controller, drive
+from ..plant.control import Controller, drive, steps_to_drive
 from ..plant.input_space import InputSpace, Normalizer
 from ..plant.roads import Road
 from ..plant.runs import MPH_TO_MPS
-from ..plant.sim import DT, VehicleParams, _pedal_next
+from ..plant.sim import VehicleParams, _pedal_next
 from ..validation.vq import LBGQuantizer, _assign
 from .hcs_model import HCSModel
 from .mlp import MLPClassifier
@@ -434,8 +434,7 @@ class HybridModel(Estimator, Controller):
             if eps > 0 and eps > self.priors_data_[1 if kind == "5-25" else 0]:
                 break
             self._set_eps(float(eps))
-            n_steps = int(np.ceil(road.drive_length / 5.0 / DT))
-            out = drive(self, [road] * int(self.n_check), n_steps, v0=0.0, stop_offroad=float(self.lost))
+            out = drive(self, [road] * int(self.n_check), steps_to_drive(road), v0=0.0, stop_offroad=float(self.lost))
             ok = sum(bool(r.finished) for r in out)
             tried.append(float(eps))
             finished.append(ok)

@@ -232,6 +232,8 @@ def candidate_epochs(Z, Y, Wc, kinds, freqs, Wout, perms, eta_q, eta_p):
     xi = np.empty(n_o)
     ao = np.empty(n_o)
     M = np.empty((n_o, n_o))
+    Axi = np.empty(n_o)
+    Apsi = np.empty(n_o)
     for c in range(n_c):
         P0[:, :] = 0.0
         for a in range(nz):
@@ -270,8 +272,8 @@ def candidate_epochs(Z, Y, Wc, kinds, freqs, Wout, perms, eta_q, eta_p):
                         M[i, j] = a0 * psi0[i] * psi0[j]
                     M[i, i] += 1.0 + ao[i]
                 Minv = _inv_small(M)
-                Axi = Minv @ xi
-                Apsi = Minv @ psi0
+                _matvec(Minv, xi, Axi)       # plain loops: '@' on these small arrays is slower in numba
+                _matvec(Minv, psi0, Apsi)
                 g0 = 0.0
                 c0 = 0.0
                 for o in range(n_o):
@@ -385,6 +387,7 @@ def fixed_epochs(X, Y, W1, W2, W3, kind, freq, perms, eta_q, eta_p):
     phi3 = np.empty((n_o, h2 + 1))
     a3 = np.empty(n_o)
     xi = np.empty(n_o)
+    Axi = np.empty(n_o)
     M = np.empty((n_o, n_o))
     for e in range(perms.shape[0]):
         for q in range(N):
@@ -425,7 +428,7 @@ def fixed_epochs(X, Y, W1, W2, W3, kind, freq, perms, eta_q, eta_p):
                 a3[o] = s
                 M[o, o] += s
             Minv = _inv_small(M)
-            Axi = Minv @ xi
+            _matvec(Minv, xi, Axi)
             for i in range(h1):
                 _node_update(W1[i], P1[i], phi1[i], psi1[i], Minv, Axi, eta_q)
             for i in range(h2):

@@ -32,7 +32,7 @@ from .runs import MPH_TO_MPS, Run
 from .sim import DT, VehicleParams, check_finite_states, rk4_step
 
 __all__ = ["Controller", "PolicyController", "ReplayController", "SubjectController", "drive", "drive_policy",
-           "stability_profile"]
+           "stability_profile", "steps_to_drive"]
 
 _SIGNALS = ("v_xi", "v_eta", "omega", "x", "y", "theta")
 
@@ -465,6 +465,15 @@ def drive(controllers, roads, n_steps: int, v0=15.0, fixed_phi: float | None = N
                 "finished": bool(s_arr[c, n - 1] >= s_end[ridx[c]])}
         runs.append(Run(cols, {"provenance": prov}))
     return runs
+
+
+def steps_to_drive(road: Road, min_speed: float = 5.0) -> int:
+    """Steps enough to drive all of ``road`` at ``min_speed`` (m/s): the step limit of a drive from rest
+    (a car slower than that on average is cut off before the end of its road)."""
+    if not isinstance(road, Road):
+        raise TypeError(f"road must be a hcs_lib.plant.roads.Road, got {type(road).__name__}")
+    min_speed = check_real("min_speed", min_speed, low=0.0, low_open=True)
+    return int(np.ceil(road.drive_length / min_speed / DT))
 
 
 def drive_policy(policy, road: Road, space: InputSpace, n_steps: int, v0: float = 15.0,

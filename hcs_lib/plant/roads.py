@@ -114,14 +114,22 @@ def _arc(radius, sweep):
     return Segment("C", float(radius * abs(sweep)), float(radius), float(sweep))
 
 
-def generate_segments(length: float, rng: np.random.Generator, start=()) -> list[Segment]:
+def _p_straight(p):
+    """The curve-to-straight probability: ``p``, or :data:`P_CURVE_TO_STRAIGHT` as it is now."""
+    return P_CURVE_TO_STRAIGHT if p is None else check_real("p_curve_to_straight", p, low=0.0, high=1.0)
+
+
+def generate_segments(length: float, rng: np.random.Generator, start=(), p_curve_to_straight: float | None = None
+                      ) -> list[Segment]:
     """Random segments of eq 2-22 until their total length reaches ``length`` (m, at most :data:`MAX_LENGTH`).
 
     The road opens with a straight unless ``start`` gives the opening segments.
-    After a curve: a straight with probability 0.4, else a curve of the opposite
+    After a curve: a straight with probability ``p_curve_to_straight`` (default
+    :data:`P_CURVE_TO_STRAIGHT`, 0.4, read at call time), else a curve of the opposite
     direction; after a straight: a left or right curve with equal probability.
     """
     length = check_real("length", length, low=0.0, high=MAX_LENGTH + HORIZON + 1.0, low_open=True)
+    p_straight = _p_straight(p_curve_to_straight)
     if not isinstance(rng, np.random.Generator):
         raise TypeError(f"rng must be a numpy.random.Generator (np.random.default_rng(seed)), got {type(rng).__name__}")
     segs = list(start) if start else [_straight(rng.uniform(L_MIN, L_MAX))]
@@ -134,7 +142,7 @@ def generate_segments(length: float, rng: np.random.Generator, start=()) -> list
         if prev.kind == "S":
             direction = 1.0 if rng.random() < 0.5 else -1.0
             nxt = _arc(rng.uniform(R_MIN, R_MAX), direction * rng.uniform(B_MIN, B_MAX))
-        elif rng.random() < P_CURVE_TO_STRAIGHT:
+        elif rng.random() < p_straight:
             nxt = _straight(rng.uniform(L_MIN, L_MAX))
         else:
             nxt = _arc(rng.uniform(R_MIN, R_MAX), -np.sign(prev.sweep) * rng.uniform(B_MIN, B_MAX))
@@ -605,13 +613,15 @@ def view_into(tab, ds, s, x, y, th, n_r, horizon, out):
 _ROAD_CACHE: dict = {}
 
 
-def make_road(k: int, length: float | None = None) -> Road:
+def make_road(k: int, length: float | None = None, p_curve_to_straight: float | None = None) -> Road:
     """Road #k of the thesis (k = 1..5): #1-#3 data collection, #4 cross-validation, #5 test.
 
     Each is generated from a fixed seed (``ROAD_SEEDS``) and is ``length`` metres
     (> 0, at most :data:`MAX_LENGTH`) of drivable road (``ROAD_LENGTH`` by default: 20 km) plus
     the horizon.  Road #5 begins, by construction, with the s-curve of radii 117 m
-    and 123 m noted under Fig. 4-15.  Building a road takes time linear in its length.
+    and 123 m noted under Fig. 4-15.  ``p_curve_to_straight`` is the rule of
+    :func:`generate_segments` (default :data:`P_CURVE_TO_STRAIGHT`, read at call time).
+    Building a road takes time linear in its length.
     """
     try:
         known = not isinstance(k, bool) and k in ROAD_SEEDS
@@ -621,7 +631,8 @@ def make_road(k: int, length: float | None = None) -> Road:
         raise ValueError(f"road number must be one of {sorted(ROAD_SEEDS)}, got {k!r}")
     k = int(k)
     length = ROAD_LENGTH if length is None else check_real("length", length, low=0.0, high=MAX_LENGTH, low_open=True)
-    key = (k, length)
+    p_straight = _p_straight(p_curve_to_straight)
+    key = (k, length, p_straight)
     if key not in _ROAD_CACHE:
         rng = np.random.default_rng(ROAD_SEEDS[k])
         start = ()
@@ -631,7 +642,7 @@ def make_road(k: int, length: float | None = None) -> Road:
                 _arc(117.0, rng.uniform(np.deg2rad(60), B_MAX)),
                 _arc(123.0, -rng.uniform(np.deg2rad(60), B_MAX)),
             )
-        segs = generate_segments(length + HORIZON + 1.0, rng, start)
+        segs = generate_segments(length + HORIZON + 1.0, rng, start, p_straight)
         _ROAD_CACHE[key] = Road(segs, name=f"road #{k}")
     return _ROAD_CACHE[key]
 

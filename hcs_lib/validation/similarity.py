@@ -77,6 +77,10 @@ class SymbolEncoder(Estimator):
 
 
 def _as_set(O, name):
+    if hasattr(O, "columns") and hasattr(O, "finished"):     # a Run: the data, not yet its symbols
+        raise TypeError(f"{name} is a run, not a symbol sequence: compare two runs with "
+                        "hcs_lib.experiments.compare.run_similarity(run_a, run_b) (the book's encoding), "
+                        "or encode them first with SymbolEncoder")
     if isinstance(O, np.ndarray) and O.ndim == 1:
         return [O]
     if isinstance(O, (list, tuple)) and len(O) and np.ndim(O[0]) == 0:
