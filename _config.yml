@@ -23,6 +23,7 @@ bibtex_bibfiles:
 sphinx:
   extra_extensions:
     - sphinx-mathjax-offline   # MathJax 3 shipped with the build: formulas render offline
+    - sphinx_exercise          # labelled exercises; gated solutions whose code cells the build executes
   config:
     nb_execution_raise_on_error: true
     nb_execution_show_tb: true
