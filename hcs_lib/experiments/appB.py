@@ -30,7 +30,8 @@ def reestimation_forms(lengths=LENGTHS, n_iter: int = N_ITER, n_states: int = 4,
     The data: one sequence per entry of ``lengths`` from a random 6-state source with some
     temporal structure.  Returns ``models`` (form -> fitted DiscreteHMM), ``history`` (form ->
     (n_iter,) total log-likelihoods), ``drops`` (form -> iterations that lowered it),
-    ``row_deviation`` (form -> max |row sum of A - 1|) and ``T`` (symbols in all).
+    ``row_deviation`` (form -> max |row sum of A - 1|), ``T`` (symbols in all), and the ``source``
+    HMM, its ``sequences`` and the common ``start`` model.
     """
     lengths = [int(T) for T in lengths]
     if not lengths or min(lengths) < 2:
@@ -47,4 +48,5 @@ def reestimation_forms(lengths=LENGTHS, n_iter: int = N_ITER, n_states: int = 4,
         hist[form] = np.array(m.history_)
     drops = {f: int(np.sum(np.diff(h) < -1e-9 * np.abs(h[1:]))) for f, h in hist.items()}
     rowdev = {f: float(np.max(np.abs(m.transmat_.sum(axis=1) - 1))) for f, m in models.items()}
-    return {"models": models, "history": hist, "drops": drops, "row_deviation": rowdev, "T": sum(lengths)}
+    return {"models": models, "history": hist, "drops": drops, "row_deviation": rowdev, "T": sum(lengths),
+            "source": source, "sequences": seqs, "start": start}
