@@ -71,13 +71,13 @@ class Table:
 
 
 def plot_run(run, title: str = "", color: str = "C0"):
-    """The four panels of Figs A-1..A-18: v (mi/h), d_xi (m), delta (rad), phi (N) against time."""
+    """The four panels of Figs A-1..A-18: v (mi/h), d_xi (m), delta (rad), phi (kN) against time."""
     from .plant.runs import MPS_TO_MPH
 
     fig, axes = plt.subplots(4, 1, figsize=(7.5, 6.2), sharex=True)
     t = run.t
     panels = [(run.speed * MPS_TO_MPH, "v (mi/h)"), (run.d_xi, r"$d_\xi$ (m)"),
-              (run.delta, r"$\delta$ (rad)"), (run.phi, r"$\phi$ (N)")]
+              (run.delta, r"$\delta$ (rad)"), (run.phi / 1000.0, r"$\phi$ (kN)")]
     for ax, (y, lab) in zip(axes, panels):
         ax.plot(t, y, lw=0.6, color=color)
         ax.set_ylabel(lab)
