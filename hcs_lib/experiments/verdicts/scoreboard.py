@@ -76,7 +76,7 @@ CLAIMS = (
     Claim("ch7.real", _C7, "section 7.6", "On real data (spoken vowels) the HMM classifier performs "
                                           "in the published range"),
     Claim("ch7.preprocessing", _C7, "Fig. 7-6", "The spectral preprocessing of eq 7-6 helps σ discriminate"),
-    Claim("ch7.states", _C7, "Fig. 7-7", "Discrimination depends little on the number of HMM states n_s"),
+    Claim("ch7.states", _C7, "Fig. 7-7", "More HMM states n_s help σ discriminate"),
     Claim("ch8.continuous", _C8, "Table 8-1", "Hybrid models resemble their humans far more than Cq and Ck models"),
     Claim("ch8.self", _C8, "Table 8-1", "Hybrid models approach the humans' self-similarity"),
     Claim("ch8.priors", _C8, "eqs 8-3/8-4", "The hybrid model's statistical models matter: the priors alone "
