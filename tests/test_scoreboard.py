@@ -111,7 +111,7 @@ def test_chapter9_verdicts_on_hand_made_numbers():
     assert over.holds is False and "for A" in over.text
     assert V9.spsa_verdict(J0, {"A": [11.0], "B": [4.0]}, H0, {"A": [1.0], "B": [1.0]}, quick=False).holds is False
     cost = V9.fidelity_cost_verdict({"A": 0.3, "B": 0.2}, {"A": [0.1, 0.2], "B": [0.1]}, quick=False)
-    assert cost.holds is True and "2 of two" in cost.text
+    assert cost.holds is True and "costs fidelity" in cost.text and "2 of two" in cost.text
     assert V9.fidelity_cost_verdict({"A": 0.3, "B": 0.2}, {"A": [0.4], "B": [0.1]}, quick=False).holds is False
     mon = V9.monitor_verdict([30.0, 45.0, float("nan")], 0, 6, 60.0, quick=False)
     assert mon.holds is False and "2 of 3" in mon.text

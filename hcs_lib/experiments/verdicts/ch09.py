@@ -60,8 +60,9 @@ def fidelity_cost_verdict(before: Mapping[str, float], after: Mapping[str, objec
     lower = [n for n in names if np.mean(after[n]) < before[n]]
     txt = ", ".join(f"{n} {before[n]:.3f} → {np.mean(after[n]):.3f}" for n in names)
     return judge(2 * len(lower) > len(names),
-                 "it does: σ to the human falls for {k} of {n} subjects ({txt})",
-                 "it does not for most subjects: σ to the human falls for {k} of {n} only ({txt})",
+                 "optimising costs fidelity: σ to the human falls for {k} of {n} subjects ({txt})",
+                 "optimising does not cost fidelity for most subjects: σ to the human falls for {k} of {n} only "
+                 "({txt})",
                  quick=quick, k=len(lower), n=spell(len(names)), txt=txt, lower=lower)
 
 
