@@ -55,7 +55,7 @@ def test_first_cells_of_a_converted_chapter_run(tmp_path):
     from hcs_lib.plant.subjects import SUBJECT_NAMES
 
     nb = jupytext.read(ROOT / "chapters" / "ch01_introduction.md")
-    nb.cells = [c for c in nb.cells if c.cell_type == "code"][:2]      # the imports and runs, then Fig. 1-1
+    nb.cells = [c for c in nb.cells if c.cell_type == "code"][:4]      # imports, parameters, runs, Fig. 1-1
     nb.cells.append(nbformat.v4.new_code_cell("print(calm, busy)"))
     env_before = os.environ.get("HCS_QUICK")
     os.environ["HCS_QUICK"] = "1"                                       # the kernel inherits quick mode
