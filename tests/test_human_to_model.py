@@ -88,7 +88,7 @@ def test_drivers_refuse_bad_arguments_before_computing():
         C8.drives("Moe", "Ck", road=6)
     with pytest.raises(ValueError, match="training seeds"):
         C8.drives("Moe", "Cq", n=len(C8.ch04.SEEDS) + 1)
-    with pytest.raises(ValueError, match="k must be"):
+    with pytest.raises(ValueError, match="must be a positive integer"):
         C8.model_for("Moe", "Ck", k=0)
     with pytest.raises(ValueError, match="rep"):
         C8.similarity_tables(rep=C8.N_REPS)
