@@ -145,7 +145,7 @@ class MLPRegressor(Regressor):
             return best["since"] >= patience
 
         if self.optimizer == "adam":
-            opt = torch.optim.Adam(net.parameters(), lr=self.lr)
+            opt = torch.optim.Adam(net.parameters(), lr=self.lr, foreach=True)   # the default loop, bit for bit
             gen = torch.Generator().manual_seed(int(self.random_state))
             for _ in range(self.max_epochs):
                 perm = torch.randperm(len(Xt), generator=gen)
@@ -265,7 +265,7 @@ class MLPClassifier(Estimator):
             logits = net(Xb).masked_fill(~Ab, -1e30)
             return torch.nn.functional.cross_entropy(logits, yb)
 
-        opt = torch.optim.Adam(net.parameters(), lr=self.lr)
+        opt = torch.optim.Adam(net.parameters(), lr=self.lr, foreach=True)   # the default loop, bit for bit
         gen = torch.Generator().manual_seed(int(self.random_state))
         hist = {"train_ce": [], "val_ce": []}
         best, since, state = np.inf, 0, None

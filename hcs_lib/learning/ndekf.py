@@ -95,13 +95,36 @@ def activation(kind: str, x, freq: float = 1.0):
 
 
 @nb.njit(cache=True, inline="always")
-def _rank1_update(P, phi, coef, eta_q):
+def _rank1_update(Pt, phi, coef, eta_q):
+    """P -= coef phi phi' and P += eta_q I (eq 3-6), on a covariance stored transposed (see _cov_matvec).
+
+    Each element gets the same operations as ``P[a, b] -= (coef * phi[a]) * phi[b]`` in row order,
+    so the result is bit-identical to the untransposed update; the inner loop runs along a row.
+    """
     n = phi.shape[0]
+    for b in range(n):
+        pb = phi[b]
+        for a in range(n):
+            Pt[b, a] -= (coef * phi[a]) * pb
+        Pt[b, b] += eta_q
+
+
+@nb.njit(cache=True, inline="always")
+def _cov_matvec(Pt, z, out):
+    """out = P z for a node covariance stored transposed, ``Pt[b, a] = P[a, b]``.
+
+    Every out[a] is summed over b in the order ``P[a, :] @ z`` sums it (bit-identical to a row-wise
+    dot product), but the inner loop runs over a along a contiguous row of ``Pt``, so it vectorises
+    instead of waiting on one floating-point sum per row.  P is symmetric only up to rounding, which
+    is why the transpose is kept rather than assumed away.
+    """
+    n = z.shape[0]
     for a in range(n):
-        pa = coef * phi[a]
-        for b in range(n):
-            P[a, b] -= pa * phi[b]
-        P[a, a] += eta_q
+        out[a] = 0.0
+    for b in range(n):
+        zb = z[b]
+        for a in range(n):
+            out[a] += Pt[b, a] * zb
 
 
 @nb.njit(cache=True, inline="always")
@@ -191,7 +214,7 @@ def output_epochs(Z, Y, W, perms, eta_q, eta_p):
                 for a in range(nz):
                     out += W[o, a] * z[a]
                 xi = Y[p, o] - out
-                _matvec(P[o], z, phi)
+                _cov_matvec(P[o], z, phi)
                 s = 1.0
                 for a in range(nz):
                     s += z[a] * phi[a]
@@ -199,7 +222,10 @@ def output_epochs(Z, Y, W, perms, eta_q, eta_p):
                 for a in range(nz):
                     W[o, a] += g * phi[a]
                 _rank1_update(P[o], phi, 1.0 / s, eta_q)
-    return P
+    out = np.empty_like(P)              # P was kept transposed (see _cov_matvec): return it upright
+    for o in range(n_o):
+        out[o] = P[o].T
+    return out
 
 
 @nb.njit(cache=True, nogil=True)
@@ -257,12 +283,12 @@ def candidate_epochs(Z, Y, Wc, kinds, freqs, Wout, perms, eta_q, eta_p):
                         out += Wout[c, o, a] * zo[a]
                     xi[o] = Y[p, o] - out
                     psi0[o] = Wout[c, o, nz] * hp          # eq 3-10 (linear outputs: Gamma_O' = 1)
-                _matvec(P0, Z[p], phi0)
+                _cov_matvec(P0, Z[p], phi0)
                 a0 = 0.0
                 for a in range(nz):
                     a0 += Z[p, a] * phi0[a]
                 for o in range(n_o):
-                    _matvec(Po[o], zo, phio[o])
+                    _cov_matvec(Po[o], zo, phio[o])
                     s = 0.0
                     for a in range(nzo):
                         s += zo[a] * phio[o, a]
@@ -318,8 +344,8 @@ def _layer_forward(W, z_in, z_out, deriv, kind, freq):
 
 @nb.njit(cache=True, inline="always")
 def _gain_into_M(P, z, phi, psi, M):
-    """phi = P z; add (z' phi) psi psi' to M (a node's term of eq 3-5)."""
-    _matvec(P, z, phi)
+    """phi = P z; add (z' phi) psi psi' to M (a node's term of eq 3-5); P stored transposed."""
+    _cov_matvec(P, z, phi)
     s = 0.0
     for a in range(z.shape[0]):
         s += z[a] * phi[a]
@@ -421,7 +447,7 @@ def fixed_epochs(X, Y, W1, W2, W3, kind, freq, perms, eta_q, eta_p):
             for i in range(h2):
                 _gain_into_M(P2[i], z2, phi2[i], psi2[i], M)
             for o in range(n_o):
-                _matvec(P3[o], z3, phi3[o])
+                _cov_matvec(P3[o], z3, phi3[o])
                 s = 0.0
                 for a in range(h2 + 1):
                     s += z3[a] * phi3[o, a]
