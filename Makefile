@@ -7,7 +7,7 @@ VENV := .venv
 QUICK_BANNER := Quick build (HCS_QUICK=1): every experiment is shrunk, so no number on this page is a result of the book and no claim of the thesis is judged. Run make book for the full-size build.
 STAMP := $(VENV)/.installed
 
-.PHONY: book test env bench clean drive chapter
+.PHONY: book test env bench clean drive chapter timings
 
 $(STAMP): environment.txt pyproject.toml
 	test -x $(VENV)/bin/python || $(PY) -m venv $(VENV)
@@ -21,7 +21,8 @@ env: $(STAMP)
 # Whole book, every chapter executed at full size, strictly.
 book: $(STAMP)
 	rm -rf _build/.jupyter_cache
-	HCS_QUICK=0 HCS_PROGRESS=0 $(VENV)/bin/jupyter-book build . -W -n --keep-going --all
+	mkdir -p _build
+	HCS_QUICK=0 HCS_PROGRESS=0 $(VENV)/bin/jupyter-book build . -W -n --keep-going --all 2>&1 | tee _build/book.log
 
 # All tests: lint (ruff), library unit/property tests, nbval over every chapter (quick mode),
 # and a strict quick-mode book build.
@@ -32,7 +33,7 @@ test: $(STAMP)
 	mkdir -p _build
 	sed 's|^html:|html:\n  announcement: "$(QUICK_BANNER)"|' _config.yml > _build/_config_quick.yml
 	HCS_QUICK=1 HCS_PROGRESS=0 $(VENV)/bin/jupyter-book build . -W -n --keep-going --all --path-output _build/quick \
-		--config _build/_config_quick.yml
+		--config _build/_config_quick.yml 2>&1 | tee _build/quick-book.log
 	$(VENV)/bin/python scripts/check_html.py _build/quick/_build/html --banner "$(QUICK_BANNER)"
 
 # Every benchmark: each prints ratios against a baseline run in the same process.
@@ -50,6 +51,13 @@ ROAD ?= 1
 NAME ?= reader
 drive: $(STAMP)
 	$(VENV)/bin/hcs-drive --road $(ROAD) --name $(NAME) --out runs/$(NAME)-road$(ROAD).npz
+
+# Store the page times of the last build in book/timings.json and the README's table:
+# make timings KIND=cold|warm (after make book) or KIND=quick LOG=_build/quick-book.log (after make test).
+KIND ?= warm
+LOG ?= _build/book.log
+timings: $(STAMP)
+	$(VENV)/bin/python scripts/record_timings.py $(LOG) --kind $(KIND) $(if $(TOTAL),--total $(TOTAL),)
 
 clean:
 	rm -rf _build .hcs_cache

@@ -19,7 +19,7 @@ from hcs_lib.plant.sim import _pedal_next
 class NumpyHybrid(HybridModel):
     """The same model, its act in plain NumPy (the baseline)."""
 
-    def act(self, zeta, k):
+    def act(self, zeta, k, world=None):
         zeta = np.asarray(zeta, dtype=np.float64)
         delta = self.steering_.predict(zeta)[:, 0]
         Z = self.norm_.transform(zeta)
@@ -55,7 +55,7 @@ def main():
     test = roads.make_road(4, 20000.0)
     control.drive(m, test, 50, v0=20.0)                       # compile
     t0 = time.perf_counter()
-    one = control.drive(m, test, 60000, v0=0.0, stop_offroad=20.0)[0]
+    one = control.drive(m, test, control.steps_to_drive(test), v0=0.0)[0]   # all 20 km, on the road or not
     t_one = time.perf_counter() - t0
     n = 3000
     t0 = time.perf_counter()
@@ -70,7 +70,7 @@ def main():
     t_many = time.perf_counter() - t0
     steps = sum(len(r["t"]) - 1 for r in many)
     print(f"hybrid controller: one car {one['t'][-1]:.0f} s of driving in {t_one:.1f} s = "
-          f"{one['t'][-1] / t_one:.0f}x real time (finished: {one.finished}); {n} steps: compiled act "
+          f"{one['t'][-1] / t_one:.0f}x real time ({one['s'][-1] / 1000:.1f} km); {n} steps: compiled act "
           f"{t_k:.2f} s, NumPy act {t_np:.2f} s, ratio {t_np / t_k:.1f}x, identical drives: {same}; "
           f"100 cars in one batch: {steps / t_many:,.0f} car-steps/s")
 

@@ -268,3 +268,58 @@ def test_switched_pedal_switches_by_codes_and_otherwise_follows_its_continuous_m
     m.reset([None] * len(gas))
     back.reset([None] * len(gas))
     np.testing.assert_array_equal(back.act(X[gas], 0), m.act(X[gas], 0))
+
+
+def _numpy_step(model, zeta, u):
+    """The controller's step without the compiled kernel: the steering model's predict and the posterior."""
+    delta = model.steering_.predict(zeta)[:, 0]
+    phi_k = zeta[:, model._i_phi].copy()
+    P = model.posterior(zeta, phi_k)
+    fired = np.zeros(len(zeta), dtype=np.int64)
+    phi = H._act_kernel(P, phi_k, zeta[:, model._i_v].copy(), model.v_min_, u, model.dphi_g_, model.dphi_b_,
+                        H._PHI_MIN, H._PHI_MAX, fired)
+    return delta, phi, fired
+
+
+def test_the_compiled_step_is_the_steering_model_and_the_posterior(model, data):
+    X, _, _ = _steps(model, data)
+    road, _ = data
+    model.reset([road] * len(X))
+    assert model._fast is not None
+    u = np.random.default_rng(0).random(len(X))
+    fired = np.zeros(len(X), dtype=np.int64)
+    delta, phi = H._vq_act(np.ascontiguousarray(X), *model._fast, model._i_phi, model._i_v, model.v_min_, u,
+                           model.dphi_g_, model.dphi_b_, H._PHI_MIN, H._PHI_MAX, fired)
+    d_ref, phi_ref, fired_ref = _numpy_step(model, X, u)
+    np.testing.assert_allclose(delta, d_ref, rtol=1e-12, atol=1e-14)
+    np.testing.assert_array_equal(phi, phi_ref)
+    np.testing.assert_array_equal(fired, fired_ref)
+
+
+def test_a_cars_steering_does_not_depend_on_the_batch(model, data):
+    """Each row's delta is the same alone as among others (BLAS's product would round it differently)."""
+    X, _, _ = _steps(model, data)
+    road, _ = data
+    model.reset([road])
+    rows = np.ascontiguousarray(X[:37])
+    args = lambda Z: (Z, *model._fast, model._i_phi, model._i_v, model.v_min_, np.full(len(Z), 0.5),   # noqa: E731
+                      model.dphi_g_, model.dphi_b_, H._PHI_MIN, H._PHI_MAX, np.zeros(len(Z), dtype=np.int64))
+    together = H._vq_act(*args(rows))[0]
+    for i in range(len(rows)):
+        assert H._vq_act(*args(rows[i:i + 1]))[0][0] == together[i]
+
+
+def test_rule_5_27_is_counted_for_the_car_that_fired_after_others_stopped(model, data):
+    """Cars that stop leave the batch: the rows of zeta are then the cars still driving, and a firing
+    of rule 5-27 lands on the counter of the car named by world["cars"], not on the row's number."""
+    X, phi0, _ = _steps(model, data)
+    road, _ = data
+    braking = np.ascontiguousarray(X[np.flatnonzero(phi0 < 0)[:2]])
+    braking[:, model._i_v] = 0.0                       # below v_min: the brake is released
+    model.reset([road] * 3)
+    model.act(braking, 0, {"cars": np.array([0, 2])})   # car 1 has stopped
+    np.testing.assert_array_equal(model.vmin_count_, [1, 0, 1])
+    model.act(braking[1:], 1, {"cars": np.array([2])})
+    np.testing.assert_array_equal(model.vmin_count_, [1, 0, 2])
+    with pytest.raises(ValueError, match="names 1 cars for 2 rows"):
+        model.act(braking, 2, {"cars": np.array([2])})

@@ -203,6 +203,49 @@ def _act_kernel(P, phi, v, v_min, u, dg, db, phi_min, phi_max, fired):
     return out
 
 
+@nb.njit(cache=True)
+def _vq_act(zeta, in_c, in_s, net_scaled, net_c, net_s, w, out_c, out_s, q_c, q_s, Q, table, i_phi, i_v, v_min,
+            u, dg, db, phi_min, phi_max, fired):
+    """One step of the VQ hybrid controller for every car, compiled: (delta, phi(k+1)).
+
+    The steering is the linear Ck model's first output written out row by row (input scaling,
+    ``w[0] + sum_a x_a w[a + 1]`` in the order of the inputs, output scaling), so a car's delta does not
+    depend on which other cars share the batch (BLAS's matrix product rounds a row differently for
+    different batch sizes); the pedal is eq 5-19's posterior of the car's code over the active pedal's
+    actions (a pedal none of whose actions the data took is held) and the draw of :func:`_act_kernel`.
+    """
+    n, d = zeta.shape
+    delta = np.empty(n)
+    Zq = np.empty((n, d))
+    phi_k = np.empty(n)
+    v = np.empty(n)
+    for c in range(n):
+        acc = w[0]
+        for a in range(d):
+            x = (zeta[c, a] - in_c[a]) / in_s[a]
+            if net_scaled:
+                x = (x - net_c[a]) / net_s[a]
+            acc += x * w[a + 1]
+            Zq[c, a] = (zeta[c, a] - q_c[a]) / q_s[a]
+        delta[c] = acc * out_s + out_c
+        phi_k[c] = zeta[c, i_phi]
+        v[c] = zeta[c, i_v]
+    codes, _ = _assign(Zq, Q)
+    P = np.zeros((n, 8))
+    for c in range(n):
+        off = 0 if phi_k[c] >= 0.0 else 4
+        tot = 0.0
+        for j in range(4):
+            P[c, off + j] = table[codes[c], off + j]
+            tot += P[c, off + j]
+        if tot <= 0.0:
+            P[c, off] = 1.0
+        else:
+            for j in range(4):
+                P[c, off + j] /= tot
+    return delta, _act_kernel(P, phi_k, v, v_min, u, dg, db, phi_min, phi_max, fired)
+
+
 class HybridModel(Estimator, Controller):
     """The hybrid controller of Fig. 5-1: linear Ck steering, HMM-based stochastic pedal (Chapter 5).
 
@@ -266,7 +309,8 @@ class HybridModel(Estimator, Controller):
     vmin_count_ : (n_cars,) how often rule 5-27 released the brake in the last drive
     """
 
-    _transient = ("_rng", "vmin_count_")
+    _transient = ("_rng", "vmin_count_", "_fast")
+    sees_world = True     # for the car indices: the rows of zeta are the cars still driving
 
     def __init__(self, space: InputSpace, n_codes: int = 512, eps_s=None, v_min_mph=None, steering=None,
                  rho: float = 1e-4, dphi_g=None, dphi_b=None, eps_grid=EPS_GRID, n_check: int = 4,
@@ -414,6 +458,7 @@ class HybridModel(Estimator, Controller):
         return self
 
     def _set_eps(self, eps):
+        self.__dict__.pop("_fast", None)     # the compiled step holds the posterior table: rebuilt by reset
         self.priors_ = self._modified_priors(eps) if eps > 0 else self.priors_data_.copy()
         self.eps_s_ = float(eps)
         if eps == 0:
@@ -483,19 +528,54 @@ class HybridModel(Estimator, Controller):
         check_fitted(self, "priors_", "fit(runs, roads)")
         self._rng = np.random.default_rng(self.random_state)
         self.vmin_count_ = np.zeros(len(roads), dtype=np.int64)
+        self._fast = self._compiled_step()
 
-    def act(self, zeta, k):
-        """u(k+1) for each car: delta from the Ck model, phi(k+1) by the drawn pedal action."""
+    def _compiled_step(self):
+        """The arrays :func:`_vq_act` needs, when the pedal is the VQ posterior and the steering a linear
+        cascade (no hidden unit installed, as :func:`linear_ck`); None otherwise (the NumPy path)."""
+        st = self.steering_
+        net = getattr(st, "network_", None)
+        if self.pedal != "vq" or not isinstance(net, CascadeNetwork) or net.best_stage_ != 0:
+            return None
+        scaled = getattr(net, "input_center_", None) is not None
+        n_in = self.space.n_in
+        f = np.float64
+        return (np.ascontiguousarray(st.in_norm_.center_, f), np.ascontiguousarray(st.in_norm_.scale_, f), scaled,
+                np.ascontiguousarray(net.input_center_ if scaled else np.zeros(n_in), f),
+                np.ascontiguousarray(net.input_scale_ if scaled else np.ones(n_in), f),
+                np.ascontiguousarray(net.stages_[0][0], f), float(st.out_norm_.center_[0]),
+                float(st.out_norm_.scale_[0]), np.ascontiguousarray(self.norm_.center_, f),
+                np.ascontiguousarray(self.norm_.scale_, f), self.codebook_,
+                np.ascontiguousarray(self.posterior_table_, f))
+
+    def act(self, zeta, k, world=None):
+        """u(k+1) for each car: delta from the Ck model, phi(k+1) by the drawn pedal action.
+
+        ``world`` (from :func:`~hcs_lib.plant.control.drive`) names the cars the rows belong to, so
+        that rule 5-27's firings are counted for the right car when some cars have stopped.
+        """
         if not hasattr(self, "_rng"):
             raise RuntimeError("call reset(roads) before act (control.drive does)")
-        zeta = np.asarray(zeta, dtype=np.float64)
+        zeta = np.ascontiguousarray(zeta, dtype=np.float64)
+        n = len(zeta)
+        cars = np.arange(n) if world is None else np.asarray(world["cars"])
+        if len(cars) != n:
+            raise ValueError(f"world['cars'] names {len(cars)} cars for {n} rows of zeta")
+        u = self._rng.random(n)
+        fired = np.zeros(n, dtype=np.int64)
+        fast = getattr(self, "_fast", None)
+        if fast is not None:
+            delta, phi = _vq_act(zeta, *fast, self._i_phi, self._i_v, self.v_min_, u, self.dphi_g_, self.dphi_b_,
+                                 _PHI_MIN, _PHI_MAX, fired)
+            self.vmin_count_[cars] += fired
+            return np.column_stack([delta, phi])
         delta = self.steering_.predict(zeta)[:, 0]
         Z = np.ascontiguousarray(self.norm_.transform(zeta))
         phi_k = np.ascontiguousarray(zeta[:, self._i_phi])
         P = self._probs(Z, phi_k)
-        u = self._rng.random(len(zeta))
         phi = _act_kernel(P, phi_k, np.ascontiguousarray(zeta[:, self._i_v]), self.v_min_, u, self.dphi_g_,
-                          self.dphi_b_, _PHI_MIN, _PHI_MAX, self.vmin_count_)
+                          self.dphi_b_, _PHI_MIN, _PHI_MAX, fired)
+        self.vmin_count_[cars] += fired
         if self.pedal == "switched":       # no switch: the active pedal's continuous model sets the force
             gas = phi_k >= 0
             stay = (phi >= 0) == gas

@@ -1,0 +1,91 @@
+"""Measured build times: the log parser, the timings file and the sentences and table made from it."""
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from hcs_lib import _timings as T
+
+ROOT = Path(__file__).resolve().parents[1]
+
+LOG = """\x1b[01mreading sources... \x1b[39;49;00m
+/x/chapters/appA_human_control_data.md: Executing notebook using local CWD [mystnb]
+/x/chapters/appA_human_control_data.md: Executed notebook in 24.25 seconds [mystnb]
+/x/chapters/ch03_cascade_ndekf.md: Executed notebook in 3954.99 seconds [mystnb]
+"""
+
+
+def test_parse_log_reads_every_executed_page():
+    assert T.parse_log(LOG) == {"appA_human_control_data": 24.25, "ch03_cascade_ndekf": 3954.99}
+
+
+def test_parse_log_refuses_a_log_without_executions():
+    with pytest.raises(ValueError, match="no executed notebook"):
+        T.parse_log("building [html]: targets for 0 source files")
+    with pytest.raises(TypeError):
+        T.parse_log(b"bytes")
+
+
+def test_record_load_and_sentences(tmp_path):
+    path = tmp_path / "timings.json"
+    assert T.load(path) == {}
+    T.record("cold", {"ch03_cascade_ndekf": 1830.0, "ch01_introduction": 7.0}, "abcdef123", "2026-12-15", 2, 2000,
+             path=path)
+    builds = T.record("quick", {"ch03_cascade_ndekf": 40.0}, "1234567aa", "2026-12-16", 2, path=path)
+    assert T.load(path) == builds
+    note = T.run_time_note("ch03_cascade_ndekf", builds)
+    assert "from an empty cache: **30 min** (commit abcdef1, 2026-12-15, 2 cores)" in note
+    assert "with every result cached: not measured yet" in note
+    assert "in quick mode: **40 s**" in note
+    assert "from an empty cache: not measured yet" in T.run_time_note("appZ_missing", builds)
+    header, rows = T.timing_rows(builds)
+    assert header[0] == "page" and len(header) == 3
+    assert rows[0] == ["ch01_introduction", "7 s", "—"]
+    assert rows[-2] == ["all notebooks", "31 min", "40 s"]
+    assert rows[-1] == ["whole build, wall clock", "33 min", "not measured"]
+
+
+def test_record_refuses_bad_input(tmp_path):
+    with pytest.raises(ValueError, match="kind must be one of"):
+        T.record("tepid", {"a": 1.0}, "c", "d", 2, path=tmp_path / "t.json")
+    with pytest.raises(ValueError, match="non-negative"):
+        T.record("cold", {"a": -1.0}, "c", "d", 2, path=tmp_path / "t.json")
+    (tmp_path / "bad.json").write_text("[1, 2]")
+    with pytest.raises(ValueError, match="not a timings file"):
+        T.load(tmp_path / "bad.json")
+
+
+@pytest.mark.parametrize("s, text", [(12.4, "12 s"), (150, "2.5 min"), (1830, "30 min"), (4330, "1 h 12 min")])
+def test_format_seconds(s, text):
+    assert T.format_seconds(s) == text
+
+
+def test_record_script_writes_the_file_and_the_readme_block(tmp_path):
+    log = tmp_path / "book.log"
+    log.write_text(LOG)
+    readme = tmp_path / "README.md"
+    readme.write_text("intro\n<!-- timings:start -->\nold\n<!-- timings:end -->\nrest\n")
+    out = tmp_path / "timings.json"
+    subprocess.run([sys.executable, str(ROOT / "scripts" / "record_timings.py"), str(log), "--kind", "warm",
+                    "--total", "100", "--out", str(out), "--readme", str(readme)], check=True, capture_output=True)
+    data = json.loads(out.read_text())["builds"]["warm"]
+    assert data["pages"] == {"appA_human_control_data": 24.2, "ch03_cascade_ndekf": 3955.0}
+    assert data["total_s"] == 100.0 and data["cores"] >= 1
+    text = readme.read_text()
+    assert "old" not in text and "| ch03_cascade_ndekf | 1 h 6 min |" in text and text.endswith("rest\n")
+
+
+def test_every_page_states_its_run_time():
+    """Each page of the table of contents glues the run-time note at its top (before its first section)."""
+    for md in sorted((ROOT / "chapters").glob("*.md")):
+        text = md.read_text()
+        assert f'glue_run_time("{md.stem}")' in text, md.name
+        first_section = text.index("\n## ")
+        assert text.index("{glue:md}`run_time`") < first_section, md.name
+
+
+def test_readme_has_the_timings_block():
+    text = (ROOT / "README.md").read_text()
+    assert text.index("<!-- timings:start -->") < text.index("<!-- timings:end -->")
