@@ -101,3 +101,28 @@ def test_repeated_trainings_are_the_seeded_fits():
         assert res["Ck"]["share"][i] == pytest.approx(share)
     # a new seed is a new split: the two fits differ
     assert res["Ck"]["test_rms"][0] != res["Ck"]["test_rms"][1]
+
+
+def test_drives_and_profiles_are_cached_by_the_models_content(tmp_path, monkeypatch):
+    """The same model (even a fresh copy of it) reuses its drive and profile; another model does not;
+    what comes back equals what a direct drive gives."""
+    from hcs_lib import _cache
+    from hcs_lib.plant.control import stability_profile
+
+    monkeypatch.setattr(_cache._config, "CACHE_DIR", tmp_path)
+    a, b = CL.fit_model("Moe", "Ck", 1, 0), CL.fit_model("Moe", "Ck", 1, 7)
+    assert CL.model_key(a) == CL.model_key(CL.fit_model("Moe", "Ck", 1, 0)) != CL.model_key(b)
+    run = CL.drive_test_road(a)
+    direct = CL._drive_one(a, CL.book_road(5))
+    for c in direct.columns:
+        np.testing.assert_array_equal(run[c], direct[c])
+    assert run.finished == direct.finished
+    n_files = len(list(tmp_path.glob("ch04_drive-*.npz")))
+    CL.drive_test_road(CL.fit_model("Moe", "Ck", 1, 0))
+    assert len(list(tmp_path.glob("ch04_drive-*.npz"))) == n_files == 1
+    CL.drive_test_road(b)
+    assert len(list(tmp_path.glob("ch04_drive-*.npz"))) == 2
+    prof = CL.profile(a)
+    want = stability_profile(a, CL.RADII, CL.SPEEDS_MPH, lost=CL.LOST)
+    np.testing.assert_array_equal(prof["max_dxi"], want["max_dxi"])
+    assert len(list(tmp_path.glob("ch04_profile-*.npz"))) == 1

@@ -21,6 +21,7 @@ cheap and done afresh.  Independent fits, sweeps and repeated trainings run in p
 """
 from __future__ import annotations
 
+import hashlib
 import time
 
 import numpy as np
@@ -36,13 +37,13 @@ from ..learning.networks import CascadeNetwork, rms
 from ..plant.control import drive, stability_profile, steps_to_drive
 from ..plant.input_space import InputSpace, Normalizer
 from ..plant.roads import OFFROAD_DXI
-from ..plant.runs import MPS_TO_MPH
+from ..plant.runs import MPS_TO_MPH, Run
 from ..plant.sim import DT
 from .data import book_road, load_run
 
 __all__ = ["RUNS", "N_R", "KS", "RADII", "SPEEDS_MPH", "CQ", "CK", "MLP", "LOST", "space_k", "fit_model",
            "fit_models", "chapter_fits", "selection_sweep", "selection_sweeps", "selected_k", "resolve_k",
-           "drive_test_road", "lost_at",
+           "model_key", "drive_test_road", "lost_at",
            "profile", "kept_share",
            "ck_first_epoch", "cq_curve", "SEEDS", "repeated_trainings", "switching_pca", "curve_speeds",
            "worst_point", "phi_statistics", "PHI_STAT_NAMES", "switch_neighbours", "plot_controls",
@@ -162,6 +163,18 @@ def chapter_fits(selected: dict) -> list:
     return list(dict.fromkeys(specs))
 
 
+def model_key(model) -> str:
+    """A SHA-256 of a fitted model's stored arrays (:meth:`~hcs_lib._estimator.Estimator.to_arrays`):
+    the cache key of what is computed from the model alone (its drives, its stability profile), so a
+    result is reused exactly when the same model comes back, and recomputed for any other."""
+    h = hashlib.sha256()
+    for name, a in sorted(model.to_arrays().items()):
+        a = np.ascontiguousarray(a)
+        h.update(f"{name}|{a.dtype.str}|{a.shape}|".encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
 def _drive_one(model, road, v0=0.0):
     (run,) = drive(model, road, steps_to_drive(road), v0=v0, stop_offroad=LOST)
     return run
@@ -169,8 +182,19 @@ def _drive_one(model, road, v0=0.0):
 
 def drive_test_road(model, road: int = 5, v0: float = 0.0):
     """One closed-loop :class:`~hcs_lib.plant.runs.Run` of ``model`` over road #``road`` from rest
-    (the subjects also start at rest); it ends where the car is :data:`LOST` metres off the median."""
-    return _drive_one(model, book_road(road), v0)
+    (the subjects also start at rest); it ends where the car is :data:`LOST` metres off the median.
+    Cached by the model's content (:func:`model_key`), the road and ``v0``."""
+    v0 = float(v0)
+    params = {"model": model_key(model), "road": int(road), "v0": v0, "lost": LOST}
+
+    def compute():
+        run = _drive_one(model, book_road(road), v0)
+        return dict(run.columns) | {"finished": np.array(bool(run.finished))}
+
+    got = cached("ch04_drive", params, compute, deps=__name__)
+    prov = {"source": "closed loop (hcs_lib.plant.control.drive)", "controller": type(model).__name__,
+            "road": book_road(road).name, "stop_offroad": LOST, "finished": bool(got["finished"])}
+    return Run({c: a for c, a in got.items() if c != "finished"}, {"provenance": prov})
 
 
 def lost_at(run, lost: float = LOST) -> float:
@@ -269,8 +293,11 @@ def _repeat_row(subject, kind, k, seed) -> dict:
 
 
 def profile(model) -> dict:
-    """The stability profile of ``model`` over :data:`RADII` x :data:`SPEEDS_MPH` (one batch)."""
-    return stability_profile(model, RADII, SPEEDS_MPH, lost=LOST)
+    """The stability profile of ``model`` over :data:`RADII` x :data:`SPEEDS_MPH` (one batch; cached by
+    the model's content, :func:`model_key`)."""
+    params = {"model": model_key(model), "radii": RADII.tolist(), "speeds_mph": SPEEDS_MPH.tolist(), "lost": LOST}
+    return cached("ch04_profile", params, lambda: stability_profile(model, RADII, SPEEDS_MPH, lost=LOST),
+                  deps=__name__)
 
 
 def kept_share(prof: dict) -> float:
