@@ -171,3 +171,30 @@ def test_centroid_sums_equal_add_at_exactly():
     want = np.zeros((64, 12))
     np.add.at(want, idx, V)
     np.testing.assert_array_equal(vq._centroid_sums(V, idx, 64), want)
+
+
+def _vq_cases():
+    rng = np.random.default_rng(11)
+    grid = rng.integers(-3, 4, size=(5000, 3)).astype(float)            # many exact ties
+    codes = rng.integers(-3, 4, size=(64, 3)).astype(float)
+    codes[10] = codes[3]                                                # a duplicated codeword
+    yield grid, codes
+    yield grid[:, :2] + 0.5, codes[:, :2]                               # points midway between codewords
+    V = rng.normal(size=(9000, 30))
+    yield V, V[rng.choice(9000, 512, replace=False)]                   # vectors that are codewords
+    yield 1e6 + rng.normal(size=(4000, 8)), 1e6 + rng.normal(size=(128, 8))   # far from the origin
+    yield rng.normal(size=(3, 5)), rng.normal(size=(7, 5))              # small: the plain kernel
+
+
+@pytest.mark.parametrize("case", range(5))
+def test_fast_nearest_codeword_is_the_plain_kernel_bit_for_bit(case):
+    from hcs_lib.validation import vq
+    V, Q = list(_vq_cases())[case]
+    V, Q = np.ascontiguousarray(V), np.ascontiguousarray(Q)
+    i0, d0 = vq._assign(V, Q)
+    i1, d1 = vq._assign_many(V, Q)
+    np.testing.assert_array_equal(i1, i0)
+    np.testing.assert_array_equal(d1, d0)
+    # and the plain kernel's answer is the true nearest codeword (brute force in NumPy)
+    full = ((V[:300, None, :] - Q[None]) ** 2).sum(-1)
+    np.testing.assert_allclose(d0[:300], full.min(axis=1), rtol=1e-12, atol=1e-9)

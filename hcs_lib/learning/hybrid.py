@@ -40,7 +40,7 @@ from ..plant.input_space import InputSpace, Normalizer
 from ..plant.roads import Road
 from ..plant.runs import MPH_TO_MPS
 from ..plant.sim import VehicleParams, _pedal_next
-from ..validation.vq import LBGQuantizer, _assign
+from ..validation.vq import LBGQuantizer, _assign, _assign_many
 from .hcs_model import HCSModel
 from .mlp import MLPClassifier
 from .networks import CascadeNetwork
@@ -507,7 +507,7 @@ class HybridModel(Estimator, Controller):
         gas = phi >= 0
         allowed = _active_pedal(phi)
         if self.pedal != "mlp":
-            P = self.posterior_table_[_assign(Z, self.codebook_)[0]]
+            P = self.posterior_table_[_assign_many(Z, self.codebook_)[0]]
         else:
             P = self.classifier_.predict_proba(Z, allowed) * self._ratio[None, :]
         P = np.where(allowed, P, 0.0)
@@ -522,7 +522,7 @@ class HybridModel(Estimator, Controller):
         """The LBG code S_l (eq 5-17) of each raw input vector."""
         check_fitted(self, "codebook_", "fit(runs, roads)")
         Z = self.norm_.transform(np.atleast_2d(np.asarray(zeta, dtype=np.float64)))
-        return _assign(np.ascontiguousarray(Z), self.codebook_)[0]
+        return _assign_many(np.ascontiguousarray(Z), self.codebook_)[0]
 
     def reset(self, roads) -> None:
         check_fitted(self, "priors_", "fit(runs, roads)")

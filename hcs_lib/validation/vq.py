@@ -57,6 +57,64 @@ def _assign(V, Q):
 
 
 @nb.njit(cache=True)
+def _refine(V, Q, G, qn, slack, idx, dist):
+    """Row t's nearest codeword among those whose rounded distance ``qn - 2 G[t]`` lies within
+    ``slack * (|v_t|^2 + max qn)`` of the row's smallest, by :func:`_assign`'s own sum (bit-identical)."""
+    n, K = V.shape
+    L = Q.shape[0]
+    qmax = 0.0
+    for l in range(L):
+        qmax = max(qmax, qn[l])
+    for t in range(n):
+        lo = np.inf
+        for l in range(L):
+            lo = min(lo, qn[l] - 2.0 * G[t, l])
+        vn = 0.0
+        for m in range(K):
+            vn += V[t, m] * V[t, m]
+        bound = lo + slack * (vn + qmax)
+        best = np.inf
+        for l in range(L):
+            if qn[l] - 2.0 * G[t, l] <= bound:
+                d = 0.0
+                for m in range(K):
+                    e = Q[l, m] - V[t, m]
+                    d += e * e
+                if d < best:
+                    best = d
+                    idx[t] = l
+                    dist[t] = d
+
+
+#: Below this many vector-codeword pairs :func:`_assign` alone is as fast.
+_BRUTE_PAIRS = 1 << 16
+_BLOCK = 2048
+
+
+def _assign_many(V, Q):
+    """What :func:`_assign` returns (the same indices and distances, bit for bit), fast for many vectors.
+
+    A matrix product gives every squared distance up to rounding, ``|q|^2 - 2 v.q`` (plus the row's
+    constant ``|v|^2``); each vector's candidates are the codewords within a bound of that rounding
+    (``16 (K + 2) eps (|v|^2 + max |q|^2)``, well above the error of either sum) of its smallest, and
+    among them the winner is chosen by :func:`_assign`'s exact sum, lowest index first on a tie.  A
+    codeword outside the bound is farther than the winner in exact arithmetic and in both roundings,
+    so the choice is :func:`_assign`'s.
+    """
+    n, K = V.shape
+    if n * Q.shape[0] < _BRUTE_PAIRS:
+        return _assign(V, Q)
+    qn = np.einsum("ij,ij->i", Q, Q)
+    slack = 16.0 * (K + 2) * np.finfo(np.float64).eps
+    idx = np.empty(n, dtype=np.int64)
+    dist = np.empty(n)
+    for a in range(0, n, _BLOCK):
+        Vb = V[a:a + _BLOCK]
+        _refine(Vb, Q, Vb @ Q.T, qn, slack, idx[a:a + _BLOCK], dist[a:a + _BLOCK])
+    return idx, dist
+
+
+@nb.njit(cache=True)
 def _centroid_sums(V, idx, L):
     """Sum of the rows of V in each cell, added in row order (what ``np.add.at`` computes, faster)."""
     s = np.zeros((L, V.shape[1]))
@@ -89,8 +147,8 @@ def _nearest(V, Q):
     """(index, squared distance) of the nearest codeword, safe from overflow and underflow."""
     s = _scale(V, Q)
     if s == 1.0:
-        return _assign(V, Q)
-    idx, dist = _assign(V / s, Q / s)
+        return _assign_many(V, Q)
+    idx, dist = _assign_many(V / s, Q / s)
     return idx, _units(dist, s)
 
 
@@ -164,7 +222,7 @@ class LBGQuantizer(Estimator):
             V = V / s
             lo, hi = V.min(axis=0), V.max(axis=0)
         Q = V.mean(axis=0, keepdims=True)
-        self.history_ = [(1, _units(float(_assign(V, Q)[1].sum()), s))]
+        self.history_ = [(1, _units(float(_assign_many(V, Q)[1].sum()), s))]
         while Q.shape[0] < self.n_codewords:
             Q = np.concatenate([Q * (1 + self.split_offset), Q * (1 - self.split_offset)])
             last = Q.shape[0] == self.n_codewords
@@ -178,7 +236,7 @@ class LBGQuantizer(Estimator):
     def _lloyd(self, V, Q, tol, s=1.0):
         prev = None
         for _ in range(self.max_iter):
-            idx, dist = _assign(V, Q)
+            idx, dist = _assign_many(V, Q)
             D = float(dist.sum())
             self.history_.append((Q.shape[0], _units(D, s)))
             if prev is not None and (prev - D) <= tol * max(D, 1e-300):
