@@ -100,12 +100,12 @@ def run_time_note(page: str, builds: dict | None = None) -> str:
     for kind, words in KINDS.items():
         b = builds.get(kind)
         if b is None or page not in b.get("pages", {}):
-            parts.append(f"{words}: not measured yet")
+            parts.append(f"not measured yet {words}")
         else:
-            parts.append(f"{words}: **{format_seconds(b['pages'][page])}** ({_build_words(b)})")
-    return ("Executing this page took, in the last measured builds of the whole book, "
-            + "; ".join(parts) + ". A cold time counts this page's own work, with the pages before it "
-            "(appendices first, then Chapters 1..9) already executed.")
+            parts.append(f"**{format_seconds(b['pages'][page])}** {words} ({_build_words(b)})")
+    return ("Run time of this page in the last measured builds of the whole book: " + "; ".join(parts)
+            + ". The time from an empty cache is this page's own work; the pages before it in build order "
+            "(the appendices, then Chapters 1 to 9) had already run.")
 
 
 def glue_run_time(page: str, name: str = "run_time") -> str:

@@ -36,10 +36,10 @@ def test_record_load_and_sentences(tmp_path):
     builds = T.record("quick", {"ch03_cascade_ndekf": 40.0}, "1234567aa", "2026-12-16", 2, path=path)
     assert T.load(path) == builds
     note = T.run_time_note("ch03_cascade_ndekf", builds)
-    assert "from an empty cache: **30 min** (commit abcdef1, 2026-12-15, 2 cores)" in note
-    assert "with every result cached: not measured yet" in note
-    assert "in quick mode: **40 s**" in note
-    assert "from an empty cache: not measured yet" in T.run_time_note("appZ_missing", builds)
+    assert "**30 min** from an empty cache (commit abcdef1, 2026-12-15, 2 cores)" in note
+    assert "not measured yet with every result cached" in note
+    assert "**40 s** in quick mode" in note
+    assert "not measured yet from an empty cache" in T.run_time_note("appZ_missing", builds)
     header, rows = T.timing_rows(builds)
     assert header[0] == "page" and len(header) == 3
     assert rows[0] == ["ch01_introduction", "7 s", "—"]
