@@ -294,6 +294,16 @@ def _controls(raw, n, steer_only, k):
     return out
 
 
+_FIRST_CAP = 4096
+
+
+def _grown(a, n):
+    """``a`` (N, T, ...) extended to T = n along its second axis with NaN."""
+    out = np.full((a.shape[0], n) + a.shape[2:], np.nan)
+    out[:, :a.shape[1]] = a
+    return out
+
+
 def drive(controllers, roads, n_steps: int, v0=15.0, fixed_phi: float | None = None,
           params: VehicleParams | None = None, stop_offroad: float | None = None, state0=None, u0=None) -> list:
     """Drive N cars in closed loop, each from the start of its road, for at most ``n_steps`` steps.
@@ -378,8 +388,11 @@ def drive(controllers, roads, n_steps: int, v0=15.0, fixed_phi: float | None = N
     ds = np.array([r.ds for r in uniq])
     s_end = np.array([r.drive_length for r in uniq])
 
-    states = np.full((N, n_steps + 1, 6), np.nan)
-    u = np.full((N, n_steps + 1, 2), np.nan)
+    # the histories hold `cap` steps and double when a drive gets there: a step limit far beyond
+    # what the cars drive (steps_to_drive assumes a crawl) costs no memory
+    cap = min(n_steps, _FIRST_CAP)
+    states = np.full((N, cap + 1, 6), np.nan)
+    u = np.full((N, cap + 1, 2), np.nan)
     if state0 is None:
         for c in range(N):
             r = uniq[ridx[c]]
@@ -393,8 +406,8 @@ def drive(controllers, roads, n_steps: int, v0=15.0, fixed_phi: float | None = N
         if np.any(u[:, 0] < lo) or np.any(u[:, 0] > hi):
             raise ValueError(f"u0 must obey eqs 2-18/2-19: |delta| <= {vp.delta_max} rad and phi in "
                              f"[{vp.phi_min}, {vp.phi_max}] N, got {np.asarray(u0).tolist()}")
-    s_arr = np.full((N, n_steps + 1), np.nan)
-    d_arr = np.full((N, n_steps + 1), np.nan)
+    s_arr = np.full((N, cap + 1), np.nan)
+    d_arr = np.full((N, cap + 1), np.nan)
     for c in range(N):   # the car's own place on its road: the nearest point of the whole road
         r = uniq[ridx[c]]
         s_arr[c, 0], d_arr[c, 0] = r.project(states[c, 0, 3], states[c, 0, 4])
@@ -421,6 +434,9 @@ def drive(controllers, roads, n_steps: int, v0=15.0, fixed_phi: float | None = N
     cur = groups
     n_active = N
     for k in range(n_steps):
+        if k + 1 > cap:
+            cap = min(2 * cap, n_steps)
+            states, u, s_arr, d_arr = (_grown(a, cap + 1) for a in (states, u, s_arr, d_arr))
         for ctrl, cars, counts, buf in cur:
             _observe(tabs, lens, ds, ridx, states, u, s_arr, k, cars, counts, HORIZON, buf)
             if ctrl.sees_world:
