@@ -32,7 +32,7 @@ from ..plant.control import drive, steps_to_drive
 from ..validation.similarity import SymbolEncoder, cross_log_probabilities, fit_hmms, sigma_table
 from . import ch04
 from . import ch05 as C5
-from .ch07 import SIGNALS, TRANSFORMS, run_signals
+from .ch07 import SIGNALS, TRANSFORMS, _check_columns, run_signals
 from .data import ROAD_LENGTH, book_road, load_run
 
 __all__ = ["NAMES", "KINDS", "KIND_LABELS", "CONTINUOUS", "N_REPS", "HMM_SEEDS", "DIMS", "KAPPA1", "KAPPA2",
@@ -148,10 +148,7 @@ def compare(sets, columns=SIGNALS, seed=0, n_jobs: int = 2) -> np.ndarray:
     takes no part in the encoding and scores 0 with everything (itself included).  ``seed``
     seeds the HMMs.  Returns the symmetric (n, n) table, ones on the diagonal of the data sets.
     """
-    columns = tuple(columns)
-    unknown = [c for c in columns if c not in TRANSFORMS]
-    if not columns or unknown:
-        raise ValueError(f"columns must be names among {list(SIGNALS)}, got {list(columns)!r}")
+    columns = _check_columns(columns)
     sets = list(sets)
     real = [a for a, x in enumerate(sets) if x is not None]
     if len(real) < 2:

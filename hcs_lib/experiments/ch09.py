@@ -26,7 +26,7 @@ from .._cache import cached
 from .._config import QUICK, quick_or_full
 from .._executor import run_jobs
 from ..learning.hcs_model import HCSModel
-from ..learning.networks import CascadeNetwork
+from ..learning.networks import CascadeNetwork, _scaled
 from ..learning.spsa import spsa_minimize
 from ..plant import subjects as _subjects
 from ..plant.control import Controller, SubjectController, drive, steps_to_drive
@@ -101,10 +101,7 @@ class LinearSteering(Controller):
             raise ValueError(f"{len(self.thetas)} rows of steering weights for {len(roads)} cars")
 
     def act(self, zeta, k, world):
-        net = self.model.network_
-        z = self.model.in_norm_.transform(zeta)
-        if net.input_center_ is not None:
-            z = (z - net.input_center_) / net.input_scale_
+        z = _scaled(self.model.network_, self.model.in_norm_.transform(zeta))   # what the network sees
         th = self.thetas[world["cars"] if len(self.thetas) > 1 else np.zeros(len(z), dtype=np.int64)]
         out = np.empty((len(z), 2))
         out[:, 0] = th[:, 0] + np.einsum("ij,ij->i", z, th[:, 1:])
@@ -115,7 +112,7 @@ class LinearSteering(Controller):
 def _curves(radii, speeds):
     roads = [s_curve(float(r)) for r in radii]
     cells = [(roads[i], float(v) * MPH_TO_MPS) for i in range(len(radii)) for v in speeds]
-    n_steps = int(np.ceil(max(r.drive_length for r in roads) / 2.0 / DT))     # as ch04.profile: 2 m/s at least
+    n_steps = max(steps_to_drive(r, min_speed=2.0) for r in roads)     # as ch04.profile: 2 m/s at least
     return cells, n_steps
 
 

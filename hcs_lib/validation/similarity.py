@@ -312,7 +312,8 @@ def sigma_from_log_p(logP) -> float:
         raise ValueError(f"logP must be a 2 x 2 table of log probabilities (not NaN or +inf), got {L}")
     if np.any(L == -np.inf):
         raise ValueError("logP contains -inf (a probability of zero): sigma is undefined; floor the models")
-    return float(np.exp(0.5 * ((L[0, 1] - L[0, 0]) + (L[1, 0] - L[1, 1]))))
+    with np.errstate(over="ignore"):       # a sigma beyond the largest float is inf, as the formula says
+        return float(np.exp(0.5 * ((L[0, 1] - L[0, 0]) + (L[1, 0] - L[1, 1]))))
 
 
 def sigma_from_p(P) -> float:
