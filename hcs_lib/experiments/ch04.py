@@ -453,12 +453,19 @@ def phi_statistics(run) -> np.ndarray:
 
 
 # ------------------------------------------------------------------ figures
-def plot_controls(runs: dict, title: str = "", t_max: float | None = None):
-    """Side-by-side panels (v, d_xi, delta, phi against time) of several runs: ``{label: run}``."""
+def plot_controls(runs: dict, title: str = "", t_max: float | None = None, colors=None, width: float = 9.0,
+                  height: float = 6.0):
+    """Side-by-side panels (v, d_xi, delta, phi against time) of several runs: ``{label: run}``.
+
+    ``colors``: one per run (default: the first, a subject's, black and the others, models, red);
+    the figure is at most ``width`` inches wide (the page's width)."""
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(4, len(runs), figsize=(3.7 * len(runs), 6.0), sharex="col", sharey="row",
-                             squeeze=False)
+    colors = ["k"] + ["C3"] * (len(runs) - 1) if colors is None else list(colors)
+    if len(colors) != len(runs):
+        raise ValueError(f"give one colour per run: {len(runs)} runs, {len(colors)} colours")
+    fig, axes = plt.subplots(4, len(runs), figsize=(min(width, 3.7 * len(runs)), height), sharex="col",
+                             sharey="row", squeeze=False)
     for j, (label, run) in enumerate(runs.items()):
         t = run["t"]
         sel = slice(None) if t_max is None else t <= t_max
@@ -466,7 +473,7 @@ def plot_controls(runs: dict, title: str = "", t_max: float | None = None):
                   (run["delta"], r"$\delta$ (rad)"), (run["phi"] / 1000.0, r"$\phi$ (kN)")]
         for i, (y, lab) in enumerate(panels):
             ax = axes[i, j]
-            ax.plot(t[sel], y[sel], lw=0.5, color="k" if j == 0 else "C3")
+            ax.plot(t[sel], y[sel], lw=0.5, color=colors[j])
             if j == 0:
                 ax.set_ylabel(lab)
         axes[1, j].axhspan(-5, 5, color="0.9", zorder=0)
@@ -479,15 +486,15 @@ def plot_controls(runs: dict, title: str = "", t_max: float | None = None):
     return fig
 
 
-def plot_profiles(profiles: dict, title: str = ""):
+def plot_profiles(profiles: dict, title: str = "", width: float = 9.0, height: float = 3.4):
     """Stability profiles ``{label: profile}`` as images of max |d_xi| (lighter is better, as in the thesis).
 
-    The contour marks |d_xi| = 5 m, the edge of the road.
+    The contour marks |d_xi| = 5 m, the edge of the road; the figure is at most ``width`` inches wide.
     """
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, len(profiles), figsize=(3.6 * len(profiles) + 0.8, 3.5), squeeze=False,
-                             layout="constrained")
+    fig, axes = plt.subplots(1, len(profiles), figsize=(min(width, 3.6 * len(profiles) + 0.8), height),
+                             squeeze=False, layout="constrained")
     im = None
     for ax, (label, p) in zip(axes[0], profiles.items()):
         r, v, m = p["radii"], p["speeds_mph"], np.minimum(p["max_dxi"], LOST)
