@@ -4,7 +4,7 @@ Usage: ``python scripts/record_timings.py LOG --kind cold|warm|quick [--total SE
 ``make book`` writes its log to ``_build/book.log`` and ``make test`` its quick build's to
 ``_build/quick/book.log``; ``make timings KIND=cold`` runs this on the first (``--total`` is the
 build's wall time, when it was measured, e.g. with ``/usr/bin/time``).  The commit recorded is
-the checkout's HEAD, so run it in the clone that built the book.  The README's block between
+the checkout's HEAD (run it in the clone that built the book) unless ``--commit`` names it.  The README's block between
 ``<!-- timings:start -->`` and ``<!-- timings:end -->`` is rewritten from the file.
 """
 from __future__ import annotations
@@ -47,9 +47,11 @@ def main(argv=None) -> int:
     ap.add_argument("--total", type=float, default=None, help="the build's wall-clock seconds")
     ap.add_argument("--out", type=Path, default=T.TIMINGS_PATH)
     ap.add_argument("--readme", type=Path, default=ROOT / "README.md")
+    ap.add_argument("--commit", default=None, help="the commit that was built (default: this checkout's HEAD)")
     args = ap.parse_args(argv)
     pages = T.parse_log(args.log.read_text(errors="replace"))
-    commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True).stdout.strip()
+    commit = args.commit or subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True,
+                                           text=True).stdout.strip()
     builds = T.record(args.kind, pages, commit or "unknown", datetime.date.today().isoformat(), os.cpu_count() or 1,
                       args.total, path=args.out)
     print(f"{args.kind}: {len(pages)} pages, {sum(pages.values()):.0f} s of notebooks -> {args.out}")
