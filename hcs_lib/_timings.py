@@ -9,11 +9,11 @@ the date and the number of cores, in ``book/timings.json`` under one of three ki
 * ``warm``  -- a full-size ``make book`` whose results were all cached;
 * ``quick`` -- the quick-mode build of ``make test``.
 
-Each chapter states its expected run time at its top with :func:`run_time_note`, and the
-introduction shows :func:`timing_rows` as a table: both read that file, so no time in the prose
-is typed by hand, and a page says "not measured yet" rather than guess.  Pages execute in the
-order of their file names (appendices first, then Chapters 1..9); a page's cold time is its own
-work, with the results of the pages before it already cached.
+Each chapter states its expected run time at its top with :func:`glue_run_time`, and
+``scripts/record_timings.py`` writes :func:`timing_rows` into the README as a table: both read that
+file, so no time in the prose is typed by hand, and a page says "not measured yet" rather than guess.
+Pages execute in the order of their file names (appendices first, then Chapters 1..9); a page's
+cold time is its own work, with the results of the pages before it already cached.
 """
 from __future__ import annotations
 
