@@ -90,3 +90,31 @@ def test_excision_of_offroad_patterns():
     assert len(X) == int(np.sum(keep[k] & keep[k + 1]))
     # samples 650..759 are cut (the second before, then 1.2 s off road); a pattern needs k and k+1
     assert len(full) - len(X) == 111
+
+
+@pytest.mark.parametrize("trainer, hidden, scale", [("ndekf", 0, False), ("quickprop", 4, False), ("ndekf", 3, True)])
+def test_act_is_predict_bit_for_bit(trainer, hidden, scale):
+    """act (the drive's path, without predict's checks) gives predict's controls exactly, for every row
+    and alone or in a batch, whatever hidden units the cascade installed."""
+    road = roads.make_road(3, 3000.0)
+    space, w, run = _linear_driver_run(road, n=2000)
+    net = networks.CascadeNetwork(trainer=trainer, max_hidden=hidden, n_candidates=4, epochs_per_unit=10,
+                                  patience=hidden + 1, scale_inputs=scale, random_state=3)
+    model = HCSModel(space, net, random_state=1).fit([run], [road])
+    X, _ = model.training_data([run], [road])
+    if hidden:
+        assert model.network_.best_stage_ > 0 and len(model.network_.hidden_) > 0
+    zeta = np.ascontiguousarray(X[:300])
+    got = model.act(zeta, 0)
+    assert got.shape == (300, 2)
+    np.testing.assert_array_equal(got, model.predict(zeta))
+    np.testing.assert_array_equal(model.act(zeta[7:8].copy(), 0), model.predict(zeta[7:8]))
+
+
+def test_act_of_another_regressor_is_its_predict():
+    road = roads.make_road(3, 3000.0)
+    space, w, run = _linear_driver_run(road, n=1500)
+    net = networks.FixedNetwork(trainer="quickprop", n_hidden=3, epochs=20, random_state=0)
+    model = HCSModel(space, net, random_state=1).fit([run], [road])
+    X, _ = model.training_data([run], [road])
+    np.testing.assert_array_equal(model.act(X[:50], 0), model.predict(X[:50]))

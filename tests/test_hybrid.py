@@ -270,43 +270,93 @@ def test_switched_pedal_switches_by_codes_and_otherwise_follows_its_continuous_m
     np.testing.assert_array_equal(back.act(X[gas], 0), m.act(X[gas], 0))
 
 
+def _numpy_probs(model, zeta):
+    """The pedal's probabilities in plain NumPy (matrix products, masks): the reference of the compiled pedal."""
+    Z = model.norm_.transform(zeta)
+    phi = zeta[:, model._i_phi]
+    allowed = H._active_pedal(phi)
+    if model.pedal == "mlp":
+        P = model.classifier_.predict_proba(Z, allowed) * model._ratio[None, :]
+    else:
+        d2 = ((Z[:, None, :] - model.codebook_[None]) ** 2).sum(-1)
+        P = model.posterior_table_[np.argmin(d2, axis=1)]
+    P = np.where(allowed, P, 0.0)
+    tot = P.sum(axis=1)
+    none = tot <= 0
+    P[none, np.where(phi[none] >= 0, 0, 4)] = 1.0
+    return P / np.where(none, 1.0, tot)[:, None]
+
+
 def _numpy_step(model, zeta, u):
-    """The controller's step without the compiled kernel: the steering model's predict and the posterior."""
+    """The controller's step without the compiled kernels: the steering model's predict, the NumPy pedal."""
     delta = model.steering_.predict(zeta)[:, 0]
     phi_k = zeta[:, model._i_phi].copy()
-    P = model.posterior(zeta, phi_k)
     fired = np.zeros(len(zeta), dtype=np.int64)
-    phi = H._act_kernel(P, phi_k, zeta[:, model._i_v].copy(), model.v_min_, u, model.dphi_g_, model.dphi_b_,
-                        H._PHI_MIN, H._PHI_MAX, fired)
+    phi = H._act_kernel(_numpy_probs(model, zeta), phi_k, zeta[:, model._i_v].copy(), model.v_min_, u,
+                        model.dphi_g_, model.dphi_b_, H._PHI_MIN, H._PHI_MAX, fired)
+    if model.pedal == "switched":
+        Z1 = np.column_stack([model.norm_.transform(zeta), np.ones(len(zeta))])
+        gas = phi_k >= 0
+        cont = np.where(gas, np.clip(Z1 @ model.pedal_models_[0], 0.0, H._PHI_MAX),
+                        np.clip(Z1 @ model.pedal_models_[1], H._PHI_MIN, -H._BRAKE_MIN))
+        phi = np.where((phi >= 0) == gas, cont, phi)
     return delta, phi, fired
 
 
-def test_the_compiled_step_is_the_steering_model_and_the_posterior(model, data):
-    X, _, _ = _steps(model, data)
+@pytest.fixture(scope="module", params=["vq", "mlp", "switched"])
+def any_pedal(request, data, model, cloned):
+    if request.param == "vq":
+        return model
+    if request.param == "mlp":
+        return cloned
+    road, run = data
+    return HybridModel(SPACE, n_codes=64, eps_s=0.0, pedal="switched", random_state=0).fit([run], [road])
+
+
+def test_the_compiled_step_is_the_steering_model_and_the_pedal(any_pedal, data):
+    """act (compiled, row by row) against predict, the NumPy posterior and the NumPy switched models."""
+    m = any_pedal
+    X, _, _ = _steps(m, data)
+    X = np.ascontiguousarray(X[::7])
     road, _ = data
-    model.reset([road] * len(X))
-    assert model._fast is not None
-    u = np.random.default_rng(0).random(len(X))
-    fired = np.zeros(len(X), dtype=np.int64)
-    delta, phi = H._vq_act(np.ascontiguousarray(X), *model._fast, model._i_phi, model._i_v, model.v_min_, u,
-                           model.dphi_g_, model.dphi_b_, H._PHI_MIN, H._PHI_MAX, fired)
-    d_ref, phi_ref, fired_ref = _numpy_step(model, X, u)
-    np.testing.assert_allclose(delta, d_ref, rtol=1e-12, atol=1e-14)
-    np.testing.assert_array_equal(phi, phi_ref)
+    m.reset([road] * len(X))
+    assert m._fast is not None
+    fired = m.vmin_count_
+    out = m.act(X, 0)
+    u = np.random.default_rng(m.random_state).random(len(X))
+    d_ref, phi_ref, fired_ref = _numpy_step(m, X, u)
+    np.testing.assert_allclose(out[:, 0], d_ref, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(m.posterior(X, X[:, m._i_phi]), _numpy_probs(m, X), rtol=1e-12, atol=1e-15)
+    if m.pedal == "switched":
+        np.testing.assert_allclose(out[:, 1], phi_ref, rtol=1e-12, atol=1e-9)
+    else:
+        np.testing.assert_array_equal(out[:, 1], phi_ref)
     np.testing.assert_array_equal(fired, fired_ref)
 
 
-def test_a_cars_steering_does_not_depend_on_the_batch(model, data):
-    """Each row's delta is the same alone as among others (BLAS's product would round it differently)."""
-    X, _, _ = _steps(model, data)
-    road, _ = data
-    model.reset([road])
+def test_a_cars_controls_do_not_depend_on_the_batch(any_pedal, data):
+    """Each row's delta and pedal probabilities are the same alone as among others (BLAS's products
+    would round a row differently for different batch sizes), for every pedal."""
+    m = any_pedal
+    X, _, _ = _steps(m, data)
     rows = np.ascontiguousarray(X[:37])
-    args = lambda Z: (Z, *model._fast, model._i_phi, model._i_v, model.v_min_, np.full(len(Z), 0.5),   # noqa: E731
-                      model.dphi_g_, model.dphi_b_, H._PHI_MIN, H._PHI_MAX, np.zeros(len(Z), dtype=np.int64))
-    together = H._vq_act(*args(rows))[0]
+    road, _ = data
+    m.reset([road])
+    delta, Z = H._steer(rows, *m._fast)
+    phi = np.ascontiguousarray(rows[:, m._i_phi])
+    P = m._probs(Z, phi, m._pedal)
     for i in range(len(rows)):
-        assert H._vq_act(*args(rows[i:i + 1]))[0][0] == together[i]
+        d1, Z1 = H._steer(rows[i:i + 1], *m._fast)
+        assert d1[0] == delta[i]
+        np.testing.assert_array_equal(m._probs(Z1, phi[i:i + 1], m._pedal)[0], P[i])
+    if m.pedal == "switched":
+        drawn = np.where(phi >= 0, 1.0, -1.0)             # no switch anywhere: every row takes its model's force
+        together = drawn.copy()
+        H._switched_force(Z, phi, together, *m.pedal_models_, H._PHI_MIN, H._PHI_MAX, H._BRAKE_MIN)
+        for i in range(len(rows)):
+            one = drawn[i:i + 1].copy()
+            H._switched_force(Z[i:i + 1], phi[i:i + 1], one, *m.pedal_models_, H._PHI_MIN, H._PHI_MAX, H._BRAKE_MIN)
+            assert one[0] == together[i]
 
 
 def test_rule_5_27_is_counted_for_the_car_that_fired_after_others_stopped(model, data):

@@ -19,6 +19,8 @@ from .._estimator import Estimator, check_fitted, check_real
 from ..plant.control import Controller, drive_policy, stability_profile
 from ..plant.input_space import InputSpace, Normalizer, input_vectors, offroad_keep_mask
 from ..plant.roads import OFFROAD_DXI, Road
+from . import ndekf as K
+from .networks import CascadeNetwork
 
 __all__ = ["HCSModel"]
 
@@ -121,8 +123,26 @@ class HCSModel(Estimator, Controller):
         return self.out_norm_.inverse_transform(self._predict_norm(self.in_norm_.transform(X)))
 
     def act(self, zeta, k):
-        """The controller interface of :mod:`hcs_lib.plant.control`: u(k+1) for each row of zeta(k)."""
-        return self.predict(zeta)
+        """The controller interface of :mod:`hcs_lib.plant.control`: u(k+1) for each row of zeta(k).
+
+        :func:`~hcs_lib.plant.control.drive` hands in its own finite (n, n_in) array, so a cascade
+        network's outputs are computed here without :meth:`predict`'s input checks, by the same
+        operations in the same order (bit for bit the same controls, at a third of the cost per step).
+        """
+        net = getattr(self, "network_", None)
+        if type(net) is not CascadeNetwork:
+            return self.predict(zeta)
+        X = (zeta - self.in_norm_.center_) / self.in_norm_.scale_
+        if getattr(net, "input_center_", None) is not None:
+            X = (X - net.input_center_) / net.input_scale_
+        stage, d = net.best_stage_, X.shape[1]
+        Z = np.empty((X.shape[0], 1 + d + stage))       # [1, x, h_1 .. h_stage], as CascadeNetwork's own
+        Z[:, 0] = 1.0
+        Z[:, 1:1 + d] = X
+        for i, unit in enumerate(net.hidden_[:stage]):
+            net_in = Z[:, :1 + d + i] @ unit["w"]
+            Z[:, 1 + d + i] = K._act_flat(K.ACTIVATIONS[unit["kind"]], float(unit["freq"]), net_in)[0]
+        return (Z @ net.stages_[stage].T) * self.out_norm_.scale_ + self.out_norm_.center_
 
     def drive(self, road: Road, n_steps: int, **kw) -> dict:
         """Drive one car over ``road`` in closed loop (1-D arrays); see :func:`hcs_lib.plant.control.drive`.

@@ -204,21 +204,17 @@ def _act_kernel(P, phi, v, v_min, u, dg, db, phi_min, phi_max, fired):
 
 
 @nb.njit(cache=True)
-def _vq_act(zeta, in_c, in_s, net_scaled, net_c, net_s, w, out_c, out_s, q_c, q_s, Q, table, i_phi, i_v, v_min,
-            u, dg, db, phi_min, phi_max, fired):
-    """One step of the VQ hybrid controller for every car, compiled: (delta, phi(k+1)).
+def _steer(zeta, in_c, in_s, net_scaled, net_c, net_s, w, out_c, out_s, q_c, q_s):
+    """The linear Ck model's delta of every car, and the pedal model's normalised input ``Z``.
 
-    The steering is the linear Ck model's first output written out row by row (input scaling,
+    The steering is the model's first output written out row by row (input scaling,
     ``w[0] + sum_a x_a w[a + 1]`` in the order of the inputs, output scaling), so a car's delta does not
     depend on which other cars share the batch (BLAS's matrix product rounds a row differently for
-    different batch sizes); the pedal is eq 5-19's posterior of the car's code over the active pedal's
-    actions (a pedal none of whose actions the data took is held) and the draw of :func:`_act_kernel`.
+    different batch sizes).
     """
     n, d = zeta.shape
     delta = np.empty(n)
-    Zq = np.empty((n, d))
-    phi_k = np.empty(n)
-    v = np.empty(n)
+    Z = np.empty((n, d))
     for c in range(n):
         acc = w[0]
         for a in range(d):
@@ -226,24 +222,97 @@ def _vq_act(zeta, in_c, in_s, net_scaled, net_c, net_s, w, out_c, out_s, q_c, q_
             if net_scaled:
                 x = (x - net_c[a]) / net_s[a]
             acc += x * w[a + 1]
-            Zq[c, a] = (zeta[c, a] - q_c[a]) / q_s[a]
+            Z[c, a] = (zeta[c, a] - q_c[a]) / q_s[a]
         delta[c] = acc * out_s + out_c
-        phi_k[c] = zeta[c, i_phi]
-        v[c] = zeta[c, i_v]
-    codes, _ = _assign(Zq, Q)
-    P = np.zeros((n, 8))
-    for c in range(n):
+    return delta, Z
+
+
+@nb.njit(cache=True)
+def _over_active(P, phi_k):
+    """Each row of ``P`` (n, 8) in place: zero off the active pedal, normalised over its four actions;
+    a pedal none of whose actions has probability is held (A1 or A5)."""
+    for c in range(P.shape[0]):
         off = 0 if phi_k[c] >= 0.0 else 4
         tot = 0.0
-        for j in range(4):
-            P[c, off + j] = table[codes[c], off + j]
-            tot += P[c, off + j]
+        for j in range(8):
+            if j < off or j >= off + 4:
+                P[c, j] = 0.0
+            else:
+                tot += P[c, j]
         if tot <= 0.0:
             P[c, off] = 1.0
         else:
             for j in range(4):
                 P[c, off + j] /= tot
-    return delta, _act_kernel(P, phi_k, v, v_min, u, dg, db, phi_min, phi_max, fired)
+
+
+@nb.njit(cache=True)
+def _table_probs(Z, phi_k, Q, table):
+    """Eq 5-19 for every car: the posterior row of its nearest code, over the active pedal."""
+    codes, _ = _assign(Z, Q)
+    P = np.empty((Z.shape[0], 8))
+    for c in range(Z.shape[0]):
+        for j in range(8):
+            P[c, j] = table[codes[c], j]
+    _over_active(P, phi_k)
+    return P
+
+
+@nb.njit(cache=True)
+def _mlp_probs(Z, phi_k, Ws, bs, ratio, width):
+    """The classifier's action probabilities for every car, row by row: tanh layers ``h W^T + b``, the
+    softmax over the active pedal's four logits, reweighted by ``ratio`` (a modified prior over the
+    data's) and normalised over the active pedal."""
+    n = Z.shape[0]
+    P = np.zeros((n, 8))
+    h = np.empty(width)
+    g = np.empty(width)
+    n_layers = len(Ws)
+    for c in range(n):
+        m = Z.shape[1]
+        for a in range(m):
+            h[a] = Z[c, a]
+        for layer in range(n_layers):
+            W = Ws[layer]
+            b = bs[layer]
+            for j in range(W.shape[0]):
+                acc = 0.0
+                for a in range(m):
+                    acc += h[a] * W[j, a]
+                acc += b[j]
+                g[j] = np.tanh(acc) if layer < n_layers - 1 else acc
+            m = W.shape[0]
+            for j in range(m):
+                h[j] = g[j]
+        off = 0 if phi_k[c] >= 0.0 else 4
+        top = h[off]
+        for j in range(1, 4):
+            top = max(top, h[off + j])
+        tot = 0.0
+        for j in range(4):
+            P[c, off + j] = np.exp(h[off + j] - top)
+            tot += P[c, off + j]
+        for j in range(4):
+            P[c, off + j] = P[c, off + j] / tot * ratio[off + j]
+    _over_active(P, phi_k)
+    return P
+
+
+@nb.njit(cache=True)
+def _switched_force(Z, phi_k, phi, gas_coef, brake_coef, phi_min, phi_max, brake_min):
+    """Fig. 5-13, in place on ``phi``: where the drawn action does not switch pedals, the active pedal's
+    continuous model ``sum_a Z_a c_a + c_d`` sets the force (clipped to its pedal's range), row by row."""
+    d = Z.shape[1]
+    for c in range(Z.shape[0]):
+        gas = phi_k[c] >= 0.0
+        if (phi[c] >= 0.0) != gas:
+            continue                       # a switch: -dphi_b or +dphi_g, as drawn
+        coef = gas_coef if gas else brake_coef
+        acc = 0.0
+        for a in range(d):
+            acc += Z[c, a] * coef[a]
+        acc += coef[d]
+        phi[c] = min(max(acc, 0.0), phi_max) if gas else min(max(acc, phi_min), -brake_min)
 
 
 class HybridModel(Estimator, Controller):
@@ -309,7 +378,7 @@ class HybridModel(Estimator, Controller):
     vmin_count_ : (n_cars,) how often rule 5-27 released the brake in the last drive
     """
 
-    _transient = ("_rng", "vmin_count_", "_fast")
+    _transient = ("_rng", "vmin_count_", "_fast", "_pedal")
     sees_world = True     # for the car indices: the rows of zeta are the cars still driving
 
     def __init__(self, space: InputSpace, n_codes: int = 512, eps_s=None, v_min_mph=None, steering=None,
@@ -458,7 +527,7 @@ class HybridModel(Estimator, Controller):
         return self
 
     def _set_eps(self, eps):
-        self.__dict__.pop("_fast", None)     # the compiled step holds the posterior table: rebuilt by reset
+        self.__dict__.pop("_pedal", None)    # the compiled pedal's arrays hold the posterior: rebuilt by reset
         self.priors_ = self._modified_priors(eps) if eps > 0 else self.priors_data_.copy()
         self.eps_s_ = float(eps)
         if eps == 0:
@@ -497,26 +566,28 @@ class HybridModel(Estimator, Controller):
         (n, 8), each row summing to one over the active pedal's four actions, zero elsewhere."""
         check_fitted(self, "priors_", "fit(runs, roads)")
         Z = self.norm_.transform(np.atleast_2d(np.asarray(zeta, dtype=np.float64)))
-        phi = np.broadcast_to(np.asarray(phi, dtype=np.float64), (len(Z),))
+        phi = np.ascontiguousarray(np.broadcast_to(np.asarray(phi, dtype=np.float64), (len(Z),)))
         if not (np.all(np.isfinite(Z)) and np.all(np.isfinite(phi))):
             raise ValueError("zeta and phi must be finite")
         return self._probs(np.ascontiguousarray(Z), phi)
 
-    def _probs(self, Z, phi):
-        """(n, 8) action probabilities for normalised inputs ``Z`` and pedals ``phi``, zero off the active pedal."""
-        gas = phi >= 0
-        allowed = _active_pedal(phi)
+    def _probs(self, Z, phi, args=None):
+        """(n, 8) action probabilities for normalised inputs ``Z`` and pedals ``phi`` (contiguous float
+        arrays), zero off the active pedal (compiled, row by row: a car's row does not depend on the batch).
+        ``args``: :meth:`_pedal_arrays`, as ``reset`` stored them for a drive (default: derived now)."""
+        args = self._pedal_arrays() if args is None else args
+        if self.pedal == "mlp":
+            return _mlp_probs(Z, phi, *args)
+        return _table_probs(Z, phi, *args)
+
+    def _pedal_arrays(self):
+        """The arrays of the compiled pedal: the codebook and eq 5-19's table, or the classifier's layers."""
         if self.pedal != "mlp":
-            P = self.posterior_table_[_assign_many(Z, self.codebook_)[0]]
-        else:
-            P = self.classifier_.predict_proba(Z, allowed) * self._ratio[None, :]
-        P = np.where(allowed, P, 0.0)
-        tot = P.sum(axis=1)
-        none = tot <= 0           # a pedal the data never used: hold it
-        if none.any():
-            P[none, np.where(gas[none], 0, 4)] = 1.0
-            tot = np.where(none, 1.0, tot)
-        return P / tot[:, None]
+            return self.codebook_, np.ascontiguousarray(self.posterior_table_, dtype=np.float64)
+        Ws = tuple(np.ascontiguousarray(W, dtype=np.float64) for W, _ in self.classifier_.weights_)
+        bs = tuple(np.ascontiguousarray(b, dtype=np.float64) for _, b in self.classifier_.weights_)
+        width = max([self.space.n_in] + [W.shape[0] for W in Ws])
+        return Ws, bs, np.ascontiguousarray(self._ratio, dtype=np.float64), width
 
     def codes(self, zeta) -> np.ndarray:
         """The LBG code S_l (eq 5-17) of each raw input vector."""
@@ -529,13 +600,14 @@ class HybridModel(Estimator, Controller):
         self._rng = np.random.default_rng(self.random_state)
         self.vmin_count_ = np.zeros(len(roads), dtype=np.int64)
         self._fast = self._compiled_step()
+        self._pedal = self._pedal_arrays()
 
     def _compiled_step(self):
-        """The arrays :func:`_vq_act` needs, when the pedal is the VQ posterior and the steering a linear
-        cascade (no hidden unit installed, as :func:`linear_ck`); None otherwise (the NumPy path)."""
+        """The arrays :func:`_steer` needs, when the steering is a linear cascade (no hidden unit installed,
+        as :func:`linear_ck`); None otherwise (the steering model's own ``act``)."""
         st = self.steering_
         net = getattr(st, "network_", None)
-        if self.pedal != "vq" or not isinstance(net, CascadeNetwork) or net.best_stage_ != 0:
+        if not isinstance(net, CascadeNetwork) or net.best_stage_ != 0:
             return None
         scaled = getattr(net, "input_center_", None) is not None
         n_in = self.space.n_in
@@ -545,8 +617,7 @@ class HybridModel(Estimator, Controller):
                 np.ascontiguousarray(net.input_scale_ if scaled else np.ones(n_in), f),
                 np.ascontiguousarray(net.stages_[0][0], f), float(st.out_norm_.center_[0]),
                 float(st.out_norm_.scale_[0]), np.ascontiguousarray(self.norm_.center_, f),
-                np.ascontiguousarray(self.norm_.scale_, f), self.codebook_,
-                np.ascontiguousarray(self.posterior_table_, f))
+                np.ascontiguousarray(self.norm_.scale_, f))
 
     def act(self, zeta, k, world=None):
         """u(k+1) for each car: delta from the Ck model, phi(k+1) by the drawn pedal action.
@@ -565,24 +636,18 @@ class HybridModel(Estimator, Controller):
         fired = np.zeros(n, dtype=np.int64)
         fast = getattr(self, "_fast", None)
         if fast is not None:
-            delta, phi = _vq_act(zeta, *fast, self._i_phi, self._i_v, self.v_min_, u, self.dphi_g_, self.dphi_b_,
-                                 _PHI_MIN, _PHI_MAX, fired)
-            self.vmin_count_[cars] += fired
-            return np.column_stack([delta, phi])
-        delta = self.steering_.predict(zeta)[:, 0]
-        Z = np.ascontiguousarray(self.norm_.transform(zeta))
+            delta, Z = _steer(zeta, *fast)
+        else:
+            delta = self.steering_.act(zeta, k)[:, 0]
+            Z = np.ascontiguousarray(self.norm_.transform(zeta))
         phi_k = np.ascontiguousarray(zeta[:, self._i_phi])
-        P = self._probs(Z, phi_k)
+        P = self._probs(Z, phi_k, self.__dict__.get("_pedal"))
         phi = _act_kernel(P, phi_k, np.ascontiguousarray(zeta[:, self._i_v]), self.v_min_, u, self.dphi_g_,
                           self.dphi_b_, _PHI_MIN, _PHI_MAX, fired)
         self.vmin_count_[cars] += fired
         if self.pedal == "switched":       # no switch: the active pedal's continuous model sets the force
-            gas = phi_k >= 0
-            stay = (phi >= 0) == gas
-            Z1 = np.column_stack([Z, np.ones(len(Z))])
-            cont = np.where(gas, np.clip(Z1 @ self.pedal_models_[0], 0.0, _PHI_MAX),
-                            np.clip(Z1 @ self.pedal_models_[1], _PHI_MIN, -_BRAKE_MIN))
-            phi = np.where(stay, cont, phi)
+            _switched_force(Z, phi_k, phi, self.pedal_models_[0], self.pedal_models_[1], _PHI_MIN, _PHI_MAX,
+                            _BRAKE_MIN)
         return np.column_stack([delta, phi])
 
     def initial_controls(self):
