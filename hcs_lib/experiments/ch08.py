@@ -125,9 +125,9 @@ def drives(subject: str, kind: str, k: int | None = None, road: int = 5, n: int 
     def compute():
         rd = book_road(int(road))
         steps = steps_to_drive(rd)
-        if kind in CONTINUOUS:
-            runs = [drive(model_for(subject, kind, k, s), rd, steps, v0=0.0, stop_offroad=ch04.LOST)[0]
-                    for s in ch04.SEEDS[:n]]
+        if kind in CONTINUOUS:     # one car per training seed, each its own controller, in one drive
+            models = [model_for(subject, kind, k, s) for s in ch04.SEEDS[:n]]
+            runs = drive(models, [rd] * len(models), steps, v0=0.0, stop_offroad=ch04.LOST)
         else:
             m = model_for(subject, kind, k).set_params(random_state=int(seed))
             runs = drive(m, [rd] * int(n), steps, v0=0.0, stop_offroad=ch04.LOST)
