@@ -198,3 +198,21 @@ def test_fast_nearest_codeword_is_the_plain_kernel_bit_for_bit(case):
     # and the plain kernel's answer is the true nearest codeword (brute force in NumPy)
     full = ((V[:300, None, :] - Q[None]) ** 2).sum(-1)
     np.testing.assert_allclose(d0[:300], full.min(axis=1), rtol=1e-12, atol=1e-9)
+
+
+@pytest.mark.parametrize("case", range(5))
+def test_nearest_codeword_from_a_hint_is_the_plain_kernel_bit_for_bit(case):
+    """_assign_near (the closed loop's search, starting from the last code) returns _assign's codes and
+    distances for any hints: the true codes, the previous row's, random ones, out of range."""
+    from hcs_lib.validation import vq
+    V, Q = list(_vq_cases())[case]
+    V, Q = np.ascontiguousarray(V), np.ascontiguousarray(Q)
+    i0, d0 = vq._assign(V, Q)
+    rng = np.random.default_rng(case)
+    for hint in (i0, np.concatenate([[0], i0[:-1]]), rng.integers(0, len(Q), len(V)),
+                 np.full(len(V), len(Q) - 1), rng.integers(-5, len(Q) + 5, len(V))):
+        i1, d1 = vq._assign_near(V, Q, np.ascontiguousarray(hint, dtype=np.int64))
+        np.testing.assert_array_equal(i1, i0)
+        np.testing.assert_array_equal(d1, d0)
+    with pytest.raises(ValueError, match="shape"):
+        vq._assign_near(V, Q, np.zeros(len(V) + 1, dtype=np.int64))

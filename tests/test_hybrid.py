@@ -344,11 +344,11 @@ def test_a_cars_controls_do_not_depend_on_the_batch(any_pedal, data):
     m.reset([road])
     delta, Z = H._steer(rows, *m._fast)
     phi = np.ascontiguousarray(rows[:, m._i_phi])
-    P = m._probs(Z, phi, m._pedal)
+    P = m._probs(Z, phi, m._pedal)[0]
     for i in range(len(rows)):
         d1, Z1 = H._steer(rows[i:i + 1], *m._fast)
         assert d1[0] == delta[i]
-        np.testing.assert_array_equal(m._probs(Z1, phi[i:i + 1], m._pedal)[0], P[i])
+        np.testing.assert_array_equal(m._probs(Z1, phi[i:i + 1], m._pedal)[0][0], P[i])
     if m.pedal == "switched":
         drawn = np.where(phi >= 0, 1.0, -1.0)             # no switch anywhere: every row takes its model's force
         together = drawn.copy()

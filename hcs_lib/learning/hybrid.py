@@ -40,7 +40,7 @@ from ..plant.input_space import InputSpace, Normalizer
 from ..plant.roads import Road
 from ..plant.runs import MPH_TO_MPS
 from ..plant.sim import VehicleParams, _pedal_next
-from ..validation.vq import LBGQuantizer, _assign, _assign_many
+from ..validation.vq import LBGQuantizer, _assign_many, _assign_near
 from .hcs_model import HCSModel
 from .mlp import MLPClassifier
 from .networks import CascadeNetwork
@@ -247,15 +247,16 @@ def _over_active(P, phi_k):
 
 
 @nb.njit(cache=True)
-def _table_probs(Z, phi_k, Q, table):
-    """Eq 5-19 for every car: the posterior row of its nearest code, over the active pedal."""
-    codes, _ = _assign(Z, Q)
+def _table_probs(Z, phi_k, Q, table, hint):
+    """Eq 5-19 for every car: the posterior row of its nearest code, over the active pedal; and the codes.
+    ``hint``: a guess of each car's code (its code at the previous step), where the search starts."""
+    codes, _ = _assign_near(Z, Q, hint)
     P = np.empty((Z.shape[0], 8))
     for c in range(Z.shape[0]):
         for j in range(8):
             P[c, j] = table[codes[c], j]
     _over_active(P, phi_k)
-    return P
+    return P, codes
 
 
 @nb.njit(cache=True)
@@ -378,7 +379,7 @@ class HybridModel(Estimator, Controller):
     vmin_count_ : (n_cars,) how often rule 5-27 released the brake in the last drive
     """
 
-    _transient = ("_rng", "vmin_count_", "_fast", "_pedal")
+    _transient = ("_rng", "vmin_count_", "_fast", "_pedal", "_codes")
     sees_world = True     # for the car indices: the rows of zeta are the cars still driving
 
     def __init__(self, space: InputSpace, n_codes: int = 512, eps_s=None, v_min_mph=None, steering=None,
@@ -569,16 +570,18 @@ class HybridModel(Estimator, Controller):
         phi = np.ascontiguousarray(np.broadcast_to(np.asarray(phi, dtype=np.float64), (len(Z),)))
         if not (np.all(np.isfinite(Z)) and np.all(np.isfinite(phi))):
             raise ValueError("zeta and phi must be finite")
-        return self._probs(np.ascontiguousarray(Z), phi)
+        return self._probs(np.ascontiguousarray(Z), phi)[0]
 
-    def _probs(self, Z, phi, args=None):
+    def _probs(self, Z, phi, args=None, hint=None):
         """(n, 8) action probabilities for normalised inputs ``Z`` and pedals ``phi`` (contiguous float
-        arrays), zero off the active pedal (compiled, row by row: a car's row does not depend on the batch).
-        ``args``: :meth:`_pedal_arrays`, as ``reset`` stored them for a drive (default: derived now)."""
+        arrays), zero off the active pedal (compiled, row by row: a car's row does not depend on the batch),
+        and the codes (None for the classifier's pedal).  ``args``: :meth:`_pedal_arrays`, as ``reset``
+        stored them for a drive (default: derived now); ``hint``: each row's code at the previous step
+        (the nearest-code search starts there; the result is the same)."""
         args = self._pedal_arrays() if args is None else args
         if self.pedal == "mlp":
-            return _mlp_probs(Z, phi, *args)
-        return _table_probs(Z, phi, *args)
+            return _mlp_probs(Z, phi, *args), None
+        return _table_probs(Z, phi, *args, np.zeros(len(Z), dtype=np.int64) if hint is None else hint)
 
     def _pedal_arrays(self):
         """The arrays of the compiled pedal: the codebook and eq 5-19's table, or the classifier's layers."""
@@ -601,6 +604,7 @@ class HybridModel(Estimator, Controller):
         self.vmin_count_ = np.zeros(len(roads), dtype=np.int64)
         self._fast = self._compiled_step()
         self._pedal = self._pedal_arrays()
+        self._codes = np.zeros(len(roads), dtype=np.int64)     # each car's last code: where its next search starts
 
     def _compiled_step(self):
         """The arrays :func:`_steer` needs, when the steering is a linear cascade (no hidden unit installed,
@@ -641,7 +645,9 @@ class HybridModel(Estimator, Controller):
             delta = self.steering_.act(zeta, k)[:, 0]
             Z = np.ascontiguousarray(self.norm_.transform(zeta))
         phi_k = np.ascontiguousarray(zeta[:, self._i_phi])
-        P = self._probs(Z, phi_k, self.__dict__.get("_pedal"))
+        P, codes = self._probs(Z, phi_k, self.__dict__.get("_pedal"), self._codes[cars])
+        if codes is not None:
+            self._codes[cars] = codes
         phi = _act_kernel(P, phi_k, np.ascontiguousarray(zeta[:, self._i_v]), self.v_min_, u, self.dphi_g_,
                           self.dphi_b_, _PHI_MIN, _PHI_MAX, fired)
         self.vmin_count_[cars] += fired

@@ -57,6 +57,47 @@ def _assign(V, Q):
 
 
 @nb.njit(cache=True)
+def _assign_near(V, Q, hint):
+    """What :func:`_assign` returns (bit for bit), each row's search starting from a guess.
+
+    Row t's distance to codeword ``hint[t]`` (e.g. the row's code one step earlier, in a closed
+    loop) bounds the partial sums of the others from the start, so most stop after a few terms.
+    Every distance that decides is :func:`_assign`'s own sum, and a tie goes to the lowest index, as
+    there.  A hint outside 0..L-1 counts as 0.
+    """
+    n, K = V.shape
+    L = Q.shape[0]
+    if Q.shape[1] != K or hint.shape[0] != n:
+        raise ValueError("_assign_near: V, Q and hint disagree in shape")
+    if L == 0:
+        raise ValueError("_assign_near: the codebook Q is empty")
+    idx = np.empty(n, dtype=np.int64)
+    dist = np.empty(n)
+    for t in range(n):
+        h = hint[t] if 0 <= hint[t] < L else 0
+        best = 0.0
+        for m in range(K):
+            e = Q[h, m] - V[t, m]
+            best += e * e
+        bi = h
+        for l in range(L):
+            if l == h:
+                continue
+            d = 0.0
+            for m in range(K):
+                e = Q[l, m] - V[t, m]
+                d += e * e
+                if d > best:
+                    break
+            if d < best or (d == best and l < bi):
+                best = d
+                bi = l
+        idx[t] = bi
+        dist[t] = best
+    return idx, dist
+
+
+@nb.njit(cache=True)
 def _refine(V, Q, G, qn, slack, idx, dist):
     """Row t's nearest codeword among those whose rounded distance ``qn - 2 G[t]`` lies within
     ``slack * (|v_t|^2 + max qn)`` of the row's smallest, by :func:`_assign`'s own sum (bit-identical)."""
