@@ -260,6 +260,27 @@ def _table_probs(Z, phi_k, Q, table, hint):
 
 
 @nb.njit(cache=True)
+def _vq_step(zeta, in_c, in_s, net_scaled, net_c, net_s, w, out_c, out_s, q_c, q_s, Q, table, hint, i_phi, i_v,
+             v_min, u, dg, db, phi_min, phi_max, fired):
+    """One step of the thesis's controller (linear Ck steering, VQ pedal) for every car in one compiled
+    call: :func:`_steer`, :func:`_table_probs` and :func:`_act_kernel`.  Returns u(k+1) (n, 2) and the codes."""
+    delta, Z = _steer(zeta, in_c, in_s, net_scaled, net_c, net_s, w, out_c, out_s, q_c, q_s)
+    n = zeta.shape[0]
+    phi_k = np.empty(n)
+    v = np.empty(n)
+    for c in range(n):
+        phi_k[c] = zeta[c, i_phi]
+        v[c] = zeta[c, i_v]
+    P, codes = _table_probs(Z, phi_k, Q, table, hint)
+    phi = _act_kernel(P, phi_k, v, v_min, u, dg, db, phi_min, phi_max, fired)
+    out = np.empty((n, 2))
+    for c in range(n):
+        out[c, 0] = delta[c]
+        out[c, 1] = phi[c]
+    return out, codes
+
+
+@nb.njit(cache=True)
 def _mlp_probs(Z, phi_k, Ws, bs, ratio, width):
     """The classifier's action probabilities for every car, row by row: tanh layers ``h W^T + b``, the
     softmax over the active pedal's four logits, reweighted by ``ratio`` (a modified prior over the
@@ -639,13 +660,20 @@ class HybridModel(Estimator, Controller):
         u = self._rng.random(n)
         fired = np.zeros(n, dtype=np.int64)
         fast = getattr(self, "_fast", None)
+        pedal = self.__dict__.get("_pedal")
+        if fast is not None and self.pedal == "vq":         # the thesis's controller: one compiled call
+            out, codes = _vq_step(zeta, *fast, *(pedal or self._pedal_arrays()), self._codes[cars], self._i_phi,
+                                  self._i_v, self.v_min_, u, self.dphi_g_, self.dphi_b_, _PHI_MIN, _PHI_MAX, fired)
+            self._codes[cars] = codes
+            self.vmin_count_[cars] += fired
+            return out
         if fast is not None:
             delta, Z = _steer(zeta, *fast)
         else:
             delta = self.steering_.act(zeta, k)[:, 0]
             Z = np.ascontiguousarray(self.norm_.transform(zeta))
         phi_k = np.ascontiguousarray(zeta[:, self._i_phi])
-        P, codes = self._probs(Z, phi_k, self.__dict__.get("_pedal"), self._codes[cars])
+        P, codes = self._probs(Z, phi_k, pedal, self._codes[cars])
         if codes is not None:
             self._codes[cars] = codes
         phi = _act_kernel(P, phi_k, np.ascontiguousarray(zeta[:, self._i_v]), self.v_min_, u, self.dphi_g_,
