@@ -53,11 +53,13 @@ drive: $(STAMP)
 	$(VENV)/bin/hcs-drive --road $(ROAD) --name $(NAME) --out runs/$(NAME)-road$(ROAD).npz
 
 # Store the page times of the last build in book/timings.json and the README's table:
-# make timings KIND=cold|warm (after make book) or KIND=quick LOG=_build/quick-book.log (after make test).
+# make timings KIND=cold|warm (after make book) or KIND=quick LOG=_build/quick-book.log (after make test);
+# PAGES="ch05_discontinuous_hcs ..." replaces only those pages (the ones a partly cached build recomputed).
 KIND ?= warm
 LOG ?= _build/book.log
 timings: $(STAMP)
-	$(VENV)/bin/python scripts/record_timings.py $(LOG) --kind $(KIND) $(if $(TOTAL),--total $(TOTAL),)
+	$(VENV)/bin/python scripts/record_timings.py $(LOG) --kind $(KIND) $(if $(TOTAL),--total $(TOTAL),) \
+		$(if $(PAGES),--merge --pages $(PAGES),)
 
 clean:
 	rm -rf _build .hcs_cache

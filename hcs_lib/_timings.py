@@ -13,7 +13,9 @@ Each chapter states its expected run time at its top with :func:`glue_run_time`,
 ``scripts/record_timings.py`` writes :func:`timing_rows` into the README as a table: both read that
 file, so no time in the prose is typed by hand, and a page says "not measured yet" rather than guess.
 Pages execute in the order of their file names (appendices first, then Chapters 1..9); a page's
-cold time is its own work, with the results of the pages before it already cached.
+cold time is its own work, with the results of the pages before it already cached.  So the cold
+times of pages whose code changed can be taken from a build that found the other pages' results
+cached (``record(..., merge=True)``): each page then names the commit it was measured on.
 """
 from __future__ import annotations
 
@@ -49,7 +51,8 @@ def parse_log(text: str) -> dict:
 
 
 def load(path=TIMINGS_PATH) -> dict:
-    """The recorded builds, ``{kind: {"commit", "date", "cores", "total_s", "pages": {page: s}}}``; {} if none."""
+    """The recorded builds, ``{kind: {"commit", "date", "cores", "total_s", "pages": {page: s}}}`` (and
+    ``page_commits`` where a kind's pages were measured on several commits); {} if none."""
     path = Path(path)
     if not path.exists():
         return {}
@@ -62,16 +65,35 @@ def load(path=TIMINGS_PATH) -> dict:
 
 
 def record(kind: str, pages: dict, commit: str, date: str, cores: int, total_s: float | None = None,
-           path=TIMINGS_PATH) -> dict:
-    """Store one build's page times under ``kind`` (replacing the previous build of that kind)."""
+           path=TIMINGS_PATH, merge: bool = False) -> dict:
+    """Store one build's page times under ``kind`` (replacing the previous build of that kind).
+
+    With ``merge``, only the pages of this build are replaced and the others kept: a build that
+    recomputed some pages from an empty cache (their code changed) and found the rest cached gives
+    those pages' cold times.  Each page then keeps the commit it was measured on (``page_commits``), and
+    the kind has no single wall-clock total unless ``total_s`` is given.
+    """
     if kind not in KINDS:
         raise ValueError(f"kind must be one of {sorted(KINDS)}, got {kind!r}")
     if not pages or not all(isinstance(v, (int, float)) and v >= 0 for v in pages.values()):
         raise ValueError("pages must map each page to its non-negative execution seconds")
     builds = load(path)
-    builds[kind] = {"commit": str(commit), "date": str(date), "cores": int(cores),
-                    "total_s": None if total_s is None else float(total_s),
-                    "pages": {k: round(float(v), 1) for k, v in sorted(pages.items())}}
+    new = {k: round(float(v), 1) for k, v in pages.items()}
+    entry = {"commit": str(commit), "date": str(date), "cores": int(cores),
+             "total_s": None if total_s is None else float(total_s)}
+    old = builds.get(kind)
+    if merge and old is not None:
+        if int(old["cores"]) != int(cores):
+            raise ValueError(f"the {kind} times were measured on {old['cores']} cores, this build on {cores}: "
+                             "record it without merge")
+        commits = dict(old.get("page_commits") or {p: old["commit"] for p in old["pages"]})
+        commits.update({p: str(commit) for p in new})
+        entry["pages"] = dict(sorted((old["pages"] | new).items()))
+        if len(set(commits.values())) > 1:
+            entry["page_commits"] = dict(sorted(commits.items()))
+    else:
+        entry["pages"] = dict(sorted(new.items()))
+    builds[kind] = entry
     Path(path).write_text(json.dumps({"builds": builds}, indent=1, sort_keys=True) + "\n")
     return builds
 
@@ -87,8 +109,14 @@ def format_seconds(s: float) -> str:
     return f"{h} h {m} min"
 
 
-def _build_words(b: dict) -> str:
-    return f"commit {b['commit'][:7]}, {b['date']}, {b['cores']} cores"
+def _build_words(b: dict, page: str | None = None) -> str:
+    """Which build: its commit (``page``'s own, where the pages were measured on several), date, cores."""
+    commits = b.get("page_commits")
+    if commits and page is None:
+        c = "commits " + ", ".join(sorted({x[:7] for x in commits.values()}))
+    else:
+        c = f"commit {(commits or {}).get(page, b['commit'])[:7]}"
+    return f"{c}, {b['date']}, {b['cores']} cores"
 
 
 def run_time_note(page: str, builds: dict | None = None) -> str:
@@ -102,7 +130,7 @@ def run_time_note(page: str, builds: dict | None = None) -> str:
         if b is None or page not in b.get("pages", {}):
             parts.append(f"not measured yet {words}")
         else:
-            parts.append(f"**{format_seconds(b['pages'][page])}** {words} ({_build_words(b)})")
+            parts.append(f"**{format_seconds(b['pages'][page])}** {words} ({_build_words(b, page)})")
     return ("Run time of this page in the last measured builds of the whole book: " + "; ".join(parts)
             + ". The time from an empty cache is this page's own work; the pages before it in build order "
             "(the appendices, then Chapters 1 to 9) had already run.")

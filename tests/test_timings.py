@@ -57,6 +57,29 @@ def test_record_refuses_bad_input(tmp_path):
         T.load(tmp_path / "bad.json")
 
 
+def test_merge_replaces_only_the_pages_measured_and_keeps_their_commits(tmp_path):
+    path = tmp_path / "timings.json"
+    T.record("cold", {"ch03_cascade_ndekf": 4200.0, "ch05_discontinuous_hcs": 320.0}, "aaaaaaa11", "2026-12-15", 2,
+             7000, path=path)
+    builds = T.record("cold", {"ch05_discontinuous_hcs": 250.0, "ch08_human_to_model": 300.0}, "bbbbbbb22",
+                      "2026-12-16", 2, path=path, merge=True)
+    cold = builds["cold"]
+    assert cold["pages"] == {"ch03_cascade_ndekf": 4200.0, "ch05_discontinuous_hcs": 250.0,
+                             "ch08_human_to_model": 300.0}
+    assert cold["page_commits"] == {"ch03_cascade_ndekf": "aaaaaaa11", "ch05_discontinuous_hcs": "bbbbbbb22",
+                                    "ch08_human_to_model": "bbbbbbb22"}
+    assert cold["total_s"] is None                        # pages of two builds: no single wall-clock total
+    assert "(commit aaaaaaa, " in T.run_time_note("ch03_cascade_ndekf", builds)
+    assert "**4.2 min** from an empty cache (commit bbbbbbb, " in T.run_time_note("ch05_discontinuous_hcs", builds)
+    header, rows = T.timing_rows(builds)
+    assert "commits aaaaaaa, bbbbbbb" in header[1] and rows[-1][1] == "not measured"
+    with pytest.raises(ValueError, match="cores"):
+        T.record("cold", {"ch01_introduction": 5.0}, "c", "d", 4, path=path, merge=True)
+    # without merge the kind is replaced as a whole
+    assert T.record("cold", {"ch01_introduction": 5.0}, "c", "d", 2, path=path)["cold"]["pages"] == {
+        "ch01_introduction": 5.0}
+
+
 @pytest.mark.parametrize("s, text", [(12.4, "12 s"), (150, "2.5 min"), (1830, "30 min"), (4330, "1 h 12 min")])
 def test_format_seconds(s, text):
     assert T.format_seconds(s) == text
@@ -75,6 +98,15 @@ def test_record_script_writes_the_file_and_the_readme_block(tmp_path):
     assert data["total_s"] == 100.0 and data["cores"] >= 1
     text = readme.read_text()
     assert "old" not in text and "| ch03_cascade_ndekf | 1 h 6 min |" in text and text.endswith("rest\n")
+    # a partly cached build: only the named pages, merged
+    subprocess.run([sys.executable, str(ROOT / "scripts" / "record_timings.py"), str(log), "--kind", "warm",
+                    "--merge", "--pages", "appA_human_control_data", "--out", str(out), "--readme", str(readme),
+                    "--commit", "fedcba987"], check=True, capture_output=True)
+    data = json.loads(out.read_text())["builds"]["warm"]
+    assert data["page_commits"]["appA_human_control_data"] == "fedcba987" and data["total_s"] is None
+    bad = subprocess.run([sys.executable, str(ROOT / "scripts" / "record_timings.py"), str(log), "--kind", "warm",
+                          "--merge", "--pages", "ch09_conclusion", "--out", str(out)], capture_output=True, text=True)
+    assert bad.returncode != 0 and "ch09_conclusion" in bad.stderr
 
 
 def test_every_page_states_its_run_time():
