@@ -1,6 +1,7 @@
 """Hybrid controller (Chapter 5) in closed loop: real-time factor of one car on a 20 km road, and
-car-steps per second for 100 cars in one batch; the controller's compiled act against a plain NumPy
-act (distance matrix to every code, one draw per car) in the same process, with equal actions.
+car-steps per second for 100 cars in one batch.  In the same process, with equal actions: the drive's
+compiled loop (``HybridModel.compiled_steps``) against the drive's Python loop calling the compiled act
+step by step, and against a plain NumPy act (distance matrix to every code, one draw per car).
 
 Targets (issue 10): one car >= 200x real time; 100 cars in one batch.
 
@@ -16,7 +17,14 @@ from hcs_lib.plant.input_space import InputSpace
 from hcs_lib.plant.sim import _pedal_next
 
 
-class NumpyHybrid(HybridModel):
+class StepHybrid(HybridModel):
+    """The same model, driven by the drive's Python loop: its compiled act called at every step."""
+
+    def compiled_steps(self):
+        return None
+
+
+class NumpyHybrid(StepHybrid):
     """The same model, its act in plain NumPy (the baseline)."""
 
     def act(self, zeta, k, world=None):
@@ -52,6 +60,8 @@ def main():
     m = HybridModel(space, n_codes=512, eps_s=0.0, random_state=0).fit([run], [road])
     base = NumpyHybrid(space, n_codes=512, eps_s=0.0, random_state=0)
     base.__dict__.update({k: v for k, v in vars(m).items() if k not in base.get_params()})
+    step = StepHybrid(space, n_codes=512, eps_s=0.0, random_state=0)
+    step.__dict__.update({k: v for k, v in vars(m).items() if k not in step.get_params()})
     test = roads.make_road(4, 20000.0)
     control.drive(m, test, 50, v0=20.0)                       # compile
     t0 = time.perf_counter()
@@ -62,16 +72,20 @@ def main():
     a = control.drive(m, test, n, v0=20.0)[0]
     t_k = time.perf_counter() - t0
     t0 = time.perf_counter()
+    c = control.drive(step, test, n, v0=20.0)[0]
+    t_step = time.perf_counter() - t0
+    t0 = time.perf_counter()
     b = control.drive(base, test, n, v0=20.0)[0]
     t_np = time.perf_counter() - t0
-    same = np.array_equal(a["phi"], b["phi"])
+    same = np.array_equal(a["phi"], b["phi"]) and all(np.array_equal(a[col], c[col]) for col in a.columns)
     t0 = time.perf_counter()
     many = control.drive(m, [test] * 100, 5000, v0=20.0, stop_offroad=20.0)
     t_many = time.perf_counter() - t0
     steps = sum(len(r["t"]) - 1 for r in many)
     print(f"hybrid controller: one car {one['t'][-1]:.0f} s of driving in {t_one:.1f} s = "
-          f"{one['t'][-1] / t_one:.0f}x real time ({one['s'][-1] / 1000:.1f} km); {n} steps: compiled act "
-          f"{t_k:.2f} s, NumPy act {t_np:.2f} s, ratio {t_np / t_k:.1f}x, identical drives: {same}; "
+          f"{one['t'][-1] / t_one:.0f}x real time ({one['s'][-1] / 1000:.1f} km); {n} steps: compiled loop "
+          f"{t_k:.2f} s, compiled act step by step {t_step:.2f} s ({t_step / t_k:.1f}x), NumPy act {t_np:.2f} s "
+          f"({t_np / t_k:.1f}x), identical drives: {same}; "
           f"100 cars in one batch: {steps / t_many:,.0f} car-steps/s")
 
 

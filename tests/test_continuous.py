@@ -126,3 +126,11 @@ def test_drives_and_profiles_are_cached_by_the_models_content(tmp_path, monkeypa
     want = stability_profile(a, CL.RADII, CL.SPEEDS_MPH, lost=CL.LOST)
     np.testing.assert_array_equal(prof["max_dxi"], want["max_dxi"])
     assert len(list(tmp_path.glob("ch04_profile-*.npz"))) == 1
+
+
+def test_drive_test_road_refuses_a_road_or_speed_it_cannot_drive():
+    """The road and v0 are checked before they reach the cache key (2.7 is not road #2)."""
+    for road, v0, err in ((2.7, 0.0, TypeError), ("5", 0.0, TypeError), (0, 0.0, ValueError), (6, 0.0, ValueError),
+                          (True, 0.0, TypeError), (5, -1.0, ValueError), (5, float("nan"), ValueError)):
+        with pytest.raises(err):
+            CL.drive_test_road(None, road=road, v0=v0)

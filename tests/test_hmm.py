@@ -198,6 +198,15 @@ def test_fast_nearest_codeword_is_the_plain_kernel_bit_for_bit(case):
     # and the plain kernel's answer is the true nearest codeword (brute force in NumPy)
     full = ((V[:300, None, :] - Q[None]) ** 2).sum(-1)
     np.testing.assert_allclose(d0[:300], full.min(axis=1), rtol=1e-12, atol=1e-9)
+    # bit for bit the plain search in pure Python (each sum in feature order, the first of equals)
+    for t in range(min(len(V), 40)):
+        sums = []
+        for q in Q:
+            d = 0.0
+            for a, b in zip(q.tolist(), V[t].tolist()):
+                d += (a - b) * (a - b)
+            sums.append(d)
+        assert i0[t] == sums.index(min(sums)) and d0[t] == min(sums)
 
 
 @pytest.mark.parametrize("case", range(5))
@@ -209,10 +218,41 @@ def test_nearest_codeword_from_a_hint_is_the_plain_kernel_bit_for_bit(case):
     V, Q = np.ascontiguousarray(V), np.ascontiguousarray(Q)
     i0, d0 = vq._assign(V, Q)
     rng = np.random.default_rng(case)
+    order, D = vq.code_neighbours(Q)
     for hint in (i0, np.concatenate([[0], i0[:-1]]), rng.integers(0, len(Q), len(V)),
                  np.full(len(V), len(Q) - 1), rng.integers(-5, len(Q) + 5, len(V))):
-        i1, d1 = vq._assign_near(V, Q, np.ascontiguousarray(hint, dtype=np.int64))
+        i1, d1 = vq._assign_near(V, Q, np.ascontiguousarray(hint, dtype=np.int64), order, D)
         np.testing.assert_array_equal(i1, i0)
         np.testing.assert_array_equal(d1, d0)
+    # the neighbour lists: every codeword's others by distance, the distances exact sums
+    assert np.all(np.diff(np.take_along_axis(D, order, axis=1), axis=1) >= 0)
+    np.testing.assert_allclose(D, np.sqrt(((Q[:, None] - Q[None]) ** 2).sum(-1)), rtol=1e-12, atol=1e-12)
     with pytest.raises(ValueError, match="shape"):
-        vq._assign_near(V, Q, np.zeros(len(V) + 1, dtype=np.int64))
+        vq._assign_near(V, Q, np.zeros(len(V) + 1, dtype=np.int64), order, D)
+    with pytest.raises(ValueError, match="shape"):
+        vq._assign_near(V, Q, np.zeros(len(V), dtype=np.int64), order[:1], D)
+
+
+def test_the_triangle_inequality_search_stops_early_on_a_good_hint():
+    """With a good hint, Orchard's search never tries the codewords its neighbour lists call far: planted
+    there, codewords nearer to the rows than any it tries do not change its answer (they would, were
+    they tried), while the plain search finds them."""
+    from hcs_lib.validation import vq
+    rng = np.random.default_rng(3)
+    centres = rng.normal(size=(4, 6)) * 50.0
+    Q = np.concatenate([centres + rng.normal(size=(4, 6)) * 0.01 for _ in range(8)])     # 4 tight clusters
+    V = centres[0] + rng.normal(size=(20, 6)) * 0.001                                  # rows of cluster 0
+    i0, d0 = vq._assign(V, Q)
+    order, D = vq.code_neighbours(Q)
+    i1, d1 = vq._assign_near(V, Q, i0, order, D)
+    np.testing.assert_array_equal(i1, i0)
+    np.testing.assert_array_equal(d1, d0)
+    planted = Q.copy()
+    far = np.arange(len(Q)) % 4 != 0                 # the codewords of clusters 1..3
+    planted[far] = V.mean(axis=0)                   # nearer to every row than cluster 0's codewords
+    assert np.all(far[vq._assign(V, planted)[0]])   # the plain search finds them
+    i2, d2 = vq._assign_near(V, planted, i0, order, D)
+    np.testing.assert_array_equal(i2, i0)            # the triangle test never reached them
+    np.testing.assert_array_equal(d2, d0)
+    with pytest.raises(ValueError, match="finite"):
+        vq.code_neighbours(np.full((3, 2), np.nan))

@@ -1,4 +1,6 @@
 """The hybrid controller of Chapter 5 (hcs_lib.learning.hybrid)."""
+import copy
+
 import numpy as np
 import pytest
 from sklearn.base import clone
@@ -373,3 +375,46 @@ def test_rule_5_27_is_counted_for_the_car_that_fired_after_others_stopped(model,
     np.testing.assert_array_equal(model.vmin_count_, [1, 0, 2])
     with pytest.raises(ValueError, match="names 1 cars for 2 rows"):
         model.act(braking, 2, {"cars": np.array([2])})
+
+
+def _runs_equal(a, b):
+    assert len(a) == len(b)
+    for ra, rb in zip(a, b):
+        assert ra.finished == rb.finished and len(ra) == len(rb)
+        for col in ("t", "v_xi", "v_eta", "omega", "x", "y", "theta", "delta", "phi", "s", "d_xi"):
+            np.testing.assert_array_equal(ra[col], rb[col], err_msg=col)
+
+
+@pytest.mark.parametrize("stop", [None, 1.5])
+def test_the_compiled_drive_is_the_step_by_step_drive_bit_for_bit(any_pedal, data, stop):
+    """drive() with the controller's compiled loop (compiled_steps) against drive() calling act step by
+    step: the same runs, codes and rule-5-27 counts, for every pedal, with cars that leave the road or
+    reach its end at different steps (the cars still driving change) and histories that must grow."""
+    m = any_pedal
+    road, _ = data
+    short = roads.make_road(2, 900.0)
+    rds = [road, short, road, short, road]
+    v0 = np.array([0.0, 12.0, 25.0, 5.0, 30.0])
+    n = 5000                                   # beyond the first history block (4096 steps)
+    assert m.reset(rds) is None and m.compiled_steps() is not None
+    fast = control.drive(m, rds, n, v0=v0, stop_offroad=stop)
+    fast_codes, fast_fired = m._codes.copy(), m.vmin_count_.copy()
+    m.compiled_steps = lambda: None             # the drive's own loop, act at every step
+    try:
+        slow = control.drive(m, rds, n, v0=v0, stop_offroad=stop)
+    finally:
+        del m.compiled_steps
+    _runs_equal(fast, slow)
+    np.testing.assert_array_equal(m._codes, fast_codes)
+    np.testing.assert_array_equal(m.vmin_count_, fast_fired)
+    assert len({len(r) for r in fast}) > 1        # the cars stopped at different steps
+
+
+def test_a_compiled_drive_reports_a_non_finite_control(model, data):
+    road, _ = data
+    m = copy.deepcopy(model)
+    m.steering_.out_norm_.scale_ = np.full_like(m.steering_.out_norm_.scale_, np.inf)   # delta = +-inf or NaN
+    m.reset([road])
+    assert m.compiled_steps() is not None
+    with pytest.raises(ValueError, match="non-finite control at step 0"):
+        control.drive(m, road, 100)

@@ -285,28 +285,31 @@ def fidelity(subject: str, kind: str) -> dict:
     return {"switch_gap": st[:, 3] - human[3], "brake_gap": st[:, 2] - human[2], "human": human, "model": st}
 
 
-def _sigma_job(rep, seed, dims):
-    return similarity_tables(rep, seed, dims, n_jobs=1)     # a worker process is one of the cores already
-
-
-def _k_job(subject, seed):
-    return k_distances(subject, seed, n_jobs=1)
-
-
-def _ck_job(subject, seed):
-    return ck_distances(subject, seed, n_jobs=1)
+def _comparison_job(what, *args):
+    """One comparison in a worker process (``what``: "sigma", "k" or "ck"), its HMMs fitted serially
+    (the worker is one of the cores already)."""
+    fn = {"sigma": similarity_tables, "k": k_distances, "ck": ck_distances}[what]
+    return fn(*args, n_jobs=1)
 
 
 def chapter_work(n_jobs: int = 2) -> None:
     """Everything this chapter computes, the independent parts side by side: the drives of every
-    model, then the comparisons of Tables 8-1..8-3 and the distances of Figs 8-2 and 8-3."""
+    model (Fig. 8-3's hybrid models of other k fitted on the way, the costliest first), then every
+    comparison of Tables 8-1..8-3 and Figs 8-2 and 8-3 in one pool (the longest first)."""
     specs = [(s, kind, ch04.selected_k(s)) for s in NAMES for kind in KINDS]
     specs += [(s, "hybrid", k) for s in NAMES for k in K_HYBRID if k != ch04.selected_k(s)]
     specs += [(CK_SUBJECT, "Ck", k, 4, 1) for k in ch04.KS]
     cost = {"Cq": 2, "Ck": 1, "priors": 1, "hybrid": 1, "bc": 2, "switched": 1}
-    run_jobs(drives, list(dict.fromkeys(specs)), n_jobs=n_jobs, desc="Chapter 8 drives",
-             cost=lambda j: cost[j[1]] * (len(j) < 5))
-    run_jobs(_sigma_job, [(r, s, d) for d in DIMS for r in range(N_REPS) for s in HMM_SEEDS], n_jobs=n_jobs,
-             desc="Chapter 8 comparisons")
-    run_jobs(_k_job, [(s, seed) for s in NAMES for seed in HMM_SEEDS], n_jobs=n_jobs, desc="Chapter 8 Fig. 8-3")
-    run_jobs(_ck_job, [(CK_SUBJECT, seed) for seed in HMM_SEEDS], n_jobs=n_jobs, desc="Chapter 8 Fig. 8-2")
+
+    def drive_cost(job):
+        if len(job) == 5:                      # one Ck drive of road #4
+            return 0
+        fit = job[1] == "hybrid" and job[2] != ch04.selected_k(job[0])    # a Chapter 5 model to fit first
+        return 4 if fit else cost[job[1]]
+
+    run_jobs(drives, list(dict.fromkeys(specs)), n_jobs=n_jobs, desc="Chapter 8 drives", cost=drive_cost)
+    jobs = [("sigma", r, s, d) for d in DIMS for r in range(N_REPS) for s in HMM_SEEDS]
+    jobs += [("k", s, seed) for s in NAMES for seed in HMM_SEEDS]
+    jobs += [("ck", CK_SUBJECT, seed) for seed in HMM_SEEDS]
+    n_sets = {"sigma": len(NAMES) * (2 + len(KINDS)), "k": 1 + N_REPS * len(K_HYBRID), "ck": len(ch04.KS)}
+    run_jobs(_comparison_job, jobs, n_jobs=n_jobs, desc="Chapter 8 comparisons", cost=lambda j: n_sets[j[0]])

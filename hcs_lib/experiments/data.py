@@ -34,11 +34,15 @@ def book_road(k: int) -> Road:
     here rather than silently mixed with results cached for the old roads: build other roads
     with ``make_road(k, length, p_curve_to_straight=...)`` instead.
     """
+    _check_road_rule()
+    return make_road(k, ROAD_LENGTH)
+
+
+def _check_road_rule():
     if _roads.P_CURVE_TO_STRAIGHT != _BOOK_P_STRAIGHT:
         raise ValueError(f"roads.P_CURVE_TO_STRAIGHT was changed to {_roads.P_CURVE_TO_STRAIGHT!r}; the book's roads "
                          f"and every result cached for them use {_BOOK_P_STRAIGHT}. Put it back, and build a road "
                          "with another rule by make_road(k, length, p_curve_to_straight=...) (not cached)")
-    return make_road(k, ROAD_LENGTH)
 
 
 def load_run(subject: str, road: int, trial: int = 0) -> Run:
@@ -53,6 +57,7 @@ def load_run(subject: str, road: int, trial: int = 0) -> Run:
         raise ValueError(f"road must be an integer 1..5, got {road!r}")
     if isinstance(trial, bool) or not isinstance(trial, numbers.Integral) or trial < 0:
         raise ValueError(f"trial must be a non-negative integer, got {trial!r}")
+    _check_road_rule()          # a cached run was driven on the book's roads: refused as a new one would be
     road, trial = int(road), int(trial)
     seed = run_seed(subject, road, trial)
     params = {"subject": subject, "road": road, "trial": int(trial), "seed": seed,

@@ -35,12 +35,12 @@ import numpy as np
 from sklearn.base import clone
 
 from .._estimator import Estimator, check_choice, check_fitted, check_int, check_real
-from ..plant.control import Controller, drive, steps_to_drive
+from ..plant.control import Controller, _advance, _observe, drive, steps_to_drive
 from ..plant.input_space import InputSpace, Normalizer
 from ..plant.roads import Road
 from ..plant.runs import MPH_TO_MPS
 from ..plant.sim import VehicleParams, _pedal_next
-from ..validation.vq import LBGQuantizer, _assign_many, _assign_near
+from ..validation.vq import LBGQuantizer, _assign_many, _assign_near, code_neighbours
 from .hcs_model import HCSModel
 from .mlp import MLPClassifier
 from .networks import CascadeNetwork
@@ -247,37 +247,17 @@ def _over_active(P, phi_k):
 
 
 @nb.njit(cache=True)
-def _table_probs(Z, phi_k, Q, table, hint):
+def _table_probs(Z, phi_k, Q, table, hint, order, D):
     """Eq 5-19 for every car: the posterior row of its nearest code, over the active pedal; and the codes.
-    ``hint``: a guess of each car's code (its code at the previous step), where the search starts."""
-    codes, _ = _assign_near(Z, Q, hint)
+    ``hint``: a guess of each car's code (its code at the previous step), where the search starts;
+    ``order``, ``D``: the codebook's neighbour lists (:func:`~hcs_lib.validation.vq.code_neighbours`)."""
+    codes, _ = _assign_near(Z, Q, hint, order, D)
     P = np.empty((Z.shape[0], 8))
     for c in range(Z.shape[0]):
         for j in range(8):
             P[c, j] = table[codes[c], j]
     _over_active(P, phi_k)
     return P, codes
-
-
-@nb.njit(cache=True)
-def _vq_step(zeta, in_c, in_s, net_scaled, net_c, net_s, w, out_c, out_s, q_c, q_s, Q, table, hint, i_phi, i_v,
-             v_min, u, dg, db, phi_min, phi_max, fired):
-    """One step of the thesis's controller (linear Ck steering, VQ pedal) for every car in one compiled
-    call: :func:`_steer`, :func:`_table_probs` and :func:`_act_kernel`.  Returns u(k+1) (n, 2) and the codes."""
-    delta, Z = _steer(zeta, in_c, in_s, net_scaled, net_c, net_s, w, out_c, out_s, q_c, q_s)
-    n = zeta.shape[0]
-    phi_k = np.empty(n)
-    v = np.empty(n)
-    for c in range(n):
-        phi_k[c] = zeta[c, i_phi]
-        v[c] = zeta[c, i_v]
-    P, codes = _table_probs(Z, phi_k, Q, table, hint)
-    phi = _act_kernel(P, phi_k, v, v_min, u, dg, db, phi_min, phi_max, fired)
-    out = np.empty((n, 2))
-    for c in range(n):
-        out[c, 0] = delta[c]
-        out[c, 1] = phi[c]
-    return out, codes
 
 
 @nb.njit(cache=True)
@@ -335,6 +315,95 @@ def _switched_force(Z, phi_k, phi, gas_coef, brake_coef, phi_min, phi_max, brake
             acc += Z[c, a] * coef[a]
         acc += coef[d]
         phi[c] = min(max(acc, 0.0), phi_max) if gas else min(max(acc, phi_min), -brake_min)
+
+
+#: The pedal models of the compiled step (:func:`_hybrid_step`).
+_VQ, _MLP, _SWITCHED = 0, 1, 2
+_KIND = {"vq": _VQ, "mlp": _MLP, "switched": _SWITCHED}
+
+
+@nb.njit(cache=True)
+def _hybrid_step(zeta, steer, pedal, rules, hint, u, fired):
+    """One step of the hybrid controller (linear Ck steering) for every car in one compiled call.
+
+    ``steer``: the arrays of :func:`_steer`; ``pedal``: (kind, Q, table, order, D, Ws, bs, ratio, width,
+    gas_coef, brake_coef) as :meth:`HybridModel._pedal_arrays` gives them; ``rules``: (i_phi, i_v, v_min, dphi_g,
+    dphi_b, phi_min, phi_max, brake_min).  :func:`_steer`, then the pedal's action probabilities
+    (:func:`_table_probs` or :func:`_mlp_probs`), the draw of :func:`_act_kernel` with rule 5-27 and, for
+    Fig. 5-13's pedal, :func:`_switched_force`.  Returns u(k+1) (n, 2) and the codes (``hint`` for the
+    classifier's pedal, which has none).
+    """
+    in_c, in_s, net_scaled, net_c, net_s, w, out_c, out_s, q_c, q_s = steer
+    kind, Q, table, order, D, Ws, bs, ratio, width, gas_coef, brake_coef = pedal
+    i_phi, i_v, v_min, dg, db, phi_min, phi_max, brake_min = rules
+    delta, Z = _steer(zeta, in_c, in_s, net_scaled, net_c, net_s, w, out_c, out_s, q_c, q_s)
+    n = zeta.shape[0]
+    phi_k = np.empty(n)
+    v = np.empty(n)
+    for c in range(n):
+        phi_k[c] = zeta[c, i_phi]
+        v[c] = zeta[c, i_v]
+    if kind == _MLP:
+        P = _mlp_probs(Z, phi_k, Ws, bs, ratio, width)
+        codes = hint.copy()
+    else:
+        P, codes = _table_probs(Z, phi_k, Q, table, hint, order, D)
+    phi = _act_kernel(P, phi_k, v, v_min, u, dg, db, phi_min, phi_max, fired)
+    if kind == _SWITCHED:
+        _switched_force(Z, phi_k, phi, gas_coef, brake_coef, phi_min, phi_max, brake_min)
+    out = np.empty((n, 2))
+    for c in range(n):
+        out[c, 0] = delta[c]
+        out[c, 1] = phi[c]
+    return out, codes
+
+
+@nb.njit(cache=True)
+def _drive_steps(k0, k1, sim, steer, pedal, rules, codes, vmin_count, rng):
+    """Steps ``k0 .. k1 - 1`` of :func:`~hcs_lib.plant.control.drive` with the hybrid controller driving
+    every car, in compiled code: the same kernels in the same order as the drive's Python loop
+    (``_observe``, :func:`_hybrid_step` on the cars still driving with their uniform draws from ``rng``,
+    the clip to eqs 2-18/2-19, ``_advance``), so the drive is the same bit for bit.
+
+    ``sim``: the drive's arrays (:meth:`~hcs_lib.plant.control.Controller.compiled_steps`).  Returns
+    (the last step taken, the cars still driving after it or ``_advance``'s blow-up code, whether a
+    control came out non-finite at that step).
+    """
+    tabs, lens, ds, ridx, s_end, states, u, s_arr, d_arr, p, dt, active, stop, k_end, lo, hi, counts, horizon, \
+        n_in = sim
+    N = states.shape[0]
+    n_now = 0
+    for k in range(k0, k1):
+        n = 0
+        for c in range(N):
+            if active[c]:
+                n += 1
+        cars = np.empty(n, dtype=np.int64)
+        hint = np.empty(n, dtype=np.int64)
+        i = 0
+        for c in range(N):
+            if active[c]:
+                cars[i] = c
+                hint[i] = codes[c]
+                i += 1
+        zeta = np.empty((n, n_in))
+        _observe(tabs, lens, ds, ridx, states, u, s_arr, k, cars, counts, horizon, zeta)
+        draws = rng.random(n)
+        fired = np.zeros(n, dtype=np.int64)
+        out, new = _hybrid_step(zeta, steer, pedal, rules, hint, draws, fired)
+        for i in range(n):
+            codes[cars[i]] = new[i]
+            vmin_count[cars[i]] += fired[i]
+        for i in range(n):
+            if not (np.isfinite(out[i, 0]) and np.isfinite(out[i, 1])):
+                return k, n, True
+        for i in range(n):
+            for j in range(2):
+                u[cars[i], k + 1, j] = min(max(out[i, j], lo[j]), hi[j])
+        n_now = _advance(tabs, lens, ds, ridx, s_end, states, u, s_arr, d_arr, k, p, dt, active, stop, k_end)
+        if n_now <= 0:
+            return k, n_now, False
+    return k1 - 1, n_now, False
 
 
 class HybridModel(Estimator, Controller):
@@ -400,7 +469,7 @@ class HybridModel(Estimator, Controller):
     vmin_count_ : (n_cars,) how often rule 5-27 released the brake in the last drive
     """
 
-    _transient = ("_rng", "vmin_count_", "_fast", "_pedal", "_codes")
+    _transient = ("_rng", "vmin_count_", "_fast", "_pedal", "_codes", "_neighbours")
     sees_world = True     # for the car indices: the rows of zeta are the cars still driving
 
     def __init__(self, space: InputSpace, n_codes: int = 512, eps_s=None, v_min_mph=None, steering=None,
@@ -467,6 +536,7 @@ class HybridModel(Estimator, Controller):
         for name in list(vars(self)):
             if name.endswith("_") and not name.startswith("_"):
                 delattr(self, name)                     # a failed refit leaves no stale model
+        self.__dict__.pop("_neighbours", None)          # the old codebook's neighbour lists
         st = self.steering
         if st is None:
             st = linear_ck(self.space, 0 if self.random_state is None else self.random_state)
@@ -599,19 +669,41 @@ class HybridModel(Estimator, Controller):
         and the codes (None for the classifier's pedal).  ``args``: :meth:`_pedal_arrays`, as ``reset``
         stored them for a drive (default: derived now); ``hint``: each row's code at the previous step
         (the nearest-code search starts there; the result is the same)."""
-        args = self._pedal_arrays() if args is None else args
-        if self.pedal == "mlp":
-            return _mlp_probs(Z, phi, *args), None
-        return _table_probs(Z, phi, *args, np.zeros(len(Z), dtype=np.int64) if hint is None else hint)
+        kind, Q, table, order, D, Ws, bs, ratio, width, _, _ = self._pedal_arrays() if args is None else args
+        if kind == _MLP:
+            return _mlp_probs(Z, phi, Ws, bs, ratio, width), None
+        return _table_probs(Z, phi, Q, table, np.zeros(len(Z), dtype=np.int64) if hint is None else hint, order, D)
 
     def _pedal_arrays(self):
-        """The arrays of the compiled pedal: the codebook and eq 5-19's table, or the classifier's layers."""
-        if self.pedal != "mlp":
-            return self.codebook_, np.ascontiguousarray(self.posterior_table_, dtype=np.float64)
-        Ws = tuple(np.ascontiguousarray(W, dtype=np.float64) for W, _ in self.classifier_.weights_)
-        bs = tuple(np.ascontiguousarray(b, dtype=np.float64) for _, b in self.classifier_.weights_)
-        width = max([self.space.n_in] + [W.shape[0] for W in Ws])
-        return Ws, bs, np.ascontiguousarray(self._ratio, dtype=np.float64), width
+        """The pedal's arrays for the compiled kernels: (kind, codebook, eq 5-19's table, the codebook's
+        neighbour lists, the classifier's layers and prior ratio, its widest layer, the switched pedal's two
+        continuous models), with one-element placeholders for what this pedal does not have."""
+        f = np.float64
+        kind = _KIND[self.pedal]
+        n_in = self.space.n_in
+        if kind == _MLP:
+            Q, table = np.zeros((1, n_in)), np.zeros((1, N_ACTIONS))
+            order, D = np.zeros((1, 1), dtype=np.int64), np.zeros((1, 1))
+            Ws = tuple(np.ascontiguousarray(W, dtype=f) for W, _ in self.classifier_.weights_)
+            bs = tuple(np.ascontiguousarray(b, dtype=f) for _, b in self.classifier_.weights_)
+            ratio = np.ascontiguousarray(self._ratio, dtype=f)
+            width = max([n_in] + [W.shape[0] for W in Ws])
+        else:
+            Q, table = self.codebook_, np.ascontiguousarray(self.posterior_table_, dtype=f)
+            if getattr(self, "_neighbours", None) is None:     # of the codebook, which eps_s does not change
+                self._neighbours = code_neighbours(Q)
+            order, D = self._neighbours
+            Ws, bs, ratio, width = (np.zeros((1, 1)),), (np.zeros(1),), np.zeros(N_ACTIONS), 1
+        if kind == _SWITCHED:
+            gas, brake = (np.ascontiguousarray(c, dtype=f) for c in self.pedal_models_)
+        else:
+            gas = brake = np.zeros(1)
+        return kind, Q, table, order, D, Ws, bs, ratio, width, gas, brake
+
+    def _rules(self):
+        """The arguments of the draw and of rule 5-27 in the compiled step."""
+        return (self._i_phi, self._i_v, float(self.v_min_), float(self.dphi_g_), float(self.dphi_b_), _PHI_MIN,
+                _PHI_MAX, _BRAKE_MIN)
 
     def codes(self, zeta) -> np.ndarray:
         """The LBG code S_l (eq 5-17) of each raw input vector."""
@@ -644,6 +736,15 @@ class HybridModel(Estimator, Controller):
                 float(st.out_norm_.scale_[0]), np.ascontiguousarray(self.norm_.center_, f),
                 np.ascontiguousarray(self.norm_.scale_, f))
 
+    def compiled_steps(self):
+        """The whole drive in compiled code (:func:`_drive_steps`) when the steering is a linear cascade;
+        None otherwise (the drive then calls :meth:`act` step by step, with the same result)."""
+        fast = getattr(self, "_fast", None)
+        if fast is None:
+            return None
+        pedal, rules, codes, fired, rng = self._pedal, self._rules(), self._codes, self.vmin_count_, self._rng
+        return lambda k0, k1, sim: _drive_steps(k0, k1, sim, fast, pedal, rules, codes, fired, rng)
+
     def act(self, zeta, k, world=None):
         """u(k+1) for each car: delta from the Ck model, phi(k+1) by the drawn pedal action.
 
@@ -660,18 +761,14 @@ class HybridModel(Estimator, Controller):
         u = self._rng.random(n)
         fired = np.zeros(n, dtype=np.int64)
         fast = getattr(self, "_fast", None)
-        pedal = self.__dict__.get("_pedal")
-        if fast is not None and self.pedal == "vq":         # the thesis's controller: one compiled call
-            out, codes = _vq_step(zeta, *fast, *(pedal or self._pedal_arrays()), self._codes[cars], self._i_phi,
-                                  self._i_v, self.v_min_, u, self.dphi_g_, self.dphi_b_, _PHI_MIN, _PHI_MAX, fired)
+        pedal = self.__dict__.get("_pedal") or self._pedal_arrays()
+        if fast is not None:          # linear Ck steering: the whole step in one compiled call
+            out, codes = _hybrid_step(zeta, fast, pedal, self._rules(), self._codes[cars], u, fired)
             self._codes[cars] = codes
             self.vmin_count_[cars] += fired
             return out
-        if fast is not None:
-            delta, Z = _steer(zeta, *fast)
-        else:
-            delta = self.steering_.act(zeta, k)[:, 0]
-            Z = np.ascontiguousarray(self.norm_.transform(zeta))
+        delta = self.steering_.act(zeta, k)[:, 0]
+        Z = np.ascontiguousarray(self.norm_.transform(zeta))
         phi_k = np.ascontiguousarray(zeta[:, self._i_phi])
         P, codes = self._probs(Z, phi_k, pedal, self._codes[cars])
         if codes is not None:

@@ -12,7 +12,9 @@ plain function, :class:`ReplayController` replays a recorded run, and
 :func:`drive` runs N cars at once — one vectorised controller for all of them or one
 controller per car, each car on its own road — with the per-car work (assembling
 zeta, the road view, the RK4 step, the projection onto the road) in compiled
-kernels, so that the Python loop does one call of each controller per step.
+kernels, so that the Python loop does one call of each controller per step.  A controller
+that drives every car of a drive may take over the loop itself in compiled code
+(:meth:`Controller.compiled_steps`, as the hybrid controller of Chapter 5 does), with the same result.
 Controls are clipped to eqs 2-18/2-19; as in the recorded runs, u(k) acts from k to
 k+1 and the answer u(k+1) acts on the next step.  A car may start anywhere on its road
 (``state0``): its arc length is found by a global search of the road, then tracked.  A
@@ -58,6 +60,17 @@ class Controller:
 
     def initial_controls(self):
         """(n_cars, 2) controls over the first step, or None for the drive's default."""
+        return None
+
+    def compiled_steps(self):
+        """None (the default), or a function ``steps(k0, k1, sim)`` that takes steps ``k0 .. k1 - 1`` of a
+        drive in which this controller drives every car, in compiled code and with the same result as
+        :func:`drive`'s loop; :func:`drive` asks for it after :meth:`reset` when the pedal is not held.
+
+        ``sim`` is the drive's arrays ``(tabs, lens, ds, road_index, s_end, states, u, s, d_xi, params, dt,
+        active, stop_offroad, k_end, lo, hi, counts, horizon, n_in)``, updated in place as the loop would;
+        ``steps`` returns (the last step taken, the cars still driving after it, or ``_advance``'s
+        ``-1 - car`` for a blow-up, and whether that step's controls came out non-finite)."""
         return None
 
     def act(self, zeta: np.ndarray, k: int) -> np.ndarray:   # pragma: no cover - interface
@@ -304,6 +317,14 @@ def _grown(a, n):
     return out
 
 
+def _raise_if_blown_up(n_now, states, k):
+    """ValueError if ``_advance`` reported a car whose state went non-finite at step ``k`` (``n_now < 0``)."""
+    if n_now < 0:
+        c = -1 - n_now
+        check_finite_states(states[c:c + 1, :k + 2], DT, what="the closed-loop drive", cars=[c])
+        raise ValueError(f"the closed-loop drive blew up at step {k}: car {c}'s state is not finite")
+
+
 def drive(controllers, roads, n_steps: int, v0=15.0, fixed_phi: float | None = None,
           params: VehicleParams | None = None, stop_offroad: float | None = None, state0=None, u0=None) -> list:
     """Drive N cars in closed loop, each from the start of its road, for at most ``n_steps`` steps.
@@ -433,40 +454,54 @@ def drive(controllers, roads, n_steps: int, v0=15.0, fixed_phi: float | None = N
     stop = -1.0 if stop_offroad is None else check_real("stop_offroad", stop_offroad, low=0.0, low_open=True)
     cur = groups
     n_active = N
-    for k in range(n_steps):
-        if k + 1 > cap:
-            cap = min(2 * cap, n_steps)
-            states, u, s_arr, d_arr = (_grown(a, cap + 1) for a in (states, u, s_arr, d_arr))
-        for ctrl, cars, counts, buf in cur:
-            _observe(tabs, lens, ds, ridx, states, u, s_arr, k, cars, counts, HORIZON, buf)
-            if ctrl.sees_world:
-                world = {"cars": cars if len(ctrls) == 1 else np.zeros(1, dtype=np.int64), "state": states[cars, k],
-                         "s": s_arr[cars, k], "tables": tabs, "lengths": lens, "ds": ds, "road_index": ridx[cars]}
-                raw = ctrl.act(buf, k, world)
-            else:
-                raw = ctrl.act(buf, k)
-            out = _controls(raw, len(cars), fixed_phi is not None, k)
-            if fixed_phi is None:
-                new = out
-            else:
-                new = np.column_stack([out[:, 0], np.full(len(cars), float(fixed_phi))])
-            if not np.all(np.isfinite(new)):
+    steps = ctrls[0].compiled_steps() if len(ctrls) == 1 and fixed_phi is None else None
+    if steps is not None:
+        k = 0
+        while k < n_steps:    # the controller's compiled loop, up to the histories' end
+            if k + 1 > cap:
+                cap = min(2 * cap, n_steps)
+                states, u, s_arr, d_arr = (_grown(a, cap + 1) for a in (states, u, s_arr, d_arr))
+            sim = (tabs, lens, ds, ridx, s_end, states, u, s_arr, d_arr, p, DT, active, stop, k_end, lo, hi,
+                   groups[0][2], HORIZON, ctrls[0].space.n_in)
+            k, n_now, bad = steps(k, min(cap, n_steps), sim)
+            if bad:
                 raise ValueError(f"the controller returned a non-finite control at step {k}")
-            u[cars, k + 1] = np.clip(new, lo, hi)
-        n_now = _advance(tabs, lens, ds, ridx, s_end, states, u, s_arr, d_arr, k, p, DT, active, stop, k_end)
-        if n_now < 0:
-            c = -1 - n_now
-            check_finite_states(states[c:c + 1, :k + 2], DT, what="the closed-loop drive", cars=[c])
-            raise ValueError(f"the closed-loop drive blew up at step {k}: car {c}'s state is not finite")
-        if n_now == 0:
-            break
-        if n_now != n_active:   # some cars finished: drop them from their groups
-            n_active = n_now
-            cur = []
-            for ctrl, cars, counts, _ in groups:
-                left = cars[active[cars]]
-                if len(left):
-                    cur.append((ctrl, left, counts, np.empty((len(left), ctrl.space.n_in))))
+            _raise_if_blown_up(n_now, states, k)
+            if n_now == 0:
+                break
+            k += 1
+    else:
+        for k in range(n_steps):
+            if k + 1 > cap:
+                cap = min(2 * cap, n_steps)
+                states, u, s_arr, d_arr = (_grown(a, cap + 1) for a in (states, u, s_arr, d_arr))
+            for ctrl, cars, counts, buf in cur:
+                _observe(tabs, lens, ds, ridx, states, u, s_arr, k, cars, counts, HORIZON, buf)
+                if ctrl.sees_world:
+                    world = {"cars": cars if len(ctrls) == 1 else np.zeros(1, dtype=np.int64), "state": states[cars, k],
+                             "s": s_arr[cars, k], "tables": tabs, "lengths": lens, "ds": ds, "road_index": ridx[cars]}
+                    raw = ctrl.act(buf, k, world)
+                else:
+                    raw = ctrl.act(buf, k)
+                out = _controls(raw, len(cars), fixed_phi is not None, k)
+                if fixed_phi is None:
+                    new = out
+                else:
+                    new = np.column_stack([out[:, 0], np.full(len(cars), float(fixed_phi))])
+                if not np.all(np.isfinite(new)):
+                    raise ValueError(f"the controller returned a non-finite control at step {k}")
+                u[cars, k + 1] = np.clip(new, lo, hi)
+            n_now = _advance(tabs, lens, ds, ridx, s_end, states, u, s_arr, d_arr, k, p, DT, active, stop, k_end)
+            _raise_if_blown_up(n_now, states, k)
+            if n_now == 0:
+                break
+            if n_now != n_active:   # some cars finished: drop them from their groups
+                n_active = n_now
+                cur = []
+                for ctrl, cars, counts, _ in groups:
+                    left = cars[active[cars]]
+                    if len(left):
+                        cur.append((ctrl, left, counts, np.empty((len(left), ctrl.space.n_in))))
     runs = []
     for c in range(N):
         n = int(k_end[c]) + 1

@@ -56,19 +56,54 @@ def _assign(V, Q):
     return idx, dist
 
 
-@nb.njit(cache=True)
-def _assign_near(V, Q, hint):
-    """What :func:`_assign` returns (bit for bit), each row's search starting from a guess.
+#: Relative margin of the triangle-inequality test of :func:`_assign_near`, far above the rounding of its sums.
+_NEAR_SLACK = 1e-9
 
-    Row t's distance to codeword ``hint[t]`` (e.g. the row's code one step earlier, in a closed
-    loop) bounds the partial sums of the others from the start, so most stop after a few terms.
-    Every distance that decides is :func:`_assign`'s own sum, and a tie goes to the lowest index, as
-    there.  A hint outside 0..L-1 counts as 0.
+
+@nb.njit(cache=True)
+def _code_distances(Q):
+    """Euclidean distance between every two codewords, (L, L), each sum over the features in their order."""
+    L, K = Q.shape
+    D = np.zeros((L, L))
+    for a in range(L):
+        for b in range(a + 1, L):
+            d = 0.0
+            for m in range(K):
+                e = Q[a, m] - Q[b, m]
+                d += e * e
+            D[a, b] = D[b, a] = np.sqrt(d)
+    return D
+
+
+def code_neighbours(Q):
+    """What :func:`_assign_near` needs of a codebook ``Q`` (L, K): the codewords in order of their distance
+    from each codeword, ``order`` (L, L), and those distances, ``D`` (L, L)."""
+    Q = np.ascontiguousarray(Q, dtype=np.float64)
+    if Q.ndim != 2 or Q.shape[0] == 0 or not np.all(np.isfinite(Q)):
+        raise ValueError(f"Q must be a non-empty finite (L, K) codebook, got shape {Q.shape}")
+    D = _code_distances(Q)
+    return np.ascontiguousarray(np.argsort(D, axis=1)), D
+
+
+@nb.njit(cache=True)
+def _assign_near(V, Q, hint, order, D):
+    """What :func:`_assign` returns (bit for bit), each row's search starting from a guess and stopping
+    early by the triangle inequality (Orchard's search).
+
+    Row t's distance r to codeword h = ``hint[t]`` (e.g. the row's code one step earlier, in a closed
+    loop) starts the search; the other codewords are tried in order of their distance D[h, l] from
+    codeword h (``order``, ``D``: :func:`code_neighbours`), and the search stops at the first with
+    D[h, l] > (r + b) (1 + ``_NEAR_SLACK``), b the best distance so far: it and all after it are farther
+    from the row than b (|v - q_l| >= D[h, l] - r), by far more than any rounding of the sums.  Every
+    distance that decides is :func:`_assign`'s own sum, and a tie goes to the lowest index, as there.
+    A hint outside 0..L-1 counts as 0.
     """
     n, K = V.shape
     L = Q.shape[0]
-    if Q.shape[1] != K or hint.shape[0] != n:
-        raise ValueError("_assign_near: V, Q and hint disagree in shape")
+    if Q.shape[1] != K:
+        raise ValueError("_assign_near: V and Q must have the same number of columns")
+    if hint.shape[0] != n or order.shape != (L, L) or D.shape != (L, L):
+        raise ValueError("_assign_near: hint must have the shape (len(V),), order and D (L, L)")
     if L == 0:
         raise ValueError("_assign_near: the codebook Q is empty")
     idx = np.empty(n, dtype=np.int64)
@@ -80,9 +115,13 @@ def _assign_near(V, Q, hint):
             e = Q[h, m] - V[t, m]
             best += e * e
         bi = h
-        for l in range(L):
+        r = np.sqrt(best)
+        for j in range(L):
+            l = order[h, j]
             if l == h:
                 continue
+            if D[h, l] > (r + np.sqrt(best)) * (1.0 + _NEAR_SLACK):
+                break
             d = 0.0
             for m in range(K):
                 e = Q[l, m] - V[t, m]
@@ -263,21 +302,25 @@ class LBGQuantizer(Estimator):
             V = V / s
             lo, hi = V.min(axis=0), V.max(axis=0)
         Q = V.mean(axis=0, keepdims=True)
-        self.history_ = [(1, _units(float(_assign_many(V, Q)[1].sum()), s))]
+        idx, dist = _assign_many(V, Q)
+        self.history_ = [(1, _units(float(dist.sum()), s))]
         while Q.shape[0] < self.n_codewords:
             Q = np.concatenate([Q * (1 + self.split_offset), Q * (1 - self.split_offset)])
             last = Q.shape[0] == self.n_codewords
-            Q = self._lloyd(V, Q, self.tol / 10 if last else self.tol, s)
+            Q, idx = self._lloyd(V, Q, self.tol / 10 if last else self.tol, s, idx)
         if s != 1.0:
             # centroids lie in the data's bounding box; keep rounding from leaving it before scaling back
             Q = np.clip(Q, lo, hi) * s
         self.codebook_ = Q
         return self
 
-    def _lloyd(self, V, Q, tol, s=1.0):
+    def _lloyd(self, V, Q, tol, s, idx):
+        """Lloyd iterations on the codebook ``Q``; ``idx``: each vector's code before them (after a split,
+        codeword l's cell is the one of its first half), where each nearest-code search starts
+        (:func:`_assign_near`: the same codes as :func:`_assign`, fast when few vectors change cells)."""
         prev = None
         for _ in range(self.max_iter):
-            idx, dist = _assign_many(V, Q)
+            idx, dist = _assign_near(V, Q, idx, *code_neighbours(Q))
             D = float(dist.sum())
             self.history_.append((Q.shape[0], _units(D, s)))
             if prev is not None and (prev - D) <= tol * max(D, 1e-300):
@@ -291,7 +334,7 @@ class LBGQuantizer(Estimator):
                 # an empty cell takes the vector that is worst represented now
                 far = np.argsort(dist)[::-1][: int(empty.sum())]
                 Q[np.flatnonzero(empty)] = V[far]
-        return Q
+        return Q, idx
 
     def predict(self, V) -> np.ndarray:
         """Symbols o_t = index of the nearest codeword (eq 6-69)."""
