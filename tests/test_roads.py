@@ -138,3 +138,47 @@ def test_bad_inputs():
         r.view(np.zeros(6), 0)
     with pytest.raises(ValueError):
         Road([])
+
+
+def _window_oracle(tab, ds, x, y, s_hint, window):
+    """project_point as a plain scan of every grid point of the window (NumPy), then the same checks."""
+    n = tab.shape[0]
+    a, b = (s_hint - window) / ds, (s_hint + window) / ds
+    i0 = (n - 1 if a >= n - 1 else int(a)) if a > 0.0 else 0
+    i1 = n - 1 if b >= n - 1 else (int(b) + 1 if b > -1.0 else -1)
+    d2 = (x - tab[:, 0]) ** 2 + (y - tab[:, 1]) ** 2          # the kernel's own sum: dx*dx + dy*dy
+    ok = i1 >= i0
+    if ok:
+        ib = i0 + int(np.argmin(d2[i0:i1 + 1]))                # the first of equals
+        best = d2[ib]
+        ok = best <= window * window and not (ib == i0 and ib > 0 and d2[ib - 1] < best) \
+            and not (ib == i1 and ib < n - 1 and d2[ib + 1] < best)
+    if not ok:
+        ib = int(np.argmin(d2))
+    return roads._refine(tab, ds, x, y, ib)
+
+
+def test_the_windowed_projection_is_the_plain_scan_bit_for_bit():
+    """project_point reads only the blocks of its window that could hold the nearest grid point: the
+    same (s, d_xi) as scanning every point, for points on, near and far from the road, with windows
+    cut by the road's ends, and for grid points equally near (a point on the normal of a straight)."""
+    rng = np.random.default_rng(7)
+    for road in (roads.make_road(4, 3000.0), roads.s_curve(50.0), roads.s_curve(200.0)):
+        tab, ds = road.table, road.ds
+        L = (len(tab) - 1) * ds
+        for _ in range(400):
+            s0 = rng.uniform(-50.0, L + 50.0)
+            i = int(np.clip(s0 / ds, 0, len(tab) - 1))
+            off = rng.choice([0.0, 0.5, 3.0, 25.0, 40.0, 400.0])
+            x = tab[i, 0] + off * rng.normal()
+            y = tab[i, 1] + off * rng.normal()
+            s_hint = s0 + rng.choice([0.0, 5.0, -29.0, 31.0, 200.0])
+            got = roads.project_point(tab, ds, x, y, s_hint, 30.0)
+            want = _window_oracle(tab, ds, x, y, s_hint, 30.0)
+            assert got == want, (road.name, x, y, s_hint)
+    # ties: halfway between two grid points of a straight, the first of the two is the one refined
+    st = roads.make_road(1, 2000.0)
+    tab, ds = st.table, st.ds
+    k = next(j for j in range(1, len(tab) - 1) if tab[j, 3] == 0.0 and tab[j + 1, 3] == 0.0)
+    x, y = (tab[k, 0] + tab[k + 1, 0]) / 2, (tab[k, 1] + tab[k + 1, 1]) / 2
+    assert roads.project_point(tab, ds, x, y, k * ds, 30.0) == _window_oracle(tab, ds, x, y, k * ds, 30.0)

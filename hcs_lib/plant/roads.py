@@ -385,25 +385,25 @@ def _d2(tab, i, x, y):
 
 
 @nb.njit(cache=True)
-def nearest_index(tab, ds, x, y):
-    """Index of the grid point nearest ``(x, y)`` over the whole table (-1 if none: empty table or NaN point).
+def _nearest_between(tab, ds, x, y, i0, i1):
+    """Index of the grid point in ``i0 .. i1`` nearest ``(x, y)``, and its squared distance (-1, inf if none).
 
-    Exact: the table is scanned in blocks of 32 points, and a block is read only if its
+    Exact: the range is scanned in blocks of 32 points, and a block is read only if its
     middle point, less the half block's arc length, could still beat the best so far
     (consecutive grid points are ``ds`` of arc, so never more than ``ds`` apart).
     Among equally near points the first.
     """
-    n = tab.shape[0]
-    if n == 0 or not (np.isfinite(x) and np.isfinite(y)):
-        return -1
     B = 32
-    nblk = (n + B - 1) // B
+    m = i1 - i0 + 1
+    if m <= 0:
+        return -1, np.inf
+    nblk = (m + B - 1) // B
     rep = np.empty(nblk)
     ub = np.inf
     for b in range(nblk):
-        c = b * B + B // 2
-        if c > n - 1:
-            c = n - 1
+        c = i0 + b * B + B // 2
+        if c > i1:
+            c = i1
         rep[b] = _d2(tab, c, x, y)
         if rep[b] < ub:
             ub = rep[b]
@@ -414,13 +414,26 @@ def nearest_index(tab, ds, x, y):
         lo = np.sqrt(rep[b]) - h
         if lo > 0.0 and lo * lo > ub:
             continue
-        for i in range(b * B, min((b + 1) * B, n)):
+        for i in range(i0 + b * B, min(i0 + (b + 1) * B, i1 + 1)):
             d2 = _d2(tab, i, x, y)
             if d2 < best:
                 best = d2
                 ib = i
                 if d2 < ub:
                     ub = d2
+    return ib, best
+
+
+@nb.njit(cache=True)
+def nearest_index(tab, ds, x, y):
+    """Index of the grid point nearest ``(x, y)`` over the whole table (-1 if none: empty table or NaN point).
+
+    Exact (:func:`_nearest_between` over the whole table); among equally near points the first.
+    """
+    n = tab.shape[0]
+    if n == 0 or not (np.isfinite(x) and np.isfinite(y)):
+        return -1
+    ib, best = _nearest_between(tab, ds, x, y, 0, n - 1)
     if ib < 0:   # squared distances overflow (a point ~1e154 m away): compare unsquared ones
         for i in range(n):
             d = np.hypot(x - tab[i, 0], y - tab[i, 1])
@@ -551,13 +564,7 @@ def project_point(tab, ds, x, y, s_hint, window):
         i1 = int(b) + 1
     else:   # the window lies before the road's start (or is NaN)
         i1 = -1
-    ib = -1
-    best = np.inf
-    for i in range(i0, i1 + 1):
-        d2 = _d2(tab, i, x, y)
-        if d2 < best:
-            best = d2
-            ib = i
+    ib, best = _nearest_between(tab, ds, x, y, i0, i1)
     ok = ib >= 0 and best <= window * window
     if ok and ib == i0 and ib > 0 and _d2(tab, ib - 1, x, y) < best:
         ok = False
