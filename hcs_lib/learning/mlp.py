@@ -29,6 +29,76 @@ from .quickprop import EXPLODE, DivergenceError
 __all__ = ["MLPRegressor", "MLPClassifier"]
 
 
+class _Adam:
+    """Adam as ``torch.optim.Adam(params, lr, foreach=True)`` steps it, bit for bit, without its wrapper.
+
+    The same ``torch._foreach_*`` kernels in the same order as torch's ``_multi_tensor_adam`` (betas
+    0.9/0.999, eps 1e-8, no weight decay, amsgrad or maximize; bias corrections from the step count
+    as a Python float, as torch's ``_get_value`` gives it), so the weights are those of the
+    optimizer; what is skipped is the per-step bookkeeping (hooks, profiler records, state
+    lookups), most of a small network's step.  ``tests/test_nn.py`` checks it against torch's own.
+    """
+
+    def __init__(self, params, lr, betas=(0.9, 0.999), eps=1e-8):
+        import torch
+
+        self.params = list(params)
+        self.lr, self.beta1, self.beta2, self.eps = float(lr), float(betas[0]), float(betas[1]), float(eps)
+        self.m = [torch.zeros_like(p, memory_format=torch.preserve_format) for p in self.params]
+        self.v = [torch.zeros_like(p, memory_format=torch.preserve_format) for p in self.params]
+        self.t = 0
+
+    def zero_grad(self):
+        for p in self.params:
+            p.grad = None
+
+    def step(self):
+        import torch
+
+        with torch.no_grad():
+            grads = [p.grad for p in self.params]
+            self.t += 1
+            t = float(self.t)
+            torch._foreach_lerp_(self.m, grads, 1 - self.beta1)
+            torch._foreach_mul_(self.v, self.beta2)
+            torch._foreach_addcmul_(self.v, grads, grads, 1 - self.beta2)
+            n = len(self.params)
+            step_size = [(self.lr / (1 - self.beta1 ** t)) * -1] * n
+            bc2_sqrt = [(1 - self.beta2 ** t) ** 0.5] * n
+            denom = torch._foreach_sqrt(self.v)
+            torch._foreach_div_(denom, bc2_sqrt)
+            torch._foreach_add_(denom, self.eps)
+            torch._foreach_addcdiv_(self.params, self.m, denom, step_size)
+
+
+def _tanh_net(sizes):
+    """The parameters, in order, of torch's tanh MLP (Linear, Tanh, ..., Linear) in float64.
+
+    Built as ``torch.nn.Sequential`` so that the initial weights are torch's own from the seeded
+    global generator; training calls :func:`_forward` on the parameters, the same kernels as the
+    modules' ``forward`` without their call overhead.
+    """
+    import torch
+
+    layers = []
+    for a, b in zip(sizes[:-1], sizes[1:]):
+        layers += [torch.nn.Linear(a, b), torch.nn.Tanh()]
+    net = torch.nn.Sequential(*layers[:-1]).double()
+    return list(net.parameters())
+
+
+def _forward(params, x):
+    """The forward pass of :func:`_tanh_net`'s network: ``F.linear`` and ``torch.tanh`` per layer."""
+    import torch
+
+    last = len(params) - 2
+    for i in range(0, len(params), 2):
+        x = torch.nn.functional.linear(x, params[i], params[i + 1])
+        if i < last:
+            x = torch.tanh(x)
+    return x
+
+
 class MLPRegressor(Regressor):
     """Fully connected tanh network with linear outputs, trained by Adam or L-BFGS.
 
@@ -109,25 +179,21 @@ class MLPRegressor(Regressor):
             X_val, Y_val = X, Y
         torch.set_num_threads(1)
         torch.manual_seed(int(self.random_state))
-        sizes = (X.shape[1], *(int(h) for h in self.hidden), Y.shape[1])
-        layers = []
-        for a, b in zip(sizes[:-1], sizes[1:]):
-            layers += [torch.nn.Linear(a, b), torch.nn.Tanh()]
-        net = torch.nn.Sequential(*layers[:-1]).double()
-        lossf = torch.nn.MSELoss()
+        params = _tanh_net((X.shape[1], *(int(h) for h in self.hidden), Y.shape[1]))
+        lossf = torch.nn.functional.mse_loss
         # torch takes no negative or odd strides (X[::-1]): contiguous copies where needed, the same values
         Xt, Yt = torch.from_numpy(np.ascontiguousarray(X)), torch.from_numpy(np.ascontiguousarray(Y))
         Xv, Yv = torch.from_numpy(np.ascontiguousarray(X_val)), torch.from_numpy(np.ascontiguousarray(Y_val))
         hist = {"train_rms": [], "val_rms": []}
         best = {"val": np.inf, "state": None, "since": 0}
         with torch.no_grad():
-            start = max(float(torch.sqrt(lossf(net(Xt), Yt))), float(np.sqrt(np.mean(Y ** 2))))
+            start = max(float(torch.sqrt(lossf(_forward(params, Xt), Yt))), float(np.sqrt(np.mean(Y ** 2))))
 
         def check(patience):
             """Record the errors; keep the best weights; True once patience has run out."""
             with torch.no_grad():
-                tr = float(torch.sqrt(lossf(net(Xt), Yt)))
-                va = float(torch.sqrt(lossf(net(Xv), Yv)))
+                tr = float(torch.sqrt(lossf(_forward(params, Xt), Yt)))
+                va = float(torch.sqrt(lossf(_forward(params, Xv), Yv)))
             n = len(hist["train_rms"]) + 1
             if not np.isfinite(tr):
                 raise DivergenceError(f"training diverged at check {n}: the training error is not finite ({tr}); "
@@ -138,32 +204,31 @@ class MLPRegressor(Regressor):
             hist["train_rms"].append(tr)
             hist["val_rms"].append(va)
             if va < best["val"]:
-                best.update(val=va, since=0, state=[p.detach().numpy().copy() for p in net.parameters()])
+                best.update(val=va, since=0, state=[p.detach().numpy().copy() for p in params])
                 self.best_epoch_ = len(hist["val_rms"])
             else:
                 best["since"] += 1
             return best["since"] >= patience
 
         if self.optimizer == "adam":
-            opt = torch.optim.Adam(net.parameters(), lr=self.lr, foreach=True)   # the default loop, bit for bit
+            opt = _Adam(params, lr=self.lr)
             gen = torch.Generator().manual_seed(int(self.random_state))
             for _ in range(self.max_epochs):
                 perm = torch.randperm(len(Xt), generator=gen)
                 for i in range(0, len(Xt), self.batch_size):
                     idx = perm[i:i + self.batch_size]
                     opt.zero_grad()
-                    lossf(net(Xt[idx]), Yt[idx]).backward()
+                    lossf(_forward(params, Xt[idx]), Yt[idx]).backward()
                     opt.step()
                 if check(self.patience):
                     break
             self.epochs_ = len(hist["val_rms"])
         else:
-            opt = torch.optim.LBFGS(net.parameters(), lr=1.0, max_iter=20, history_size=50,
-                                    line_search_fn="strong_wolfe")
+            opt = torch.optim.LBFGS(params, lr=1.0, max_iter=20, history_size=50, line_search_fn="strong_wolfe")
 
             def closure():
                 opt.zero_grad()
-                loss = lossf(net(Xt), Yt)
+                loss = lossf(_forward(params, Xt), Yt)
                 loss.backward()
                 return loss
 
@@ -252,20 +317,16 @@ class MLPClassifier(Estimator):
             X_val, y_val, A_val = self._checked(X_val, y_val, allowed_val, C, "X_val")
         torch.set_num_threads(1)
         torch.manual_seed(int(self.random_state))
-        sizes = (X.shape[1], *(int(h) for h in self.hidden), C)
-        layers = []
-        for a, b in zip(sizes[:-1], sizes[1:]):
-            layers += [torch.nn.Linear(a, b), torch.nn.Tanh()]
-        net = torch.nn.Sequential(*layers[:-1]).double()
+        params = _tanh_net((X.shape[1], *(int(h) for h in self.hidden), C))
         T = {k: torch.from_numpy(np.ascontiguousarray(v)) for k, v in
              (("X", X), ("y", y.astype(np.int64)), ("A", A), ("Xv", X_val), ("yv", y_val.astype(np.int64)),
               ("Av", A_val))}
 
         def loss(Xb, yb, Ab):
-            logits = net(Xb).masked_fill(~Ab, -1e30)
+            logits = _forward(params, Xb).masked_fill(~Ab, -1e30)
             return torch.nn.functional.cross_entropy(logits, yb)
 
-        opt = torch.optim.Adam(net.parameters(), lr=self.lr, foreach=True)   # the default loop, bit for bit
+        opt = _Adam(params, lr=self.lr)
         gen = torch.Generator().manual_seed(int(self.random_state))
         hist = {"train_ce": [], "val_ce": []}
         best, since, state = np.inf, 0, None
@@ -285,7 +346,7 @@ class MLPClassifier(Estimator):
             hist["val_ce"].append(va)
             if va < best:
                 best, since = va, 0
-                state = [p.detach().numpy().copy() for p in net.parameters()]
+                state = [p.detach().numpy().copy() for p in params]
                 self.best_epoch_ = len(hist["val_ce"])
             else:
                 since += 1

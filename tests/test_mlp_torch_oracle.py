@@ -1,0 +1,147 @@
+"""The MLP baseline's training loop against torch's own modules and optimizers, bit for bit.
+
+``hcs_lib.learning.mlp`` trains with a functional forward pass and its own transcription of
+``torch.optim.Adam``'s foreach step (to skip per-step bookkeeping).  These tests train the same
+network with ``torch.nn.Sequential`` and ``torch.optim.Adam`` / ``LBFGS`` and demand equal weights.
+"""
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+
+from hcs_lib.learning import mlp
+
+
+def _sequential(sizes, seed):
+    torch.manual_seed(seed)
+    layers = []
+    for a, b in zip(sizes[:-1], sizes[1:]):
+        layers += [torch.nn.Linear(a, b), torch.nn.Tanh()]
+    return torch.nn.Sequential(*layers[:-1]).double()
+
+
+def _data(n=300, d=3, k=2, seed=0):
+    rng = np.random.default_rng(seed)
+    X = rng.uniform(-1, 1, (n, d))
+    Y = np.stack([np.sin(3 * X[:, 0]) * X[:, 1], X[:, 2] ** 2 - X[:, 0]], axis=1)[:, :k]
+    return X, Y
+
+
+@pytest.mark.parametrize("hidden", [(7,), (6, 5)])
+def test_adam_step_is_torch_adam(hidden):
+    X, Y = _data()
+    sizes = (3, *hidden, 2)
+    torch.set_num_threads(1)
+    net = _sequential(sizes, 3)
+    opt = torch.optim.Adam(net.parameters(), lr=3e-3, foreach=True)
+    torch.manual_seed(3)
+    params = mlp._tanh_net(sizes)
+    mine = mlp._Adam(params, lr=3e-3)
+    assert all(torch.equal(p, q) for p, q in zip(net.parameters(), params))   # torch's own initial weights
+    Xt, Yt = torch.from_numpy(X), torch.from_numpy(Y)
+    gen = torch.Generator().manual_seed(5)
+    for _ in range(4):
+        perm = torch.randperm(len(Xt), generator=gen)
+        for i in range(0, len(Xt), 32):
+            idx = perm[i:i + 32]
+            opt.zero_grad()
+            torch.nn.functional.mse_loss(net(Xt[idx]), Yt[idx]).backward()
+            opt.step()
+            mine.zero_grad()
+            torch.nn.functional.mse_loss(mlp._forward(params, Xt[idx]), Yt[idx]).backward()
+            mine.step()
+    assert mine.t == 4 * 10
+    for p, q in zip(net.parameters(), params):
+        assert torch.equal(p, q)
+    assert all(torch.equal(opt.state[p]["exp_avg_sq"], v) for p, v in zip(net.parameters(), mine.v))
+    # and it moved: the weights are not the initial ones
+    assert not torch.equal(next(iter(net.parameters())), _sequential(sizes, 3)[0].weight)
+
+
+def _reference_fit(X, Y, Xv, Yv, hidden, optimizer, seed, max_epochs, patience, batch=64, lr=3e-3):
+    """MLPRegressor.fit's loop as it was written with torch's modules and optimizers (the oracle)."""
+    torch.set_num_threads(1)
+    net = _sequential((X.shape[1], *hidden, Y.shape[1]), seed)
+    lossf = torch.nn.MSELoss()
+    Xt, Yt, Xvt, Yvt = (torch.from_numpy(np.ascontiguousarray(a)) for a in (X, Y, Xv, Yv))
+    best, since, state, hist = np.inf, 0, None, []
+
+    def check(pat):
+        nonlocal best, since, state
+        with torch.no_grad():
+            va = float(torch.sqrt(lossf(net(Xvt), Yvt)))
+        hist.append(va)
+        if va < best:
+            best, since, state = va, 0, [p.detach().numpy().copy() for p in net.parameters()]
+        else:
+            since += 1
+        return since >= pat
+
+    if optimizer == "adam":
+        opt = torch.optim.Adam(net.parameters(), lr=lr, foreach=True)
+        gen = torch.Generator().manual_seed(seed)
+        for _ in range(max_epochs):
+            perm = torch.randperm(len(Xt), generator=gen)
+            for i in range(0, len(Xt), batch):
+                idx = perm[i:i + batch]
+                opt.zero_grad()
+                lossf(net(Xt[idx]), Yt[idx]).backward()
+                opt.step()
+            if check(patience):
+                break
+    else:
+        opt = torch.optim.LBFGS(net.parameters(), lr=1.0, max_iter=20, history_size=50, line_search_fn="strong_wolfe")
+
+        def closure():
+            opt.zero_grad()
+            loss = lossf(net(Xt), Yt)
+            loss.backward()
+            return loss
+
+        for _ in range(max(1, max_epochs // 10)):
+            opt.step(closure)
+            if check(max(1, patience // 10)):
+                break
+    return state, hist
+
+
+@pytest.mark.parametrize("optimizer", ["adam", "lbfgs"])
+def test_regressor_fit_is_the_torch_module_loop(optimizer):
+    X, Y = _data(400, seed=1)
+    Xv, Yv = _data(200, seed=2)
+    m = mlp.MLPRegressor(hidden=(6, 6), optimizer=optimizer, lr=3e-3, batch_size=64, max_epochs=30, patience=5,
+                         random_state=4).fit(X, Y, Xv, Yv)
+    state, hist = _reference_fit(X, Y, Xv, Yv, (6, 6), optimizer, 4, 30, 5)
+    assert m.history_["val_rms"] == hist
+    flat = [a for wb in m.weights_ for a in wb]
+    assert len(flat) == len(state) and all(np.array_equal(a, b) for a, b in zip(flat, state))
+
+
+def test_classifier_fit_is_the_torch_module_loop():
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(300, 4))
+    y = (X[:, 0] + X[:, 1] ** 2 > 0.5).astype(int) + (X[:, 2] > 0)
+    c = mlp.MLPClassifier(hidden=(8,), lr=1e-2, batch_size=50, max_epochs=6, patience=3, random_state=2).fit(X, y)
+    torch.set_num_threads(1)
+    net = _sequential((4, 8, 3), 2)
+    opt = torch.optim.Adam(net.parameters(), lr=1e-2, foreach=True)
+    gen = torch.Generator().manual_seed(2)
+    Xt, yt = torch.from_numpy(X), torch.from_numpy(y.astype(np.int64))
+    A = torch.ones((300, 3), dtype=torch.bool)
+    ce = []
+    best, state = np.inf, None
+    for _ in range(len(c.history_["val_ce"])):
+        perm = torch.randperm(300, generator=gen)
+        for i in range(0, 300, 50):
+            idx = perm[i:i + 50]
+            opt.zero_grad()
+            torch.nn.functional.cross_entropy(net(Xt[idx]).masked_fill(~A[idx], -1e30), yt[idx]).backward()
+            opt.step()
+        with torch.no_grad():
+            va = float(torch.nn.functional.cross_entropy(net(Xt).masked_fill(~A, -1e30), yt))
+        ce.append(va)
+        if va < best:
+            best, state = va, [p.detach().numpy().copy() for p in net.parameters()]
+    assert c.history_["val_ce"] == ce
+    flat = [a for wb in c.weights_ for a in wb]
+    assert all(np.array_equal(a, b) for a, b in zip(flat, state))
