@@ -130,7 +130,20 @@ def test_drives_and_profiles_are_cached_by_the_models_content(tmp_path, monkeypa
 
 def test_drive_test_road_refuses_a_road_or_speed_it_cannot_drive():
     """The road and v0 are checked before they reach the cache key (2.7 is not road #2)."""
-    for road, v0, err in ((2.7, 0.0, TypeError), ("5", 0.0, TypeError), (0, 0.0, ValueError), (6, 0.0, ValueError),
-                          (True, 0.0, TypeError), (5, -1.0, ValueError), (5, float("nan"), ValueError)):
-        with pytest.raises(err):
+    for road, v0, match in ((2.7, 0.0, "road must"), ("5", 0.0, "road must"), (0, 0.0, "road must"),
+                            (6, 0.0, "road must"), (True, 0.0, "road must"), (2.0, 0.0, "road must"),
+                            (5, -1.0, "v0"), (5, float("nan"), "v0")):
+        with pytest.raises(ValueError, match=match):
             CL.drive_test_road(None, road=road, v0=v0)
+
+
+@pytest.mark.parametrize("road", [2.7, 2.0, "5", 0, 6, True, None])
+def test_every_road_number_is_checked_alike(road):
+    """load_run, Chapter 4's test drive and Chapter 8's drives share one check (data.check_road)."""
+    from hcs_lib.experiments import ch08, data
+
+    for call in (lambda: data.load_run("Moe", road), lambda: CL.drive_test_road(None, road=road),
+                 lambda: ch08.drives("Moe", "Ck", road=road)):
+        with pytest.raises(ValueError, match=r"road must be an integer 1\.\.5 \(one of the book's roads\), got"):
+            call()
+    assert data.check_road(np.int64(3)) == 3 and type(data.check_road(np.int64(3))) is int

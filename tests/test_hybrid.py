@@ -418,3 +418,21 @@ def test_a_compiled_drive_reports_a_non_finite_control(model, data):
     assert m.compiled_steps() is not None
     with pytest.raises(ValueError, match="non-finite control at step 0"):
         control.drive(m, road, 100)
+
+
+def test_set_eps_after_reset_drives_with_the_new_posterior(data):
+    """set_eps drops the compiled pedal's arrays; act and compiled_steps rebuild them (no stale
+    posterior, no AttributeError): the same controls as a model given that eps_s before reset."""
+    road, run = data
+    a = HybridModel(SPACE, n_codes=64, eps_s=0.0, random_state=5).fit([run], [road])
+    b = clone(a).fit([run], [road]).set_eps(0.02)
+    X = np.ascontiguousarray(_steps(a, data)[0][::11])
+    for m in (a, b):
+        m.reset([road] * len(X))
+    a.set_eps(0.02)
+    assert "_pedal" not in a.__dict__
+    assert a.compiled_steps() is not None and "_pedal" in a.__dict__
+    np.testing.assert_array_equal(a.act(X, 0), b.act(X, 0))
+    a.set_eps(0.0)
+    out = a.act(X, 0)
+    assert "_pedal" in a.__dict__ and out.shape == (len(X), 2)

@@ -6,8 +6,7 @@ network with ``torch.nn.Sequential`` and ``torch.optim.Adam`` / ``LBFGS`` and de
 """
 import numpy as np
 import pytest
-
-torch = pytest.importorskip("torch")
+import torch
 
 from hcs_lib.learning import mlp
 

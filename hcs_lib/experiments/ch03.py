@@ -134,7 +134,7 @@ def run_trial(problem: str, method: str, trial: int, noise: float = 0.0, max_hid
 
 #: Rough seconds per trial on one core (measured at full size on problems A and B), so that the
 #: long trials start first; only the order of the work depends on it, never a result.
-_COST = {"Ck": 5, "Cq": 2, "Fk": 9, "Fq": 30, "Adam": 15, "LBFGS": 10}
+_COST = {"Ck": 5, "Cq": 2, "Fk": 9, "Fq": 25, "Adam": 7, "LBFGS": 10}
 
 
 def _cost(job):

@@ -28,7 +28,7 @@ import numpy as np
 
 from .._cache import cached
 from .._config import quick_or_full
-from .._estimator import check_int, check_real, from_arrays
+from .._estimator import check_real, from_arrays
 from .._executor import run_jobs
 from ..learning.hcs_model import HCSModel
 from ..learning.mlp import MLPRegressor
@@ -39,7 +39,7 @@ from ..plant.input_space import InputSpace, Normalizer
 from ..plant.roads import OFFROAD_DXI
 from ..plant.runs import MPS_TO_MPH, Run
 from ..plant.sim import DT
-from .data import book_road, load_run
+from .data import book_road, check_road, load_run
 
 __all__ = ["RUNS", "N_R", "KS", "RADII", "SPEEDS_MPH", "CQ", "CK", "MLP", "LOST", "space_k", "fit_model",
            "fit_models", "chapter_fits", "selection_sweep", "selection_sweeps", "selected_k", "resolve_k",
@@ -184,9 +184,7 @@ def drive_test_road(model, road: int = 5, v0: float = 0.0):
     """One closed-loop :class:`~hcs_lib.plant.runs.Run` of ``model`` over road #``road`` from rest
     (the subjects also start at rest); it ends where the car is :data:`LOST` metres off the median.
     Cached by the model's content (:func:`model_key`), the road and ``v0``."""
-    road = check_int("road", road)
-    if road > 5:
-        raise ValueError(f"road must be one of the book's roads 1..5, got {road}")
+    road = check_road(road)
     v0 = check_real("v0", v0, low=0.0)
     params = {"model": model_key(model), "road": road, "v0": v0, "lost": LOST}
 

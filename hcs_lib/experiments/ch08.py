@@ -33,7 +33,7 @@ from ..validation.similarity import SymbolEncoder, cross_log_probabilities, fit_
 from . import ch04
 from . import ch05 as C5
 from .ch07 import SIGNALS, TRANSFORMS, _check_columns, run_signals
-from .data import ROAD_LENGTH, book_road, load_run
+from .data import ROAD_LENGTH, book_road, check_road, load_run
 
 __all__ = ["NAMES", "KINDS", "KIND_LABELS", "CONTINUOUS", "N_REPS", "HMM_SEEDS", "DIMS", "KAPPA1", "KAPPA2",
            "N_SYMBOLS", "N_STATES", "K_HYBRID", "CK_SUBJECT", "priors_only", "model_for", "drives",
@@ -112,8 +112,7 @@ def drives(subject: str, kind: str, k: int | None = None, road: int = 5, n: int 
     """
     _check_subject(subject)
     _check_kind(kind)
-    if isinstance(road, bool) or road not in (1, 2, 3, 4, 5):
-        raise ValueError(f"road must be an integer 1..5, got {road!r}")
+    road = check_road(road)
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
         raise ValueError(f"n must be a positive integer, got {n!r}")
     if kind in CONTINUOUS and n > len(ch04.SEEDS):

@@ -18,7 +18,7 @@ from ..plant.roads import Road, make_road
 from ..plant.runs import COLUMNS, Run
 from ..plant.subjects import SUBJECT_NAMES, SUBJECTS, SUBJECTS_VERSION, drive_subject, run_seed
 
-__all__ = ["ROAD_LENGTH", "book_road", "load_run"]
+__all__ = ["ROAD_LENGTH", "book_road", "check_road", "load_run"]
 
 #: The road rule of the book's roads, as the library ships it (see :func:`book_road`).
 _BOOK_P_STRAIGHT = _roads.P_CURVE_TO_STRAIGHT
@@ -45,6 +45,13 @@ def _check_road_rule():
                          "with another rule by make_road(k, length, p_curve_to_straight=...) (not cached)")
 
 
+def check_road(road) -> int:
+    """``road`` as the number of one of the book's roads, 1..5; a ValueError for anything else."""
+    if isinstance(road, bool) or not isinstance(road, numbers.Integral) or road not in (1, 2, 3, 4, 5):
+        raise ValueError(f"road must be an integer 1..5 (one of the book's roads), got {road!r}")
+    return int(road)
+
+
 def load_run(subject: str, road: int, trial: int = 0) -> Run:
     """Run X^(i,j) of virtual subject ``subject`` over road #``road`` (1..5).
 
@@ -53,12 +60,11 @@ def load_run(subject: str, road: int, trial: int = 0) -> Run:
     """
     if subject not in SUBJECTS:
         raise ValueError(f"unknown subject {subject!r}; choose one of {SUBJECT_NAMES}")
-    if isinstance(road, bool) or not isinstance(road, numbers.Integral) or road not in (1, 2, 3, 4, 5):
-        raise ValueError(f"road must be an integer 1..5, got {road!r}")
+    road = check_road(road)
     if isinstance(trial, bool) or not isinstance(trial, numbers.Integral) or trial < 0:
         raise ValueError(f"trial must be a non-negative integer, got {trial!r}")
     _check_road_rule()          # a cached run was driven on the book's roads: refused as a new one would be
-    road, trial = int(road), int(trial)
+    trial = int(trial)
     seed = run_seed(subject, road, trial)
     params = {"subject": subject, "road": road, "trial": int(trial), "seed": seed,
               "length": ROAD_LENGTH, "version": SUBJECTS_VERSION}

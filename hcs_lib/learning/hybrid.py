@@ -736,13 +736,20 @@ class HybridModel(Estimator, Controller):
                 float(st.out_norm_.scale_[0]), np.ascontiguousarray(self.norm_.center_, f),
                 np.ascontiguousarray(self.norm_.scale_, f))
 
+    def _current_pedal(self):
+        """The compiled pedal's arrays of :meth:`reset`, rebuilt when :meth:`set_eps` has dropped them."""
+        pedal = self.__dict__.get("_pedal")
+        if pedal is None:
+            pedal = self._pedal = self._pedal_arrays()
+        return pedal
+
     def compiled_steps(self):
         """The whole drive in compiled code (:func:`_drive_steps`) when the steering is a linear cascade;
         None otherwise (the drive then calls :meth:`act` step by step, with the same result)."""
         fast = getattr(self, "_fast", None)
         if fast is None:
             return None
-        pedal, rules, codes, fired, rng = self._pedal, self._rules(), self._codes, self.vmin_count_, self._rng
+        pedal, rules, codes, fired, rng = self._current_pedal(), self._rules(), self._codes, self.vmin_count_, self._rng
         return lambda k0, k1, sim: _drive_steps(k0, k1, sim, fast, pedal, rules, codes, fired, rng)
 
     def act(self, zeta, k, world=None):
@@ -761,7 +768,7 @@ class HybridModel(Estimator, Controller):
         u = self._rng.random(n)
         fired = np.zeros(n, dtype=np.int64)
         fast = getattr(self, "_fast", None)
-        pedal = self.__dict__.get("_pedal") or self._pedal_arrays()
+        pedal = self._current_pedal()
         if fast is not None:          # linear Ck steering: the whole step in one compiled call
             out, codes = _hybrid_step(zeta, fast, pedal, self._rules(), self._codes[cars], u, fired)
             self._codes[cars] = codes
