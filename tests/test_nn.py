@@ -180,3 +180,29 @@ def test_problem_definitions():
     np.testing.assert_allclose(y[5, 0], problems.f_c(*X[5]))
     x = problems.mackey_glass(600.0)
     assert 0.2 < x.std() < 0.3 and x.min() > 0.2
+
+
+def test_value_only_activations_are_the_values_of_act():
+    """activation(..., derivative=False), act_columns and FixedNetwork._output give the very numbers of
+    the value-and-derivative kernels (every kind, the sigmoid's +-50 clamps, +-inf and nan included)."""
+    rng = np.random.default_rng(4)
+    x = np.concatenate([rng.normal(scale=3, size=2000), rng.uniform(-60, 60, 500),
+                        [-50.0, 50.0, -50.000001, 50.000001, 0.0, -0.0, np.inf, -np.inf, np.nan]])
+    for kind in K.ACTIVATIONS:
+        for freq in (1.0, 2.5):
+            v, d = K.activation(kind, x, freq)
+            np.testing.assert_array_equal(K.activation(kind, x, freq, derivative=False), v)
+    kinds = np.array([K.ACTIVATIONS[k] for k in K.ACTIVATIONS] * 2, dtype=np.int64)
+    freqs = rng.uniform(0.5, 2.0, kinds.size)
+    net = rng.normal(scale=2, size=(300, kinds.size))
+    V, D = K.act_columns(kinds, freqs, net)
+    names = {v: k for k, v in K.ACTIVATIONS.items()}
+    for c in range(kinds.size):
+        v, d = K.activation(names[int(kinds[c])], net[:, c], freqs[c])
+        np.testing.assert_array_equal(V[:, c], v)
+        np.testing.assert_array_equal(D[:, c], d)
+    X = rng.uniform(-1, 1, (200, 3))
+    for act in ("sigmoid", "sin"):
+        f = networks.FixedNetwork(trainer="ndekf", n_hidden=5, activation=act, epochs=2, random_state=0)
+        f.fit(X, X[:, 0] * X[:, 1])
+        np.testing.assert_array_equal(f._output(X, f.weights_), f._forward(X, f.weights_)[0])

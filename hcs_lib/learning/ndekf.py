@@ -77,6 +77,25 @@ def _act(kind, freq, x):
 
 
 @nb.njit(cache=True)
+def _value(kind, freq, x):
+    """The activation value alone: the first result of :func:`_act`, by the same expressions."""
+    if kind == 0:
+        if x < -50.0:
+            return -0.5
+        if x > 50.0:
+            return 0.5
+        s = 1.0 / (1.0 + np.exp(-x))
+        return s - 0.5
+    if kind == 1:
+        return np.exp(-x * x)
+    if kind == 2:
+        return np.sin(freq * x)
+    if kind == 3:
+        return np.cos(freq * x)
+    return _bessel_j0_j1(x)[0]
+
+
+@nb.njit(cache=True)
 def _act_flat(kind, freq, x):
     v = np.empty(x.size)
     d = np.empty(x.size)
@@ -85,12 +104,40 @@ def _act_flat(kind, freq, x):
     return v, d
 
 
-def activation(kind: str, x, freq: float = 1.0):
-    """Activation value and derivative of an array of net inputs (the kernels' own formulas)."""
+@nb.njit(cache=True)
+def _value_flat(kind, freq, x):
+    v = np.empty(x.size)
+    for i in range(x.size):
+        v[i] = _value(kind, freq, x[i])
+    return v
+
+
+@nb.njit(cache=True)
+def act_columns(kinds, freqs, net):
+    """Values and derivatives of a candidate pool's net inputs, ``net`` (N, C), column c of activation
+    ``kinds[c]`` at frequency ``freqs[c]``: what :func:`activation` gives column by column, in one call."""
+    N, C = net.shape
+    V = np.empty((N, C))
+    D = np.empty((N, C))
+    for p in range(N):
+        for c in range(C):
+            V[p, c], D[p, c] = _act(kinds[c], freqs[c], net[p, c])
+    return V, D
+
+
+def activation(kind: str, x, freq: float = 1.0, derivative: bool = True):
+    """Activation value and derivative of an array of net inputs (the kernels' own formulas).
+
+    With ``derivative=False`` only the values (the same numbers), at about half the cost for the
+    sine and cosine.
+    """
     if kind not in ACTIVATIONS:
         raise ValueError(f"unknown activation {kind!r}; choose from {sorted(ACTIVATIONS)}")
     x = np.asarray(x, dtype=np.float64)
-    v, d = _act_flat(ACTIVATIONS[kind], float(freq), np.ascontiguousarray(x).ravel())
+    flat = np.ascontiguousarray(x).ravel()
+    if not derivative:
+        return _value_flat(ACTIVATIONS[kind], float(freq), flat).reshape(x.shape)
+    v, d = _act_flat(ACTIVATIONS[kind], float(freq), flat)
     return v.reshape(x.shape), d.reshape(x.shape)
 
 

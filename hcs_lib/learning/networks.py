@@ -127,6 +127,11 @@ def _act_np(kind, freq, x):
     return K.activation(kind, x, freq)
 
 
+def _value_np(kind, freq, x):
+    """Activation values alone for an array (the same numbers as ``_act_np(...)[0]``)."""
+    return K.activation(kind, x, freq, derivative=False)
+
+
 def _perms(rng, epochs, N):
     return np.array([rng.permutation(N) for _ in range(epochs)], dtype=np.int64).reshape(epochs, N)
 
@@ -303,7 +308,7 @@ class CascadeNetwork(Regressor):
         Z[:, 1:1 + X.shape[1]] = X
         for i, u in enumerate(self.hidden_[:n]):
             net = Z[:, :1 + X.shape[1] + i] @ u["w"]
-            Z[:, 1 + X.shape[1] + i] = _act_np(u["kind"], u["freq"], net)[0]
+            Z[:, 1 + X.shape[1] + i] = _value_np(u["kind"], u["freq"], net)
         return Z
 
     @property
@@ -503,11 +508,7 @@ class CascadeNetwork(Regressor):
         eps = 1.0 / (N * nz)
         best_S, since, n_ep = np.full(self.n_candidates, -np.inf), 0, 0
         for _ in range(self.qp_max_epochs):
-            net = Z @ Wc.T
-            V = np.empty_like(net)
-            D = np.empty_like(net)
-            for c in range(self.n_candidates):
-                V[:, c], D[:, c] = _act_np(names[int(kinds[c])], freqs[c], net[:, c])
+            V, D = K.act_columns(kinds, freqs, Z @ Wc.T)
             C = (V - V.mean(axis=0)).T @ Rc           # (n_c, n_o)
             S = np.abs(C).sum(axis=1)
             # a candidate whose weights (or its S) went non-finite has diverged: it counts as -inf
@@ -528,7 +529,7 @@ class CascadeNetwork(Regressor):
         net = Z @ Wc.T
         S = np.empty(self.n_candidates)
         for c in range(self.n_candidates):
-            v = _act_np(names[int(kinds[c])], freqs[c], net[:, c])[0]
+            v = _value_np(names[int(kinds[c])], freqs[c], net[:, c])
             S[c] = np.abs((v - v.mean()) @ Rc).sum()
         S = np.where(np.isfinite(S) & np.all(np.isfinite(Wc), axis=1), S, -np.inf)
         if not np.isfinite(np.max(S)):
@@ -618,12 +619,19 @@ class FixedNetwork(Regressor):
         out = h2 @ W3[:, 1:].T + W3[:, 0]
         return out, (h1, d1, h2, d2)
 
+    def _output(self, X, Ws):
+        """The network's output alone (``_forward(X, Ws)[0]``, the same numbers, no derivatives)."""
+        W1, W2, W3 = Ws
+        h1 = _value_np(self.activation, self.freq, X @ W1[:, 1:].T + W1[:, 0])
+        h2 = _value_np(self.activation, self.freq, h1 @ W2[:, 1:].T + W2[:, 0])
+        return h2 @ W3[:, 1:].T + W3[:, 0]
+
     def predict(self, X):
         check_fitted(self, "weights_", "fit(X, y)")
         X, _ = check_xy(X, None)
         if X.shape[1] != self.weights_[0].shape[1] - 1:
             raise ValueError(f"X must have {self.weights_[0].shape[1] - 1} features, got {X.shape[1]}")
-        out = self._forward(_scaled(self, X), self.weights_)[0]
+        out = self._output(_scaled(self, X), self.weights_)
         return out[:, 0] if self._y1d else out
 
     def fit(self, X, y, X_val=None, y_val=None):
@@ -642,7 +650,7 @@ class FixedNetwork(Regressor):
         n_in, n_o, h = X.shape[1], Y.shape[1], self.n_hidden
         Ws = [rng.uniform(-1, 1, size=(h, n_in + 1)), rng.uniform(-1, 1, size=(h, h + 1)) / np.sqrt(h),
               rng.uniform(-1, 1, size=(n_o, h + 1)) / np.sqrt(h)]
-        ref, start = _rms0(Y), rms(self._forward(X, Ws)[0], Y)
+        ref, start = _rms0(Y), rms(self._output(X, Ws), Y)
         best_tr = np.inf
         hist = {"train_rms": [], "val_rms": [], "epochs": []}
         self.epochs_run_ = 0
@@ -670,7 +678,7 @@ class FixedNetwork(Regressor):
                 for w, g, s in zip(Ws, (g1, g2, g3), states):
                     quickprop_step(w, g, s, self.epsilon / N, self.mu, self.decay)
             if (e + 1) % self.eval_every == 0 or e == self.epochs - 1:
-                tr = rms(self._forward(X, Ws)[0], Y)
+                tr = rms(self._output(X, Ws), Y)
                 if not all(np.all(np.isfinite(w)) for w in Ws):
                     tr = np.nan
                 _check_finite(self.trainer, tr, f"epoch {e + 1}", fixed=True)
@@ -678,7 +686,7 @@ class FixedNetwork(Regressor):
                 hist["epochs"].append(e + 1)
                 score = tr
                 if X_val is not None:
-                    score = rms(self._forward(X_val, Ws)[0], Y_val)
+                    score = rms(self._output(X_val, Ws), Y_val)
                     if not np.isfinite(score):
                         raise DivergenceError(f"the validation error at epoch {e + 1} is not finite ({score}): "
                                               "scale X_val and y_val as the training data (to about [-1, 1])")
