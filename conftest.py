@@ -10,6 +10,14 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 
 import jupytext  # noqa: E402
 import nbval.plugin as _nbval  # noqa: E402
+from hypothesis import settings  # noqa: E402
+
+# The property tests draw the same examples on every run ("derandomize"), so a test run's verdict is
+# a function of the code, never of the draw; HYPOTHESIS_PROFILE=explore draws fresh examples each run
+# (add any failure it finds as an @example).
+settings.register_profile("book", derandomize=True)
+settings.register_profile("explore", derandomize=False)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "book"))
 
 
 class JupytextNotebook(_nbval.IPyNbFile):

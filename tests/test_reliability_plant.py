@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 from hcs_lib.plant import control, roads, sim, subjects
@@ -410,9 +410,18 @@ hostile = st.floats(allow_nan=True, allow_infinity=True)
 seeds = st.integers(0, 11)
 
 
+#: How far the road's median can jump at a grid point just past a segment joint (m): within the
+#: cell that holds the joint the median follows the cell's first curvature (``Road.position``), and
+#: the next grid point is exact, so the two differ by at most the sagitta of one cell, ds^2 / (2 R_MIN).
+JOINT_JUMP = Road.ds ** 2 / (2 * roads.R_MIN)
+
+
 @settings(max_examples=50, deadline=None)
 @given(seed=seeds, start=st.floats(0.0, 1.0), steps=st.lists(st.floats(0.0, 0.7), min_size=5, max_size=120),
        d0=st.floats(-6.0, 6.0), drift=st.floats(-0.05, 0.05))
+# found by CI: a point beside the cell of a straight-to-curve joint, whose next grid point is 0.08 mm nearer
+@example(seed=9, start=0.1820545467103756, steps=[0.625, 0.5703125, 0.453125, 0.1875, 0.078125], d0=0.0,
+         drift=0.03125)
 def test_prop_track_agrees_with_brute_force_nearest_point(seed, start, steps, d0, drift):
     road = test_road(seed)
     s_true = start * (road.length - 100.0) + np.cumsum(steps)
@@ -432,7 +441,7 @@ def test_prop_track_agrees_with_brute_force_nearest_point(seed, start, steps, d0
     clear = other_branch_distance(road, px, py, s_true) > np.abs(d_true) + 1.0
     assert np.all(np.abs(s - sb)[clear] <= STEP / 2 + tol[clear] + 1e-9)
     gap = db[clear] - np.abs(d[clear])      # >= 0: no sample nearer; <= STEP / 2: the samples' resolution
-    assert np.all(gap >= -1e-6) and np.all(gap <= STEP / 2 + 1e-6)
+    assert np.all(gap >= -1e-6 - JOINT_JUMP) and np.all(gap <= STEP / 2 + 1e-6)
 
 
 @settings(max_examples=50, deadline=None)
@@ -451,9 +460,9 @@ def test_prop_project_is_a_local_nearest_point_and_global_when_far(seed, px, py,
     assert dist <= np.hypot(pts[near, 0] - px, pts[near, 1] - py).min() + 1e-6   # a local minimum
     sb, db = brute_force(road, px, py)
     if db[0] > window:                                                   # farther than the window: global
-        assert -1e-6 <= db[0] - dist <= STEP / 2 + 1e-6
+        assert -1e-6 - JOINT_JUMP <= db[0] - dist <= STEP / 2 + 1e-6
     s_g, d_g = road.project(px, py)                                      # no hint: global
-    assert -1e-6 <= db[0] - np.hypot(*(road.position(s_g) - [px, py])) <= STEP / 2 + 1e-6
+    assert -1e-6 - JOINT_JUMP <= db[0] - np.hypot(*(road.position(s_g) - [px, py])) <= STEP / 2 + 1e-6
 
 
 @settings(max_examples=50, deadline=None)
