@@ -147,3 +147,15 @@ def test_every_road_number_is_checked_alike(road):
         with pytest.raises(ValueError, match=r"road must be an integer 1\.\.5 \(one of the book's roads\), got"):
             call()
     assert data.check_road(np.int64(3)) == 3 and type(data.check_road(np.int64(3))) is int
+
+
+def test_model_key_is_the_model_not_its_fit_time():
+    """Two fits of the same model that took different times share their drives' and profiles' keys."""
+    import copy
+
+    a = CL.fit_model("Moe", "Ck", 1, 0)
+    b = copy.deepcopy(a)
+    b.fit_seconds_ = a.fit_seconds_ + 1.0
+    assert CL.model_key(a) == CL.model_key(b)
+    b.network_.stages_[0][0].flat[0] += 1e-12
+    assert CL.model_key(a) != CL.model_key(b)

@@ -22,6 +22,7 @@ cheap and done afresh.  Independent fits, sweeps and repeated trainings run in p
 from __future__ import annotations
 
 import hashlib
+import json
 import time
 
 import numpy as np
@@ -163,12 +164,25 @@ def chapter_fits(selected: dict) -> list:
     return list(dict.fromkeys(specs))
 
 
+def _without_times(obj):
+    """A model's description (``to_arrays``' ``__estimator__``) less its recorded times (``*seconds_``)."""
+    if isinstance(obj, dict):
+        return {k: _without_times(v) for k, v in obj.items() if not (isinstance(k, str) and k.endswith("seconds_"))}
+    if isinstance(obj, list):
+        return [_without_times(v) for v in obj]
+    return obj
+
+
 def model_key(model) -> str:
     """A SHA-256 of a fitted model's stored arrays (:meth:`~hcs_lib._estimator.Estimator.to_arrays`):
     the cache key of what is computed from the model alone (its drives, its stability profile), so a
     result is reused exactly when the same model comes back, and recomputed for any other."""
     h = hashlib.sha256()
-    for name, a in sorted(model.to_arrays().items()):
+    arrays = model.to_arrays()
+    # how long the fit took is not the model: a refit of the same model keeps its results' keys
+    arrays["__estimator__"] = np.array(json.dumps(_without_times(json.loads(str(arrays["__estimator__"]))),
+                                                  sort_keys=True))
+    for name, a in sorted(arrays.items()):
         a = np.ascontiguousarray(a)
         h.update(f"{name}|{a.dtype.str}|{a.shape}|".encode())
         h.update(a.tobytes())
