@@ -132,9 +132,11 @@ def run_trial(problem: str, method: str, trial: int, noise: float = 0.0, max_hid
     return cached("ch03_trial", params, lambda: _trial(problem, method, trial, noise, max_hidden), deps=__name__)
 
 
-#: Rough seconds per trial on one core (measured at full size on problems A and B), so that the
-#: long trials start first; only the order of the work depends on it, never a result.
-_COST = {"Ck": 5, "Cq": 2, "Fk": 9, "Fq": 25, "Adam": 7, "LBFGS": 10}
+#: Relative cost of a trial, so that the long trials start first; only the order of the work depends
+#: on it, never a result.  Mean seconds per trial of each method in a cold full-size build (2026-12-15,
+#: problems B, D and E counted as 4 by :func:`_cost`): Ck 0.43, Cq 0.19, Fk 1.9, Fq 1.6, Adam 4.0,
+#: L-BFGS 3.0; times 5, rounded.
+_COST = {"Ck": 2, "Cq": 1, "Fk": 10, "Fq": 8, "Adam": 20, "LBFGS": 15}
 
 
 def _cost(job):

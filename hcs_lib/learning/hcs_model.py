@@ -19,8 +19,7 @@ from .._estimator import Estimator, check_fitted, check_real
 from ..plant.control import Controller, drive_policy, stability_profile
 from ..plant.input_space import InputSpace, Normalizer, input_vectors, offroad_keep_mask
 from ..plant.roads import OFFROAD_DXI, Road
-from . import ndekf as K
-from .networks import CascadeNetwork
+from .networks import CascadeNetwork, _scaled
 
 __all__ = ["HCSModel"]
 
@@ -132,17 +131,9 @@ class HCSModel(Estimator, Controller):
         net = getattr(self, "network_", None)
         if type(net) is not CascadeNetwork:
             return self.predict(zeta)
-        X = (zeta - self.in_norm_.center_) / self.in_norm_.scale_
-        if getattr(net, "input_center_", None) is not None:
-            X = (X - net.input_center_) / net.input_scale_
-        stage, d = net.best_stage_, X.shape[1]
-        Z = np.empty((X.shape[0], 1 + d + stage))       # [1, x, h_1 .. h_stage], as CascadeNetwork's own
-        Z[:, 0] = 1.0
-        Z[:, 1:1 + d] = X
-        for i, unit in enumerate(net.hidden_[:stage]):
-            net_in = Z[:, :1 + d + i] @ unit["w"]
-            Z[:, 1 + d + i] = K._act_flat(K.ACTIVATIONS[unit["kind"]], float(unit["freq"]), net_in)[0]
-        return (Z @ net.stages_[stage].T) * self.out_norm_.scale_ + self.out_norm_.center_
+        X = _scaled(net, (zeta - self.in_norm_.center_) / self.in_norm_.scale_)
+        Z = net._hidden_values(X, net.best_stage_)      # [1, x, h_1 .. h_stage], as predict
+        return (Z @ net.stages_[net.best_stage_].T) * self.out_norm_.scale_ + self.out_norm_.center_
 
     def drive(self, road: Road, n_steps: int, **kw) -> dict:
         """Drive one car over ``road`` in closed loop (1-D arrays); see :func:`hcs_lib.plant.control.drive`.

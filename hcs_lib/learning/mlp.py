@@ -36,7 +36,8 @@ class _Adam:
     0.9/0.999, eps 1e-8, no weight decay, amsgrad or maximize; bias corrections from the step count
     as a Python float, as torch's ``_get_value`` gives it), so the weights are those of the
     optimizer; what is skipped is the per-step bookkeeping (hooks, profiler records, state
-    lookups), most of a small network's step.  ``tests/test_nn.py`` checks it against torch's own.
+    lookups), most of a small network's step.  ``tests/test_mlp_torch_oracle.py`` checks it against
+    torch's own.
     """
 
     def __init__(self, params, lr, betas=(0.9, 0.999), eps=1e-8):
@@ -97,6 +98,36 @@ def _forward(params, x):
         if i < last:
             x = torch.tanh(x)
     return x
+
+
+def _forward_np(weights, X):
+    """The fitted network's outputs in NumPy: ``weights`` the (W, b) of each layer, tanh between them."""
+    h = X
+    for i, (W, b) in enumerate(weights):
+        h = h @ W.T + b
+        if i < len(weights) - 1:
+            h = np.tanh(h)
+    return h
+
+
+def _adam_epochs(params, lr, n, batch_size, max_epochs, seed, batch_loss, end_of_epoch) -> int:
+    """Adam (:class:`_Adam`) over mini-batches of ``batch_size`` of a seeded permutation of the ``n`` samples
+    each epoch; ``batch_loss(idx)`` is the loss of the samples ``idx``, ``end_of_epoch()`` runs after each
+    epoch and returns True to stop.  Returns the epochs run."""
+    import torch
+
+    opt = _Adam(params, lr=lr)
+    gen = torch.Generator().manual_seed(int(seed))
+    for epoch in range(max_epochs):
+        perm = torch.randperm(n, generator=gen)
+        for i in range(0, n, batch_size):
+            idx = perm[i:i + batch_size]
+            opt.zero_grad()
+            batch_loss(idx).backward()
+            opt.step()
+        if end_of_epoch():
+            return epoch + 1
+    return max_epochs
 
 
 class MLPRegressor(Regressor):
@@ -211,17 +242,8 @@ class MLPRegressor(Regressor):
             return best["since"] >= patience
 
         if self.optimizer == "adam":
-            opt = _Adam(params, lr=self.lr)
-            gen = torch.Generator().manual_seed(int(self.random_state))
-            for _ in range(self.max_epochs):
-                perm = torch.randperm(len(Xt), generator=gen)
-                for i in range(0, len(Xt), self.batch_size):
-                    idx = perm[i:i + self.batch_size]
-                    opt.zero_grad()
-                    lossf(_forward(params, Xt[idx]), Yt[idx]).backward()
-                    opt.step()
-                if check(self.patience):
-                    break
+            _adam_epochs(params, self.lr, len(Xt), self.batch_size, self.max_epochs, self.random_state,
+                         lambda idx: lossf(_forward(params, Xt[idx]), Yt[idx]), lambda: check(self.patience))
             self.epochs_ = len(hist["val_rms"])
         else:
             opt = torch.optim.LBFGS(params, lr=1.0, max_iter=20, history_size=50, line_search_fn="strong_wolfe")
@@ -254,11 +276,7 @@ class MLPRegressor(Regressor):
         X, _ = check_xy(X, None)
         if X.shape[1] != self.weights_[0][0].shape[1]:
             raise ValueError(f"X must have {self.weights_[0][0].shape[1]} features, got {X.shape[1]}")
-        h = X
-        for i, (W, b) in enumerate(self.weights_):
-            h = h @ W.T + b
-            if i < len(self.weights_) - 1:
-                h = np.tanh(h)
+        h = _forward_np(self.weights_, X)
         return h[:, 0] if self._y1d else h
 
 
@@ -326,17 +344,11 @@ class MLPClassifier(Estimator):
             logits = _forward(params, Xb).masked_fill(~Ab, -1e30)
             return torch.nn.functional.cross_entropy(logits, yb)
 
-        opt = _Adam(params, lr=self.lr)
-        gen = torch.Generator().manual_seed(int(self.random_state))
         hist = {"train_ce": [], "val_ce": []}
-        best, since, state = np.inf, 0, None
-        for _ in range(int(self.max_epochs)):
-            perm = torch.randperm(len(X), generator=gen)
-            for i in range(0, len(X), int(self.batch_size)):
-                idx = perm[i:i + int(self.batch_size)]
-                opt.zero_grad()
-                loss(T["X"][idx], T["y"][idx], T["A"][idx]).backward()
-                opt.step()
+        best = {"val": np.inf, "since": 0, "state": None}
+
+        def end_of_epoch():
+            """Record the cross-entropies; keep the best weights; True once patience has run out."""
             with torch.no_grad():
                 tr, va = float(loss(T["X"], T["y"], T["A"])), float(loss(T["Xv"], T["yv"], T["Av"]))
             if not (np.isfinite(tr) and np.isfinite(va)):
@@ -344,14 +356,16 @@ class MLPClassifier(Estimator):
                                       "is not finite; lower lr, or scale X to about [-1, 1]")
             hist["train_ce"].append(tr)
             hist["val_ce"].append(va)
-            if va < best:
-                best, since = va, 0
-                state = [p.detach().numpy().copy() for p in params]
+            if va < best["val"]:
+                best.update(val=va, since=0, state=[p.detach().numpy().copy() for p in params])
                 self.best_epoch_ = len(hist["val_ce"])
-            else:
-                since += 1
-                if since >= int(self.patience):
-                    break
+                return False
+            best["since"] += 1
+            return best["since"] >= int(self.patience)
+
+        _adam_epochs(params, self.lr, len(X), int(self.batch_size), int(self.max_epochs), self.random_state,
+                     lambda idx: loss(T["X"][idx], T["y"][idx], T["A"][idx]), end_of_epoch)
+        state = best["state"]
         self.weights_ = [(state[i], state[i + 1]) for i in range(0, len(state), 2)]
         self.n_classes_ = C
         self.history_ = hist
@@ -361,11 +375,7 @@ class MLPClassifier(Estimator):
         """(n, C) class probabilities, zero outside ``allowed``, each row summing to one."""
         check_fitted(self, "weights_", "fit(X, y)")
         X, _ = check_xy(X, None)
-        h = X
-        for i, (W, b) in enumerate(self.weights_):
-            h = h @ W.T + b
-            if i < len(self.weights_) - 1:
-                h = np.tanh(h)
+        h = _forward_np(self.weights_, X)
         if allowed is not None:
             A = np.asarray(allowed, bool)
             if A.shape != h.shape or not A.any(axis=1).all():

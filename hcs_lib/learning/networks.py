@@ -307,8 +307,8 @@ class CascadeNetwork(Regressor):
         Z[:, 0] = 1.0
         Z[:, 1:1 + X.shape[1]] = X
         for i, u in enumerate(self.hidden_[:n]):
-            net = Z[:, :1 + X.shape[1] + i] @ u["w"]
-            Z[:, 1 + X.shape[1] + i] = _value_np(u["kind"], u["freq"], net)
+            net = Z[:, :1 + X.shape[1] + i] @ u["w"]     # 1-D and contiguous: the kernel takes it as it is
+            Z[:, 1 + X.shape[1] + i] = K._value_flat(K.ACTIVATIONS[u["kind"]], float(u["freq"]), net)
         return Z
 
     @property
