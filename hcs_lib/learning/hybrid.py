@@ -35,7 +35,7 @@ import numpy as np
 from sklearn.base import clone
 
 from .._estimator import Estimator, check_choice, check_fitted, check_int, check_real
-from ..plant.control import Controller, _advance, _observe, drive, steps_to_drive
+from ..plant.control import Controller, _advance, _observe, _store_controls, drive, steps_to_drive
 from ..plant.input_space import InputSpace, Normalizer
 from ..plant.roads import Road
 from ..plant.runs import MPH_TO_MPS
@@ -394,12 +394,8 @@ def _drive_steps(k0, k1, sim, steer, pedal, rules, codes, vmin_count, rng):
         for i in range(n):
             codes[cars[i]] = new[i]
             vmin_count[cars[i]] += fired[i]
-        for i in range(n):
-            if not (np.isfinite(out[i, 0]) and np.isfinite(out[i, 1])):
-                return k, n, True
-        for i in range(n):
-            for j in range(2):
-                u[cars[i], k + 1, j] = min(max(out[i, j], lo[j]), hi[j])
+        if not _store_controls(u, cars, k, out, lo, hi):
+            return k, n, True
         n_now = _advance(tabs, lens, ds, ridx, s_end, states, u, s_arr, d_arr, k, p, dt, active, stop, k_end)
         if n_now <= 0:
             return k, n_now, False

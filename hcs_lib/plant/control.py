@@ -311,10 +311,26 @@ _FIRST_CAP = 4096
 
 
 def _grown(a, n):
-    """``a`` (N, T, ...) extended to T = n along its second axis with NaN."""
-    out = np.full((a.shape[0], n) + a.shape[2:], np.nan)
+    """``a`` (N, T, ...) extended to T = n along its second axis.  The new steps are left unset: the loop
+    writes a car's step before anything reads it, and a run keeps only the steps it drove, so a car that
+    has stopped never touches (nor pays for) the memory of the steps it will not drive."""
+    out = np.empty((a.shape[0], n) + a.shape[2:])
     out[:, :a.shape[1]] = a
     return out
+
+
+@nb.njit(cache=True)
+def _store_controls(u, cars, k, new, lo, hi):
+    """u(k + 1) of ``cars`` = ``new`` (n, 2) clipped to [lo, hi] (eqs 2-18/2-19), as ``np.clip`` does it;
+    False, with nothing stored, if a control is not finite."""
+    for i in range(new.shape[0]):
+        for j in range(2):
+            if not np.isfinite(new[i, j]):
+                return False
+    for i in range(new.shape[0]):
+        for j in range(2):
+            u[cars[i], k + 1, j] = min(max(new[i, j], lo[j]), hi[j])
+    return True
 
 
 def _raise_if_blown_up(n_now, states, k):
@@ -488,9 +504,8 @@ def drive(controllers, roads, n_steps: int, v0=15.0, fixed_phi: float | None = N
                     new = out
                 else:
                     new = np.column_stack([out[:, 0], np.full(len(cars), float(fixed_phi))])
-                if not np.all(np.isfinite(new)):
+                if not _store_controls(u, cars, k, new, lo, hi):
                     raise ValueError(f"the controller returned a non-finite control at step {k}")
-                u[cars, k + 1] = np.clip(new, lo, hi)
             n_now = _advance(tabs, lens, ds, ridx, s_end, states, u, s_arr, d_arr, k, p, DT, active, stop, k_end)
             _raise_if_blown_up(n_now, states, k)
             if n_now == 0:
