@@ -10,9 +10,10 @@ model fit, ...).  The run goes in three steps:
    so a warm rebuild never starts a pool.
 2. *Compute* the missing jobs, longest first when ``cost`` says which are long:
 
-   * by default in ``n_jobs`` local worker processes, each with one BLAS thread (worker
-     processes share the cores: a BLAS pool of its own in each oversubscribes them and
-     slows every trial 2-4x, measured on 2 cores).  The workers write to the shared cache.
+   * by default in ``n_jobs`` local worker processes (``HCS_JOBS=N`` makes it N for every call,
+     for a machine with more cores), each with one BLAS thread (worker processes share the
+     cores: a BLAS pool of its own in each oversubscribes them and slows every trial 2-4x,
+     measured on 2 cores).  The workers write to the shared cache.
    * with ``HCS_DASK_SCHEDULER=tcp://host:8786`` on that Dask cluster (``dask.distributed``).
      A worker needs only the installed package; it computes the job and sends the arrays
      back, and they are stored in *this* machine's cache.  Each worker checks that its key
@@ -34,7 +35,7 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
 from . import _cache
 
-__all__ = ["run_jobs", "scheduler_address", "progress_enabled", "WorkerMismatch"]
+__all__ = ["run_jobs", "scheduler_address", "local_jobs", "progress_enabled", "WorkerMismatch"]
 
 _IN_WORKER = False
 
@@ -57,6 +58,18 @@ def scheduler_address() -> str | None:
     """The Dask scheduler named by ``HCS_DASK_SCHEDULER``, or None for local processes."""
     addr = os.environ.get("HCS_DASK_SCHEDULER", "").strip()
     return addr or None
+
+
+def local_jobs(n_jobs: int) -> int:
+    """The local worker processes of a call that asks for ``n_jobs``: ``HCS_JOBS`` when it is set (a
+    positive integer; the number of cores to use), else ``n_jobs``.  The count changes no result."""
+    raw = os.environ.get("HCS_JOBS", "").strip()
+    if not raw:
+        return n_jobs
+    if not raw.isdigit() or int(raw) < 1:
+        raise ValueError(f"HCS_JOBS must be a positive integer, the local worker processes to use "
+                         f"(e.g. HCS_JOBS=8 on 8 cores), got {raw!r}")
+    return int(raw)
 
 
 def progress_enabled() -> bool:
@@ -120,7 +133,8 @@ def _bar(total, desc):
 def run_jobs(fn, jobs, n_jobs: int = 2, desc: str | None = None, cost=None) -> list:
     """``[fn(*job) for job in jobs]``, the missing ones computed in parallel (see the module's text).
 
-    ``n_jobs``: local worker processes (ignored on a Dask cluster, whose workers decide);
+    ``n_jobs``: local worker processes (:func:`local_jobs`: ``HCS_JOBS`` overrides it; ignored on a
+    Dask cluster, whose workers decide);
     ``cost``: optional function of a job giving its expected cost; the costliest start first,
     so that no long job is left for the end.  The order of the results is that of ``jobs``.
     """
@@ -129,6 +143,7 @@ def run_jobs(fn, jobs, n_jobs: int = 2, desc: str | None = None, cost=None) -> l
     jobs = [tuple(j) for j in jobs]
     if isinstance(n_jobs, bool) or not isinstance(n_jobs, int) or n_jobs < 1:
         raise ValueError(f"n_jobs must be a positive integer, got {n_jobs!r}")
+    n_jobs = local_jobs(n_jobs)
     serial = _IN_WORKER or os.environ.get("HCS_SERIAL", "").strip() not in {"", "0"}
     address = None if serial else scheduler_address()
     if serial or (address is None and n_jobs == 1):

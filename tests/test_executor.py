@@ -36,6 +36,7 @@ def cache(tmp_path, monkeypatch):
     monkeypatch.setenv("HCS_PROGRESS", "0")
     monkeypatch.delenv("HCS_SERIAL", raising=False)
     monkeypatch.delenv("HCS_DASK_SCHEDULER", raising=False)
+    monkeypatch.delenv("HCS_JOBS", raising=False)
     return d
 
 
@@ -120,6 +121,43 @@ def test_bad_arguments_are_refused(cache):
     for bad in (0, -1, 1.5, True):
         with pytest.raises(ValueError, match="n_jobs"):
             run_jobs(dask_jobs.square, [(1,)], n_jobs=bad)
+
+
+def test_hcs_jobs_sets_the_local_worker_processes(cache, monkeypatch):
+    asked = []
+
+    def here(fn, jobs, order, n_workers, desc):       # record the pool size, compute in this process
+        asked.append(n_workers)
+        for i in order:
+            fn(*jobs[i])
+
+    monkeypatch.setattr(_executor, "_on_processes", here)
+    jobs = [(i,) for i in range(5)]
+    monkeypatch.setenv("HCS_JOBS", "3")
+    assert [int(r["value"]) for r in run_jobs(dask_jobs.square, jobs, n_jobs=2)] == [0, 1, 4, 9, 16]
+    assert asked == [3]
+    for f in cache.glob("*.npz"):
+        f.unlink()
+    monkeypatch.setenv("HCS_JOBS", "1")                   # one: everything here, no pool
+    assert [int(r["value"]) for r in run_jobs(dask_jobs.square, jobs)] == [0, 1, 4, 9, 16]
+    assert asked == [3]
+    for f in cache.glob("*.npz"):
+        f.unlink()
+    monkeypatch.delenv("HCS_JOBS")
+    run_jobs(dask_jobs.square, jobs, n_jobs=2)
+    assert asked == [3, 2]
+    for bad in ("0", "-2", "two", "1.5"):
+        monkeypatch.setenv("HCS_JOBS", bad)
+        with pytest.raises(ValueError, match="HCS_JOBS must be a positive integer"):
+            run_jobs(dask_jobs.square, [(7,)])
+
+
+def test_hcs_jobs_worker_processes_are_real(cache, monkeypatch):
+    monkeypatch.setenv("HCS_JOBS", "3")
+    out = run_jobs(dask_jobs.square, [(i,) for i in range(6)])
+    pids = {int(r["pid"]) for r in out}
+    assert os.getpid() not in pids and 1 <= len(pids) <= 3
+    assert [int(r["value"]) for r in out] == [i * i for i in range(6)]
 
 
 def test_progress_switch(monkeypatch):
