@@ -1,13 +1,15 @@
 """One small on-disk cache for expensive results.
 
 A result is a dict of NumPy arrays, stored as one ``.npz`` file whose name is a
-hash of (kind, parameters, hash of the library's source).  A changed library
+hash of (kind, parameters, hash of the library's code).  A changed library
 therefore never serves stale data and an unchanged one never recomputes.  A
 computation may name the module it lives in (``deps``): the key then hashes that
 module and every ``hcs_lib`` module it imports, directly or not (each import read
 with :mod:`ast` and resolved against its own module's package, as Python resolves
 it), so that editing an unrelated module (a plot helper, the table of thesis
-numbers) does not throw away hours of results.  Each file records what it holds
+numbers) does not throw away hours of results.  A module is hashed by its syntax tree with
+docstrings and type hints removed (:func:`code_hash`): rewording a docstring, a comment or the
+layout re-keys nothing; changing a statement or a constant re-keys every result that depends on it.  Each file records what it holds
 (kind, parameters, deps: :func:`read_meta`) and carries a checksum of its contents and is written atomically (temporary
 file, then rename); a corrupt, partial or tampered file is detected, deleted and
 rebuilt, never loaded.
@@ -38,7 +40,7 @@ from threadpoolctl import threadpool_limits
 
 from . import _config
 
-__all__ = ["library_hash", "module_closure", "cached", "cache_path", "cache_dir", "read_meta", "on_miss",
+__all__ = ["library_hash", "code_hash", "module_closure", "cached", "cache_path", "cache_dir", "read_meta", "on_miss",
            "top_level_paths"]
 
 _CHECK = "__checksum__"
@@ -47,13 +49,51 @@ _META = "__meta__"   # JSON of kind, parameters and deps: what the file holds, f
 
 @lru_cache(maxsize=1)
 def library_hash() -> str:
-    """SHA-256 of every ``.py`` file of :mod:`hcs_lib` (names and contents)."""
+    """SHA-256 of every ``.py`` file of :mod:`hcs_lib`: its name and its code (:func:`code_hash`)."""
     h = hashlib.sha256()
     root = Path(__file__).resolve().parent
     for p in sorted(root.rglob("*.py")):
         h.update(p.relative_to(root).as_posix().encode())
-        h.update(p.read_bytes())
+        h.update(_source_code_hash(p.read_text(), str(p)).encode())
     return h.hexdigest()
+
+
+def _strip(tree: ast.AST) -> ast.AST:
+    """``tree`` without what does not change what the code computes: docstrings and type hints.
+
+    A docstring (the first statement of a module, class or function, when it is a string) is
+    dropped (``pass`` stands in for a body left empty); argument and return annotations are
+    removed; a variable annotation becomes ``None`` but its statement stays, since a dataclass
+    field is declared by it.  Comments and formatting never reach the tree.
+    """
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)):
+            body = node.body
+            if (body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant)
+                    and isinstance(body[0].value.value, str)):
+                node.body = body[1:] or [ast.Pass()]
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            node.returns = None
+        elif isinstance(node, ast.arg):
+            node.annotation = None
+        elif isinstance(node, ast.AnnAssign):
+            node.annotation = ast.Constant(None)
+    return tree
+
+
+def _source_code_hash(source: str, filename: str = "<source>") -> str:
+    tree = _strip(ast.parse(source, filename=filename))
+    return hashlib.sha256(ast.dump(tree, annotate_fields=True, include_attributes=False).encode()).hexdigest()
+
+
+def code_hash(name: str) -> str:
+    """SHA-256 of what module ``name`` computes: its syntax tree without docstrings and type hints.
+
+    Editing a docstring, a comment, a type hint or the layout of a module keeps its hash (and so
+    every cache key); any change to a statement, name or constant changes it.
+    """
+    f = _module_file(name)
+    return _source_code_hash(f.read_text(), str(f))
 
 
 _ROOT = Path(__file__).resolve().parent
@@ -121,7 +161,7 @@ def _closure_hash(name: str) -> str:
         if mod in PLUMBING:
             continue
         h.update(mod.encode())
-        h.update(_module_file(mod).read_bytes())
+        h.update(code_hash(mod).encode())
     return h.hexdigest()
 
 

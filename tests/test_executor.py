@@ -181,7 +181,7 @@ def test_plumbing_is_left_out_of_the_keys(tmp_path, monkeypatch):
             if m not in names:
                 return real(m)
             f = tmp_path / (m + ".py")
-            f.write_text(real(m).read_text() + "\n# edited\n")
+            f.write_text(real(m).read_text() + "\n_EDITED = 1\n")
             return f
         return module_file
 

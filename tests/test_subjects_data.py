@@ -235,12 +235,12 @@ def test_cache_dependencies_follow_imports(tmp_path, monkeypatch):
     # an edit to a module outside the closure leaves the key alone; one inside changes it
     real = _cache._module_file
     fake = tmp_path / "thesis.py"
-    fake.write_text(real("hcs_lib.thesis").read_text() + "\n# edited\n")
+    fake.write_text(real("hcs_lib.thesis").read_text() + "\n_EDITED = 1\n")
     monkeypatch.setattr(_cache, "_module_file", lambda m: fake if m == "hcs_lib.thesis" else real(m))
     _cache._closure_hash.cache_clear()
     assert _cache.cache_path("thing", {"n": 1}, deps="hcs_lib.experiments.ch03") == p_dep
     fake_nn = tmp_path / "nn.py"
-    fake_nn.write_text(real("hcs_lib.learning.networks").read_text() + "\n# edited\n")
+    fake_nn.write_text(real("hcs_lib.learning.networks").read_text() + "\n_EDITED = 1\n")
     monkeypatch.setattr(_cache, "_module_file", lambda m: fake_nn if m == "hcs_lib.learning.networks" else real(m))
     _cache._closure_hash.cache_clear()
     assert _cache.cache_path("thing", {"n": 1}, deps="hcs_lib.experiments.ch03") != p_dep
