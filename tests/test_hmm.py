@@ -256,3 +256,20 @@ def test_the_triangle_inequality_search_stops_early_on_a_good_hint():
     np.testing.assert_array_equal(d2, d0)
     with pytest.raises(ValueError, match="finite"):
         vq.code_neighbours(np.full((3, 2), np.nan))
+
+
+def test_lbg_seed_draws_other_codebooks_and_none_keeps_the_thesis_split():
+    from hcs_lib.validation.vq import LBGQuantizer
+    rng = np.random.default_rng(3)
+    V = rng.normal(size=(600, 3))
+    plain = LBGQuantizer(8).fit(V).codebook_
+    again = LBGQuantizer(8, random_state=None).fit(V).codebook_
+    np.testing.assert_array_equal(plain, again)
+    a = LBGQuantizer(8, random_state=[1, 2]).fit(V).codebook_
+    b = LBGQuantizer(8, random_state=[1, 2]).fit(V).codebook_
+    c = LBGQuantizer(8, random_state=[2, 2]).fit(V).codebook_
+    np.testing.assert_array_equal(a, b)            # deterministic by seed
+    assert a.shape == c.shape == plain.shape
+    assert not np.array_equal(np.sort(a, axis=0), np.sort(c, axis=0))   # another seed, another local optimum
+    with pytest.raises(TypeError, match="random_state"):
+        LBGQuantizer(8, random_state="x").fit(V)

@@ -46,7 +46,7 @@ __all__ = ["RUNS", "N_R", "KS", "RADII", "SPEEDS_MPH", "CQ", "CK", "MLP", "LOST"
            "fit_models", "chapter_fits", "selection_sweep", "selection_sweeps", "selected_k", "resolve_k",
            "model_key", "drive_test_road", "lost_at",
            "profile", "kept_share",
-           "ck_first_epoch", "cq_curve", "SEEDS", "repeated_trainings", "switching_pca", "curve_speeds",
+           "ck_first_epoch", "cq_curve", "SEEDS", "repeated_trainings", "sweep_replicates", "switching_pca", "curve_speeds",
            "worst_point", "phi_statistics", "PHI_STAT_NAMES", "switch_neighbours", "plot_controls",
            "plot_profiles"]
 
@@ -247,15 +247,27 @@ def selection_sweeps(subjects, seed: int = _SEED, n_jobs: int = 2) -> dict:
                                        desc="Chapter 4 selection sweeps")))
 
 
+def sweep_replicates(subjects=tuple(RUNS), seeds=None, n_jobs: int = 2) -> dict:
+    """:func:`selection_sweep` of every subject for every training seed (default :data:`SEEDS`), in
+    parallel: (subject, seed) -> sweep.  The replicates of claim 3 (the closed-loop spread across k)."""
+    subjects = list(subjects)
+    for s in subjects:
+        _check_subject(s)
+    seeds = list(SEEDS if seeds is None else seeds)
+    jobs = [(s, int(seed)) for s in subjects for seed in seeds]
+    return dict(zip(jobs, run_jobs(selection_sweep, jobs, n_jobs=n_jobs, desc="Chapter 4 sweep replicates")))
+
+
 def selected_k(subject: str, seed: int = _SEED) -> int:
     """The k of eq 4-3: smallest max |d_xi| over road #4 (ties: the smaller k)."""
     sw = selection_sweep(subject, seed)
     return int(sw["k"][int(np.argmin(sw["max_dxi"]))])
 
 
-#: Seeds of the repeated trainings (claim 1, "more reliably"): each seed draws a new
-#: training/test split and new initial weights.
-SEEDS = quick_or_full((0, 1), (0, 1, 2, 3, 4))
+#: Seeds of the repeated trainings (claims 1 and 2, and the replicates of claim 3's sweeps): each seed
+#: draws a new training/test split and new initial weights.  Six, the fewest with which the exact
+#: two-sided sign test of the verdicts can decide at 5 % (2/64 = 0.031).
+SEEDS = quick_or_full((0, 1), (0, 1, 2, 3, 4, 5))
 _REPEAT_FIELDS = ("test_rms", "n_hidden", "epochs", "share", "fit_seconds")
 
 

@@ -34,7 +34,7 @@ from .data import book_road, load_run
 __all__ = ["RUNS", "N_CODES", "N_DRIVES", "N_CHECK", "fit_hybrid", "fit_hybrids", "road5_drives", "drive_stats",
            "STAT_NAMES", "curve_road", "curve_drives", "switch_near_edge", "posterior_stretch", "switch_waits",
            "profiles", "example_run", "vmin_per_20km", "subject_increments", "chapter_work", "BC", "PEDALS",
-           "OBS_CONFIGS", "observable_comparison"]
+           "OBS_CONFIGS", "observable_comparison", "PROFILE_SEEDS", "hybrid_shares", "OBS_SEEDS"]
 
 RUNS = ch04.RUNS
 #: L of eq 5-17 (section 5.2.1: 512 levels).
@@ -264,6 +264,32 @@ def profiles(subject: str) -> dict:
     return cached("ch05_profiles", params, compute, deps=__name__)
 
 
+#: Replicates of the hybrid model's stability profile (its random draws seeded 0..9; the linear Ck
+#: model is deterministic and needs one).
+PROFILE_SEEDS = quick_or_full((0, 1), tuple(range(10)))
+
+
+def hybrid_shares(subject: str, seeds=PROFILE_SEEDS) -> dict:
+    """The share of the s-curve grid's cells (Fig. 4-11) kept within 5 m by the hybrid model, one
+    stability profile per seed of its random draws (cached); ``ck``: the linear Ck model's share."""
+    _check(subject)
+    seeds = [int(x) for x in seeds]
+    params = {"subject": subject, "seeds": seeds, "radii": ch04.RADII.tolist(), "speeds": ch04.SPEEDS_MPH.tolist(),
+              "lost": ch04.LOST, "n_codes": N_CODES, "quick": QUICK}
+
+    def compute():
+        m = fit_hybrid(subject)
+        shares = [ch04.kept_share(ch04.profile(m.set_params(random_state=seed))) for seed in seeds]
+        ck = ch04.kept_share(ch04.profile(ch04.fit_model(subject, "Ck", ch04.selected_k(subject))))
+        return {"seeds": np.array(seeds), "hybrid": np.array(shares), "ck": np.array(ck)}
+
+    return cached("ch05_shares", params, compute, deps=__name__)
+
+
+#: Replicates of section 5.1.3's comparison (each draws its LBG codebook and its HMMs).
+OBS_SEEDS = quick_or_full((0, 1), tuple(range(6)))
+
+
 def chapter_work(n_jobs: int = 2) -> None:
     """Everything this chapter computes, the independent parts side by side: the four models,
     then their road-#5 drives (with and without the prior modification), curve drives and profiles."""
@@ -272,7 +298,9 @@ def chapter_work(n_jobs: int = 2) -> None:
     run_jobs(road5_drives, jobs, n_jobs=n_jobs, desc="Chapter 5 drives")
     run_jobs(curve_drives, [(s,) for s in RUNS], n_jobs=n_jobs, desc="Chapter 5 curves")
     run_jobs(profiles, [(s,) for s in RUNS], n_jobs=n_jobs, desc="Chapter 5 profiles")
-    run_jobs(observable_comparison, [(s,) for s in RUNS], n_jobs=n_jobs, desc="Chapter 5 n_O, n_s")
+    run_jobs(observable_comparison, [(s, N_CODES, 1e-4, seed) for s in RUNS for seed in OBS_SEEDS], n_jobs=n_jobs,
+             desc="Chapter 5 n_O, n_s")
+    run_jobs(hybrid_shares, [(s,) for s in RUNS], n_jobs=n_jobs, desc="Chapter 5 profile replicates")
 
 
 #: Section 5.1.3's comparison: (n_O, n_s) of the sequence models set beside the thesis's n_O = n_s = 1.
@@ -307,7 +335,7 @@ def observable_comparison(subject: str, n_codes: int = N_CODES, rho: float = 1e-
             half = len(X) // 2
             norm = Normalizer().fit(X[:half])
             Z = norm.transform(X)
-            vq = LBGQuantizer(n_codewords=int(n_codes)).fit(Z[:half])
+            vq = LBGQuantizer(n_codewords=int(n_codes), random_state=[seed, 5]).fit(Z[:half])
             codes = vq.predict(Z)
             # O(k) = codes k-m+1..k (eq 5-16); steps without m codes of history are left out
             idx = np.arange(m - 1, len(X))

@@ -34,7 +34,7 @@ __all__ = ["SIGNALS", "TRANSFORMS", "run_signals", "row_index", "similarity_tabl
            "spectral_tables", "dtw_tables", "count_correct", "discrimination", "sigma_matrix",
            "maneuver_segments", "dtw_distance", "task_tables", "drift_tables", "vowels_tables",
            "protocol_table", "compute_tables", "chapter_tables", "TRIALS", "SEEDS", "N_STATES",
-           "KAPPAS"]
+           "KAPPAS", "DRIFT_SEEDS", "PLAIN_FRAMES"]
 
 #: X^(i,j) of eq 7-5: the three states and the two commands.
 SIGNALS = ("v_xi", "v_eta", "omega", "delta", "phi")
@@ -98,7 +98,9 @@ def similarity_tables(trial: int = 0, seed: int = 0, columns=SIGNALS, transforms
         one = np.empty_like(sig)
         iters = []
         for kk, k in enumerate(ROADS):
-            enc = SymbolEncoder(transforms, kappa1, kappa2, n_symbols).fit([X[(i, k)] for i in range(N_SUBJ)])
+            # each replicate (seed) draws its LBG codebook as well as its HMMs
+            enc = SymbolEncoder(transforms, kappa1, kappa2, n_symbols,
+                                vq_params={"random_state": [seed, k]}).fit([X[(i, k)] for i in range(N_SUBJ)])
             keys = [(i, k) for i in range(N_SUBJ)] + row_index(k)
             O = [enc.transform(X[key]) for key in keys]
             models = fit_hmms([[o] for o in O], n_states, n_symbols, random_state=[seed, k], n_jobs=n_jobs)
@@ -310,7 +312,8 @@ def drift_tables(seed: int = 0, n_symbols: int = 64, n_states: int = 8, kappa1: 
         runs += [drive_subject(n, road, run_seed(n, 1, 20)) for n in ("Curly", "Moe")]
         X = [np.column_stack([r[c] for c in SIGNALS]) for r in runs]
         speed = np.array([run_statistics(r)[0] for r in runs])
-        enc = SymbolEncoder([TRANSFORMS[c] for c in SIGNALS], kappa1, kappa2, n_symbols).fit(X)
+        enc = SymbolEncoder([TRANSFORMS[c] for c in SIGNALS], kappa1, kappa2, n_symbols,
+                            vq_params={"random_state": [seed, 11]}).fit(X)
         O = [enc.transform(x) for x in X]
         models = fit_hmms([[o] for o in O], n_states, n_symbols, random_state=[seed, 11], n_jobs=n_jobs)
         S = sigma_matrix(cross_probabilities([[o] for o in O], models))
@@ -420,6 +423,12 @@ TRIALS = quick_or_full((0, 1), (0, 1, 2))
 SEEDS = quick_or_full((0, 1), (0, 1, 2))
 N_STATES = quick_or_full((1, 2, 4, 8), tuple(range(1, 11)))
 KAPPAS = (1, 2, 3)
+#: Replicates of the drift experiment (each draws its HMMs and its LBG codebook): 10, so that the sign test
+#: of the verdicts can decide (at least 6 are needed: 2/64 < 0.05).
+DRIFT_SEEDS = quick_or_full((0, 1), tuple(range(10)))
+#: The preprocessing variants of Fig. 7-6 set against eq 7-6's: raw samples ((1, 1) frames) and the
+#: identity transform on eq 7-6's frames.
+PLAIN_FRAMES = ((1, 1), (16, 8))
 
 
 def chapter_tables(trials=TRIALS, seeds=SEEDS, n_states=N_STATES, kappas=KAPPAS) -> list:
@@ -431,10 +440,15 @@ def chapter_tables(trials=TRIALS, seeds=SEEDS, n_states=N_STATES, kappas=KAPPAS)
            ("vowels", {"seed": 0})]
     req += [("similarity", {"trial": 0, "seed": 0, "columns": (c,)}) for c in SIGNALS]
     req += [("similarity", {"trial": 0, "seed": 0, "transforms": ["G"] * 5, "kappa1": k1, "kappa2": k2})
-            for k1, k2 in ((1, 1), (16, 8))]
+            for k1, k2 in PLAIN_FRAMES]
     req += [("similarity", {"trial": 0, "seed": 0, "n_states": n}) for n in n_states]
     req += [("similarity", {"trial": t, "seed": s}) for t in trials for s in seeds]
-    req += [("bayes", {"trial": 0, "kappa": k}) for k in kappas]
+    # the replicates of the preprocessing and n_s claims: every trial and seed, as for Tables 7-4..7-9
+    req += [("similarity", {"trial": t, "seed": s, "transforms": ["G"] * 5, "kappa1": k1, "kappa2": k2})
+            for t in trials for s in seeds for k1, k2 in PLAIN_FRAMES]
+    req += [("similarity", {"trial": t, "seed": s, "n_states": 1}) for t in trials for s in seeds]
+    req += [("drift", {"seed": s}) for s in DRIFT_SEEDS]
+    req += [("bayes", {"trial": t, "kappa": k}) for t in trials for k in kappas]
     req += [(name, {"trial": t}) for t in trials for name in ("bayes", "spectral", "dtw")]
     seen, out = set(), []
     for name, kw in req:

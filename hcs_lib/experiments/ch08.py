@@ -50,7 +50,7 @@ CONTINUOUS = ("Cq", "Ck")
 _PEDAL = {"priors": "vq", "hybrid": "vq", "bc": "mlp", "switched": "switched"}
 #: Replicates of every comparison: the seeds of Chapter 4's repeated trainings, as many drives of each stochastic model.
 N_REPS = len(ch04.SEEDS)
-#: Seeds of the HMMs' random initialisation.
+#: Seeds of each similarity replicate's random draws: the HMMs' initialisation and the LBG codebook's splits.
 HMM_SEEDS = quick_or_full((0,), (0, 1))
 #: The signals compared: {x, u} (all five) and {u} (delta and phi only), Table 8-1.
 DIMS = {"xu": SIGNALS, "u": ("delta", "phi")}
@@ -139,13 +139,15 @@ def drives(subject: str, kind: str, k: int | None = None, road: int = 5, n: int 
     return cached("ch08_drives", params, compute, deps=__name__)
 
 
-def compare(sets, columns=SIGNALS, seed=0, n_jobs: int = 2) -> np.ndarray:
+def compare(sets, columns=SIGNALS, seed=0, n_jobs: int = 2, vq_seed=None) -> np.ndarray:
     """sigma (eq 6-15) between every pair of data sets, under eq 8-2's encoding fitted on all of them.
 
     ``sets``: (T, len(columns)) arrays of the ``columns`` (names of
     :data:`~hcs_lib.experiments.ch07.SIGNALS`), or None for a drive that lost the road; a None
     takes no part in the encoding and scores 0 with everything (itself included).  ``seed``
-    seeds the HMMs.  Returns the symmetric (n, n) table, ones on the diagonal of the data sets.
+    seeds the HMMs, ``vq_seed`` the LBG codebook's splits (None: the thesis's unseeded LBG;
+    :class:`~hcs_lib.validation.vq.LBGQuantizer`).  Returns the symmetric (n, n) table, ones on the
+    diagonal of the data sets.
     """
     columns = _check_columns(columns)
     sets = list(sets)
@@ -158,7 +160,8 @@ def compare(sets, columns=SIGNALS, seed=0, n_jobs: int = 2) -> np.ndarray:
         if x.ndim != 2 or x.shape[1] != len(columns):
             raise ValueError(f"data set {a} must be a (T, {len(columns)}) array, got shape {x.shape}")
         data.append(x)
-    enc = SymbolEncoder([TRANSFORMS[c] for c in columns], KAPPA1, KAPPA2, N_SYMBOLS).fit(data)
+    vq = None if vq_seed is None else {"random_state": vq_seed}
+    enc = SymbolEncoder([TRANSFORMS[c] for c in columns], KAPPA1, KAPPA2, N_SYMBOLS, vq_params=vq).fit(data)
     O = [[enc.transform(x)] for x in data]
     models = fit_hmms(O, N_STATES, N_SYMBOLS, random_state=seed, n_jobs=n_jobs)
     out = np.zeros((len(sets), len(sets)))
@@ -197,7 +200,8 @@ def similarity_tables(rep: int = 0, seed: int = 0, dims: str = "xu", n_jobs: int
                 d = drives(s, kind)
                 stable[i, kk] = d["finished"][rep]
                 sets.append(d[f"x{rep}"][:, idx] if stable[i, kk] else None)
-        S = compare(sets, cols, [int(seed), 8, int(rep), list(DIMS).index(dims)], n_jobs)
+        seeds = [int(seed), 8, int(rep), list(DIMS).index(dims)]
+        S = compare(sets, cols, seeds, n_jobs, vq_seed=seeds)     # a replicate draws its codebook too
         models = S[2 * n:, :n].reshape(n, len(KINDS), n)
         return {"models": models, "stable": stable, "humans": S[n:2 * n, :n], "training": S[:n, :n]}
 
@@ -222,7 +226,8 @@ def k_distances(subject: str, seed: int = 0, dims: str = "xu", n_jobs: int = 2) 
             d = drives(subject, "hybrid", k)
             stable[a] = d["finished"]
             sets += [d[f"x{r}"][:, idx] if stable[a, r] else None for r in range(N_REPS)]
-        S = compare(sets, cols, [int(seed), 83, NAMES.index(subject)], n_jobs)
+        seeds = [int(seed), 83, NAMES.index(subject)]
+        S = compare(sets, cols, seeds, n_jobs, vq_seed=seeds)
         return {"k": np.array(K_HYBRID), "sigma": S[0, 1:].reshape(stable.shape), "stable": stable}
 
     return cached("ch08_kdist", params, compute, deps=__name__)
@@ -246,8 +251,9 @@ def ck_distances(subject: str = CK_SUBJECT, seed: int = 0, dims: str = "xu", n_j
         stable = np.array([bool(d["finished"][0]) for d in runs])
         if stable.sum() < 2:
             raise ValueError(f"fewer than two of {subject}'s Ck models finish road #4: no distance to compute")
-        S = compare([d["x0"][:, idx] if ok else None for d, ok in zip(runs, stable)], cols,
-                    [int(seed), 82, NAMES.index(subject)], n_jobs)
+        seeds = [int(seed), 82, NAMES.index(subject)]
+        S = compare([d["x0"][:, idx] if ok else None for d, ok in zip(runs, stable)], cols, seeds, n_jobs,
+                    vq_seed=seeds)
         pair = np.array([S[a, a + 1] for a in range(len(ch04.KS) - 1)])
         with np.errstate(divide="ignore"):
             dist = -np.log(pair)                  # d of eq 6-28; inf where a drive lost the road (sigma = 0)

@@ -36,10 +36,10 @@ from ..plant.sim import DT
 from ..validation.monitor import SimilarityMonitor, first_alarm
 from . import ch04
 from .ch07 import SIGNALS, TRANSFORMS, run_signals
-from .ch08 import HMM_SEEDS, KAPPA1, KAPPA2, N_STATES, N_SYMBOLS, compare
+from .ch08 import KAPPA1, KAPPA2, N_STATES, N_SYMBOLS, compare
 from .data import ROAD_LENGTH, book_road, load_run
 
-__all__ = ["NAMES", "TIGHT_RADII", "TIGHT_SPEEDS_MPH", "HELD_RADII", "HELD_SPEEDS_MPH", "SPSA", "SPSA_SEEDS",
+__all__ = ["NAMES", "TIGHT_RADII", "TIGHT_SPEEDS_MPH", "HELD_RADII", "HELD_SPEEDS_MPH", "SPSA", "SPSA_SEEDS", "SIGMA_SEEDS",
            "LinearSteering", "tight_turning", "optimise", "SWITCHES", "T_SWITCH", "MONITOR",
            "N_CALIBRATION", "N_TRIALS", "T_DRIVE", "SwitchedSubject", "switch_drives", "monitor_trials",
            "fidelity_cost", "chapter_work"]
@@ -58,7 +58,10 @@ HELD_SPEEDS_MPH = (37.5, 52.5)
 SPSA = dict(n_iter=quick_or_full(10, 150), a=0.01, c=0.02, alpha=0.602, gamma=0.101, max_step=0.003,
             eval_every=quick_or_full(5, 10))
 #: Seeds of SPSA's perturbations: independent replicates.
-SPSA_SEEDS = quick_or_full((0, 1), (0, 1, 2, 3, 4))
+SPSA_SEEDS = quick_or_full((0, 1), (0, 1, 2, 3, 4, 5))
+#: Replicates of sigma before and after SPSA (each draws its HMMs and its LBG codebook): at least 6 for the
+#: sign test of the verdicts to decide at all (2/64 < 0.05), 10 where a replicate is as cheap as here.
+SIGMA_SEEDS = quick_or_full((0, 1), tuple(range(10)))
 
 
 class LinearSteering(Controller):
@@ -199,7 +202,8 @@ def fidelity_cost(subject: str, hmm_seed: int = 0, **kw) -> dict:
         sets = [run_signals(load_run(subject, ch04.RUNS[subject])), run_signals(load_run(subject, 5))]
         sets.append(opt["x_before"] if opt["finished"][0] else None)
         sets += [opt[f"x_after{i}"] if opt["finished"][1 + i] else None for i in range(r)]
-        S = compare(sets, SIGNALS, [int(hmm_seed), 9])
+        seeds = [int(hmm_seed), 9]
+        S = compare(sets, SIGNALS, seeds, vq_seed=seeds)      # each replicate draws its HMMs and its codebook
         return {"self": float(S[1, 0]), "before": float(S[2, 0]), "after": S[3:, 0].copy()}
 
     return cached("ch09_sigma_cost", params, compute, deps=__name__)
@@ -313,7 +317,7 @@ def monitor_trials(before: str, after: str) -> dict:
 
 def _work(what, *args):
     if what == "spsa":
-        return [fidelity_cost(args[0], h) for h in HMM_SEEDS]
+        return [fidelity_cost(args[0], h) for h in SIGMA_SEEDS]
     return monitor_trials(*args)
 
 

@@ -266,6 +266,11 @@ class LBGQuantizer(Estimator):
         by ten after the last split).
     max_iter : int
         Upper bound on Lloyd iterations per round.
+    random_state : None, int or sequence of int
+        None (the thesis's LBG): every centroid splits along itself, c (1 +- eps).  A seed: along a
+        random sign vector r drawn afresh at each split, c (1 +- eps r), so that the codebook is one
+        draw of LBG's outcomes (Lloyd's local optima) and its variation can be sampled; the book's
+        similarity replicates seed it (Chapters 7-9).
 
     Attributes
     ----------
@@ -274,11 +279,12 @@ class LBGQuantizer(Estimator):
     """
 
     def __init__(self, n_codewords: int = 128, split_offset: float = 1e-4, tol: float = 0.01,
-                 max_iter: int = 200):
+                 max_iter: int = 200, random_state=None):
         self.n_codewords = n_codewords
         self.split_offset = split_offset
         self.tol = tol
         self.max_iter = max_iter
+        self.random_state = random_state
 
     def _check_params(self):
         L = check_int("n_codewords", self.n_codewords)
@@ -287,6 +293,11 @@ class LBGQuantizer(Estimator):
         check_real("split_offset", self.split_offset, low=0, high=1, low_open=True, high_open=True)
         check_real("tol", self.tol, low=0, low_open=True)
         check_int("max_iter", self.max_iter)
+        r = self.random_state
+        seq = isinstance(r, (list, tuple)) and all(isinstance(x, (int, np.integer)) and not isinstance(x, bool)
+                                                   and x >= 0 for x in r)
+        if not (r is None or seq or (isinstance(r, (int, np.integer)) and not isinstance(r, bool) and r >= 0)):
+            raise TypeError(f"random_state must be None, a non-negative int or a sequence of them, got {r!r}")
 
     def fit(self, V):
         """Grow the codebook on the (n, K) data ``V``; n must be at least ``n_codewords``."""
@@ -304,8 +315,13 @@ class LBGQuantizer(Estimator):
         Q = V.mean(axis=0, keepdims=True)
         idx, dist = _assign_many(V, Q)
         self.history_ = [(1, _units(float(dist.sum()), s))]
+        rng = None if self.random_state is None else np.random.default_rng(self.random_state)
         while Q.shape[0] < self.n_codewords:
-            Q = np.concatenate([Q * (1 + self.split_offset), Q * (1 - self.split_offset)])
+            if rng is None:
+                Q = np.concatenate([Q * (1 + self.split_offset), Q * (1 - self.split_offset)])
+            else:
+                e = self.split_offset * rng.choice(np.array([-1.0, 1.0]), size=Q.shape)
+                Q = np.concatenate([Q * (1 + e), Q * (1 - e)])
             last = Q.shape[0] == self.n_codewords
             Q, idx = self._lloyd(V, Q, self.tol / 10 if last else self.tol, s, idx)
         if s != 1.0:
