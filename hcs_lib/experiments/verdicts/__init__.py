@@ -10,36 +10,91 @@ already computed; they compute nothing expensive themselves.
 A verdict in quick mode (:data:`hcs_lib.experiments.QUICK`, or ``quick=True``) is always
 :data:`NOT_JUDGED` with ``holds=None``: shrunken experiments must not judge the thesis.
 
+**The book's one decision rule** (:func:`decide`).  A claim is judged on a statistic computed
+once per replicate of its experiment (a paired difference, a ratio, a share: one number per training
+seed, stochastic drive, HMM and codebook seed, or trial), never on one draw or on a mean alone.
+The claim "the statistic lies above (or below) a threshold" is put to the exact two-sided sign
+test at 5 % (:func:`scipy.stats.binomtest`, replicates equal to the threshold left out):
+
+* **holds** when significantly more replicates lie on the claim's side than on the other;
+* **fails** when significantly more lie on the other side;
+* **undecided** when the test cannot tell (the difference lies inside its uncertainty).
+
+The interval printed beside the statistic's median is the sign test's own: the distribution-free
+95 % confidence interval of the median from order statistics (:func:`median_interval`).  Without
+ties, "holds" is exactly "the interval lies wholly on the claim's side".  It needs at least six
+replicates that all agree (two-sided p = 2/64 = 0.031); with five or fewer nothing can be decided,
+and the interval is unbounded.  A claim judged case by case (per subject, per run) is **partly**
+when some cases hold and others do not (:func:`combine`, which names them).  A rate of rare events
+is judged on the exact Poisson interval of its count (:func:`rate_interval`).  In quick mode every
+outcome is "not judged".
+
+A glued number of a judged quantity is an :class:`Estimate`: it reads as its median with its
+interval, rounded to the interval's first significant digit (the second when that digit is 1 or
+2, the convention of metrology's GUM; :func:`round_to_spread`), and it carries its replicates
+to the build's record (``_repr_json_``), where ``make compare`` reads them.
+
 This module imports nothing from the rest of the library but the quick flag, so that
 the experiment modules can use it without tying their cached results to anything else.
 """
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from ... import _config
 
-__all__ = ["NOT_JUDGED", "Verdict", "is_quick", "judge", "not_judged", "relation", "listing", "spell", "compare",
-           "tally"]
+__all__ = ["NOT_JUDGED", "OUTCOMES", "LEVEL", "Verdict", "Estimate", "is_quick", "judge", "not_judged", "relation",
+           "listing", "spell", "compare", "tally", "median_interval", "rate_interval", "sign_test", "decide",
+           "combine", "judge_replicates", "judge_cases", "round_to_spread", "estimate"]
 
 #: The text of every verdict in quick mode.
 NOT_JUDGED = "not judged in quick mode"
+#: The four outcomes of a judged claim (and "not judged", quick mode's).
+OUTCOMES = ("holds", "partly", "undecided", "fails")
+_ALL_OUTCOMES = OUTCOMES + ("not judged",)
+#: The confidence of every interval, and one minus the level of every test, of the book's verdicts.
+LEVEL = 0.95
+
+
+def _outcome_of(holds, text) -> str:
+    if holds is True:
+        return "holds"
+    if holds is False:
+        return "fails"
+    return "not judged" if text == NOT_JUDGED else "undecided"
 
 
 @dataclass(frozen=True)
 class Verdict:
     """A judgement and the figures it rests on.
 
-    ``text``: a Markdown phrase for the prose (glued with ``{glue:md}``); ``holds``: True when
-    the claim holds, False when it does not, None when it was not judged (quick mode) or
-    cannot be judged from the numbers given; ``figures``: the key numbers behind it.
+    ``text``: a Markdown phrase for the prose (glued with ``{glue:md}``); ``outcome``: one of
+    :data:`OUTCOMES` or "not judged" (quick mode); ``holds``: True exactly when the outcome is
+    "holds", False for "fails" and "partly", None for "undecided" and "not judged" (kept for the
+    callers that know two outcomes); ``figures``: the key numbers behind it.  Give ``holds`` or
+    ``outcome``; the other follows.
     """
 
     text: str
-    holds: bool | None
+    holds: bool | None = None
     figures: Mapping[str, Any] = field(default_factory=dict)
+    outcome: str | None = None
+
+    def __post_init__(self):
+        if self.outcome is None:
+            object.__setattr__(self, "outcome", _outcome_of(self.holds, self.text))
+            return
+        if self.outcome not in _ALL_OUTCOMES:
+            raise ValueError(f"outcome must be one of {_ALL_OUTCOMES}, got {self.outcome!r}")
+        holds = {"holds": True, "fails": False, "partly": False}.get(self.outcome)
+        if self.holds is not None and self.holds is not holds:
+            raise ValueError(f"holds={self.holds!r} contradicts outcome={self.outcome!r}")
+        object.__setattr__(self, "holds", holds)
 
     def __str__(self) -> str:
         return self.text
@@ -160,3 +215,235 @@ def tally(verdicts: Mapping[str, Verdict], *, quick: bool | None = None) -> Verd
     verb = "holds" if len(held) == 1 else "hold"
     return Verdict(f"{len(held)} of {len(names)} {verb}{which}" if held else f"none of the {len(names)} holds",
                    False, figures)
+
+
+# ------------------------------------------------------------------ the decision rule and its numbers
+
+def _values(values, name: str = "values") -> np.ndarray:
+    x = np.asarray(values, dtype=np.float64).ravel() if not np.iscomplexobj(values) else None
+    if x is None:
+        raise TypeError(f"{name} must be real numbers, got complex ones")
+    if x.size == 0:
+        raise ValueError(f"{name} is empty: give one number per replicate")
+    if not np.all(np.isfinite(x)):
+        raise ValueError(f"{name} must be finite (one number per replicate), got {x[~np.isfinite(x)][:3]}")
+    return x
+
+
+def median_interval(values, level: float = LEVEL) -> tuple:
+    """The distribution-free ``level`` confidence interval of the median of ``values``: the order
+    statistics (x_(k), x_(n+1-k)) with the largest k whose coverage 1 - 2 P(B <= k - 1), B ~ Bin(n, 1/2),
+    is at least ``level`` (the interval of the sign test).  ``(-inf, inf)`` when even (min, max) covers
+    less (n <= 5 at 95 %).  Returns (lo, hi, coverage)."""
+    from scipy.stats import binom
+
+    x = np.sort(_values(values))
+    n = x.size
+    if not 0 < level < 1:
+        raise ValueError(f"level must lie in (0, 1), got {level!r}")
+    k = 0
+    while k + 1 <= (n + 1) // 2 and 1 - 2 * binom.cdf(k, n, 0.5) >= level:
+        k += 1
+    if k == 0:
+        return -math.inf, math.inf, 1.0
+    return float(x[k - 1]), float(x[n - k]), float(1 - 2 * binom.cdf(k - 1, n, 0.5))
+
+
+def rate_interval(count: int, exposure: float, level: float = LEVEL) -> tuple:
+    """The exact (Garwood) ``level`` interval of a Poisson rate: ``count`` events over ``exposure``
+    (e.g. km).  Returns (rate, lo, hi)."""
+    from scipy.stats import chi2
+
+    if isinstance(count, bool) or int(count) != count or count < 0:
+        raise ValueError(f"count must be a non-negative integer, got {count!r}")
+    if not (exposure > 0 and np.isfinite(exposure)):
+        raise ValueError(f"exposure must be positive and finite, got {exposure!r}")
+    a = 1 - level
+    lo = 0.0 if count == 0 else chi2.ppf(a / 2, 2 * count) / 2
+    hi = chi2.ppf(1 - a / 2, 2 * count + 2) / 2
+    return count / exposure, float(lo / exposure), float(hi / exposure)
+
+
+def sign_test(values, threshold: float = 0.0, side: str = ">") -> dict:
+    """The exact two-sided sign test of "``values`` lie ``side`` ``threshold``" (side ">" or "<").
+
+    Returns ``n_for`` (replicates on the claim's side), ``n_against``, ``n_ties`` (equal to the
+    threshold, left out) and ``p`` (:func:`scipy.stats.binomtest`; 1 when every replicate ties).
+    """
+    from scipy.stats import binomtest
+
+    if side not in (">", "<"):
+        raise ValueError(f"side must be '>' or '<', got {side!r}")
+    x = _values(values)
+    if not np.isfinite(threshold):
+        raise ValueError(f"threshold must be finite, got {threshold!r}")
+    d = (x - threshold) if side == ">" else (threshold - x)
+    n_for, n_against = int(np.sum(d > 0)), int(np.sum(d < 0))
+    m = n_for + n_against
+    p = float(binomtest(n_for, m, 0.5).pvalue) if m else 1.0
+    return {"n_for": n_for, "n_against": n_against, "n_ties": int(x.size - m), "p": p}
+
+
+def decide(values, threshold: float = 0.0, side: str = ">", level: float = LEVEL) -> str:
+    """The book's rule: "holds", "fails" or "undecided" for the claim "``values`` lie ``side``
+    ``threshold``" (one value per replicate), by :func:`sign_test` at 1 - ``level``."""
+    t = sign_test(values, threshold, side)
+    if t["p"] < 1 - level:
+        return "holds" if t["n_for"] > t["n_against"] else "fails"
+    return "undecided"
+
+
+def round_to_spread(value: float, spread: float) -> tuple:
+    """The decimals that ``spread`` justifies for ``value`` (GUM: the spread's first significant
+    digit, its second when that digit is 1 or 2).  Returns (decimals, text of value); a spread of 0
+    or not finite keeps three significant digits."""
+    value = float(value)
+    if not np.isfinite(value):
+        raise ValueError(f"value must be finite, got {value!r}")
+    if not (np.isfinite(spread) and spread > 0):
+        txt = f"{value:.3g}"
+        return None, ("0" if txt in ("-0", "0") else txt)
+    mant, _, exp = f"{spread:.1e}".partition("e")      # the spread's first digit and exponent, exactly
+    e, lead = int(exp), int(mant[0])
+    dec = -(e - 1) if lead < 3 else -e
+    txt = f"{round(value, dec):.{max(dec, 0)}f}"
+    return dec, (txt[1:] if txt.startswith("-") and txt.strip("-0.") == "" else txt)
+
+
+def _fmt_at(x: float, dec) -> str:
+    if dec is None:
+        return f"{x:.3g}"
+    txt = f"{round(x, dec):.{max(dec, 0)}f}"
+    return txt[1:] if txt.startswith("-") and txt.strip("-0.") == "" else txt
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """A judged number over its replicates: the median, the distribution-free interval of the median
+    (:func:`median_interval`), and the replicates themselves.  ``str``/Markdown: "3.1 [2.4, 3.9]",
+    rounded by :func:`round_to_spread` to the interval's half-width; ``scale`` multiplies what is
+    printed (100 for a per cent), ``unit`` follows it."""
+
+    values: tuple
+    median: float
+    lo: float
+    hi: float
+    coverage: float
+    scale: float = 1.0
+    unit: str = ""
+
+    @property
+    def n(self) -> int:
+        return len(self.values)
+
+    @property
+    def spread(self) -> float:
+        """Half the interval's width (inf when the replicates are too few for an interval)."""
+        return (self.hi - self.lo) / 2
+
+    def text(self) -> str:
+        s = self.scale
+        if not np.isfinite(self.spread):
+            dec, med = round_to_spread(s * self.median, 0.0)
+            body = f"{med} ({spell(self.n)} replicates: too few for an interval)"
+        else:
+            dec, med = round_to_spread(s * self.median, s * self.spread)
+            lo, hi = _fmt_at(s * self.lo, dec), _fmt_at(s * self.hi, dec)
+            body = f"{med} [{lo}, {hi}]" if lo != hi else med
+        return f"{body} {self.unit}" if self.unit else body
+
+    def __str__(self) -> str:
+        return self.text()
+
+    def _repr_markdown_(self) -> str:
+        return self.text()
+
+    def _repr_json_(self) -> dict:
+        return {"hcs_estimate": {"median": self.median, "lo": self.lo, "hi": self.hi, "coverage": self.coverage,
+                                 "n": self.n, "scale": self.scale, "values": list(self.values)}}
+
+    def __float__(self) -> float:
+        return float(self.median)
+
+
+def estimate(values, scale: float = 1.0, unit: str = "") -> Estimate:
+    """The :class:`Estimate` of ``values`` (one number per replicate)."""
+    x = _values(values)
+    lo, hi, cov = median_interval(x)
+    return Estimate(tuple(float(v) for v in x), float(np.median(x)), lo, hi, cov, float(scale), unit)
+
+
+def _threshold_text(side: str, threshold: float, scale: float, unit: str) -> str:
+    t = f"{scale * threshold:g}"
+    return f"{'above' if side == '>' else 'below'} {t}" + (f" {unit}" if unit else "")
+
+
+def judge_replicates(values, threshold: float = 0.0, side: str = ">", *, what: str, scale: float = 1.0,
+                     unit: str = "", quick: bool | None = None, **figures) -> Verdict:
+    """A claim on one statistic over its replicates, by :func:`decide`.
+
+    The text: "holds: ``what`` 3.1 [2.4, 3.9], 10 of 10 replicates above 2" (the outcome, the
+    statistic's :class:`Estimate`, and the count behind the sign test).  ``figures`` gets
+    ``estimate``, ``test`` and the caller's extras.
+    """
+    est = estimate(values, scale, unit)
+    t = sign_test(est.values, threshold, side)
+    figures = dict(figures, estimate=est, test=t, threshold=float(threshold), side=side)
+    if is_quick(quick):
+        return not_judged(**figures)
+    outcome = decide(est.values, threshold, side)
+    n_used = t["n_for"] + t["n_against"]
+    count = (f"{t['n_for']} of {n_used} replicates {_threshold_text(side, threshold, scale, unit)}"
+             + (f", {t['n_ties']} equal to it" if t["n_ties"] else ""))
+    return Verdict(f"{outcome}: {what} {est}, {count}", figures=figures, outcome=outcome)
+
+
+def combine(outcomes: Mapping[str, str]) -> str:
+    """One outcome from the outcomes of several cases of one claim (e.g. one per subject).
+
+    Every case the same: that outcome.  Some hold and some do not: "partly".  None holds: "fails"
+    if any case fails, else "undecided".
+    """
+    vals = list(outcomes.values())
+    if not vals:
+        raise ValueError("no case to combine")
+    bad = [v for v in vals if v not in OUTCOMES]
+    if bad:
+        raise ValueError(f"every case's outcome must be one of {OUTCOMES}, got {bad}")
+    if len(set(vals)) == 1:
+        return vals[0]
+    if "holds" in vals:
+        return "partly"
+    return "fails" if "fails" in vals else "undecided"
+
+
+def judge_cases(cases: Mapping[str, object], threshold: float = 0.0, side: str = ">", *, what: str,
+                case: str = "subject", scale: float = 1.0, unit: str = "", quick: bool | None = None,
+                **figures) -> Verdict:
+    """A claim judged case by case (``cases``: name -> one value per replicate) and combined (:func:`combine`).
+
+    Each case is decided by :func:`decide`; the text gives the overall outcome and, per outcome,
+    which cases and their estimates: "partly: ``what`` holds for Larry 3.1 [2.4, 3.9] and Moe …;
+    undecided for Harpo 1.9 [1.2, 2.6]".
+    """
+    if not cases:
+        raise ValueError(f"give at least one {case}")
+    ests = {n: estimate(v, scale, unit) for n, v in cases.items()}
+    each = {n: decide(e.values, threshold, side) for n, e in ests.items()}
+    figures = dict(figures, estimates=ests, outcomes=each, threshold=float(threshold), side=side,
+                   n_holds=sum(o == "holds" for o in each.values()), n=len(each))
+    if is_quick(quick):
+        return not_judged(**figures)
+    outcome = combine(each)
+    thr = _threshold_text(side, threshold, scale, unit)
+    if outcome != "partly" and len(set(each.values())) == 1:
+        word = {"holds": "for every", "fails": "for no", "undecided": "undecided for every"}[outcome]
+        lead = f"{outcome}: {what} {thr} {word} {case}" if outcome != "undecided" else \
+            f"undecided: {what} {thr} for no {case} beyond its uncertainty"
+        return Verdict(f"{lead} ({listing(f'{n} {e}' for n, e in ests.items())})", figures=figures, outcome=outcome)
+    parts = []
+    for o in ("holds", "undecided", "fails"):
+        names = [n for n in each if each[n] == o]
+        if names:
+            parts.append(f"{o} for {listing(f'{n} {ests[n]}' for n in names)}")
+    return Verdict(f"{outcome}: {what} {thr} — " + "; ".join(parts), figures=figures, outcome=outcome)
