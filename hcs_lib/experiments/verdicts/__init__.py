@@ -195,26 +195,29 @@ def compare(ours: Mapping[str, float], theirs: Mapping[str, float | None], *, re
 
 
 def tally(verdicts: Mapping[str, Verdict], *, quick: bool | None = None) -> Verdict:
-    """How many of several verdicts hold: ``holds`` only when all of them do.
+    """How several verdicts came out: "holds" only when all of them hold, else :func:`combine` of
+    their outcomes.
 
-    The text names the claims that hold (``"2 of 4 hold (claim 1 and claim 3)"``).  In
+    The text names the claims of each outcome (``"1 of 2 holds (claim 1); partly: claim 2"``).  In
     quick mode, or when any verdict was not judged, the tally is not judged either.
     """
     names = list(verdicts)
-    held = [n for n in names if verdicts[n].holds is True]
-    undecided = [n for n in names if verdicts[n].holds is None]
-    figures = dict(n_held=len(held), n=len(names), held=held, undecided=undecided)
+    by = {o: [n for n in names if verdicts[n].outcome == o] for o in _ALL_OUTCOMES}
+    held = by["holds"]
+    figures = dict(n_held=len(held), n=len(names), held=held, undecided=by["undecided"],
+                   counts={o: len(v) for o, v in by.items()})
     if is_quick(quick):
         return not_judged(**figures)
-    which = f" ({listing(held)})" if held else ""
-    if undecided:
-        return Verdict(f"{len(held)} of {len(names)} judged to hold{which}; {listing(undecided)} could not be judged",
+    if by["not judged"]:
+        return Verdict(f"{len(held)} of {len(names)} judged to hold; {listing(by['not judged'])} could not be judged",
                        None, figures)
     if len(held) == len(names):
-        return Verdict(f"all {len(names)} hold", True, figures)
+        return Verdict(f"all {len(names)} hold", figures=figures, outcome="holds")
     verb = "holds" if len(held) == 1 else "hold"
-    return Verdict(f"{len(held)} of {len(names)} {verb}{which}" if held else f"none of the {len(names)} holds",
-                   False, figures)
+    head = f"{len(held)} of {len(names)} {verb} ({listing(held)})" if held else f"none of the {len(names)} holds"
+    rest = [f"{o}: {listing(by[o])}" for o in ("partly", "undecided", "fails") if by[o] and o != "fails"]
+    text = "; ".join([head] + rest)
+    return Verdict(text, figures=figures, outcome=combine({n: verdicts[n].outcome for n in names}))
 
 
 # ------------------------------------------------------------------ the decision rule and its numbers
@@ -447,3 +450,19 @@ def judge_cases(cases: Mapping[str, object], threshold: float = 0.0, side: str =
         if names:
             parts.append(f"{o} for {listing(f'{n} {ests[n]}' for n in names)}")
     return Verdict(f"{outcome}: {what} {thr} — " + "; ".join(parts), figures=figures, outcome=outcome)
+
+
+def conjunction(parts: Mapping[str, Verdict], *, quick: bool | None = None) -> Verdict:
+    """A claim made of several parts (e.g. "faster *and* more reliably"), each a judged :class:`Verdict`:
+    its outcome is :func:`combine` of theirs; the text names each part's outcome and numbers."""
+    if not parts:
+        raise ValueError("give at least one part")
+    figures = {"parts": {k: v.outcome for k, v in parts.items()}}
+    if is_quick(quick) or any(v.outcome == "not judged" for v in parts.values()):
+        return not_judged(**figures)
+    outcome = combine({k: v.outcome for k, v in parts.items()})
+    return Verdict(f"{outcome} — " + "; ".join(f"{k}: {v.text}" for k, v in parts.items()), figures=figures,
+                   outcome=outcome)
+
+
+__all__ += ["conjunction"]

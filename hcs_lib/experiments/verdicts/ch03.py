@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..ch03 import SETUP
-from . import Verdict, compare, judge, listing
+from . import Verdict, compare, judge, judge_cases, listing
 
 __all__ = ["mean_rms", "cost_bound_verdict", "ck_beats_verdict", "thesis_rms_verdict", "fk_minima_verdict",
            "covariance_verdict", "noisy_beats_verdict", "noisy_margins_verdict", "modern_baseline_verdict"]
@@ -155,3 +155,45 @@ def modern_baseline_verdict(means: dict, problems=tuple(SETUP), quick: bool | No
                  "it beats every 1998 method on {n_better} of the {n} problems",
                  "it beats every 1998 method on only {n_better} of the {n} problems",
                  quick=quick, n_better=len(better), n=len(rows), better=better)
+
+
+# ------------------------------------------------------------------ the scoreboard's claims, over the trials
+
+__all__ += ["paired_differences", "beats_claim", "modern_claim"]
+
+
+def paired_differences(res: dict, method: str, other, problem: str) -> np.ndarray:
+    """Per trial of ``problem``, ``method``'s test RMS minus ``other``'s (a method, or a tuple of
+    methods whose best test RMS of the trial counts).  Trial i of every method sees the same data
+    (:mod:`hcs_lib.experiments.ch03`), so the differences are paired; the longer list is cut."""
+    others = (other,) if isinstance(other, str) else tuple(other)
+    a = np.asarray(res[(problem, method)]["rms"], float)
+    b = np.min([np.asarray(res[(problem, o)]["rms"], float)[: a.size] for o in others], axis=0)
+    n = min(a.size, b.size)
+    return a[:n] - b[:n]
+
+
+def beats_claim(res: dict, other: str, problems=tuple(SETUP), quick: bool | None = None) -> Verdict:
+    """Table 3-2: Ck learns each benchmark with a lower test RMS than ``other``.
+
+    Per problem both were run on, the paired per-trial differences Ck minus ``other`` (x 1e-3),
+    decided by the book's sign test and combined over the problems (:func:`~.judge_cases`).
+    """
+    both = [p for p in problems if (p, "Ck") in res and (p, other) in res]
+    if not both:
+        raise ValueError(f"no problem has both Ck and {other}")
+    return judge_cases({f"({p})": paired_differences(res, "Ck", other, p) for p in both}, 0.0, "<",
+                       what=f"Ck's test RMS minus {other}'s (× 10⁻³, per trial)", case="problem", scale=1e3,
+                       quick=quick)
+
+
+def modern_claim(res: dict, problems=tuple(SETUP), quick: bool | None = None) -> Verdict:
+    """Beyond the thesis, 1998 against today: Ck's test RMS against the better of the Adam and
+    L-BFGS networks of the same trial.  "holds" means Ck held its own (lower RMS), "fails" that
+    the modern optimisers win, problem by problem and combined."""
+    rows = [p for p in problems if (p, "Ck") in res and any((p, m) in res for m in _MODERN)]
+    if not rows:
+        raise ValueError("no problem has Ck and a modern baseline")
+    return judge_cases({f"({p})": paired_differences(res, "Ck", tuple(m for m in _MODERN if (p, m) in res), p)
+                        for p in rows}, 0.0, "<", what="Ck's test RMS minus the better MLP's (× 10⁻³, per trial)",
+                       case="problem", scale=1e3, quick=quick)

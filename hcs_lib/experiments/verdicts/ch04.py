@@ -11,7 +11,7 @@ import numpy as np
 
 from ...plant.roads import OFFROAD_DXI
 from ..ch04 import LOST
-from . import Verdict, judge, spell
+from . import Verdict, conjunction, judge, judge_cases, judge_replicates, spell
 
 __all__ = ["profile_roughness", "hidden_unit_verdict", "fig45_flat_verdict", "rms_flat_verdict",
            "smoothness_verdict", "harpo20_verdict", "eigen_verdict", "cq_noise_verdict", "claim1_verdict",
@@ -165,3 +165,95 @@ def claim4_verdict(n_unlike: int, n_models: int = 12, min_share: float = 0.75, q
     the ``n_models`` models fail the factor-of-two pedal test of section 4.8 (``n_unlike`` do)."""
     return judge(n_unlike >= min_share * n_models, "holds", "does not hold", quick=quick,
                  n_unlike=int(n_unlike), n=int(n_models))
+
+
+# ------------------------------------------------------------------ the scoreboard's claims, over the seeds
+
+__all__ += ["claim1_claim", "claim2_claim", "claim3_claim", "claim4_claim", "mlp_claim", "deviation_differences",
+            "pedal_factor", "k_range"]
+
+
+def deviation_differences(a, b, relative: bool = False) -> np.ndarray:
+    """Paired by seed: |a_i - median(a)| - |b_i - median(b)| (over the medians when ``relative``): negative
+    where ``a``'s replicate lies nearer its centre than ``b``'s, i.e. ``a`` is the steadier."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    if a.shape != b.shape or a.ndim != 1:
+        raise ValueError(f"a and b must be 1-D and of one length (one value per seed), got {a.shape}, {b.shape}")
+    da, db = np.abs(a - np.median(a)), np.abs(b - np.median(b))
+    if relative:
+        da, db = da / abs(np.median(a)), db / abs(np.median(b))
+    return da - db
+
+
+def claim1_claim(reps: dict, speed_factor: float = 10.0, quick: bool | None = None) -> Verdict:
+    """Claim 1: Ck converges faster and more reliably than Cq, over the repeated trainings.
+
+    ``reps``: per run, :func:`~hcs_lib.experiments.ch04.repeated_trainings` (arrays over the seeds).
+    Pooled over runs and seeds (pairs of one run and seed): faster, Cq's epochs over Ck's above
+    ``speed_factor``; more reliably, Ck's test RMS and its profile share each nearer their run's
+    median than Cq's (:func:`deviation_differences`).  All three parts must hold.
+    """
+    runs = list(reps)
+    ratio = np.concatenate([reps[s]["Cq"]["epochs"] / reps[s]["Ck"]["epochs"] for s in runs])
+    rms_dev = np.concatenate([deviation_differences(reps[s]["Ck"]["test_rms"], reps[s]["Cq"]["test_rms"], True)
+                              for s in runs])
+    share_dev = np.concatenate([deviation_differences(reps[s]["Ck"]["share"], reps[s]["Cq"]["share"]) for s in runs])
+    parts = {"faster": judge_replicates(ratio, speed_factor, ">", what="Cq's epochs over Ck's", quick=quick),
+             "steadier test RMS": judge_replicates(rms_dev, 0.0, "<", scale=100, unit="%",
+                                                   what="Ck's minus Cq's distance from the run's median",
+                                                   quick=quick),
+             "steadier closed loop": judge_replicates(share_dev, 0.0, "<", scale=100, unit="points",
+                                                      what="Ck's minus Cq's distance of the profile share from the "
+                                                           "run's median", quick=quick)}
+    return conjunction(parts, quick=quick)
+
+
+def claim2_claim(reps: dict, quick: bool | None = None) -> Verdict:
+    """Claim 2: Ck models are stable over a wider range than Cq's: per run, paired by seed, Ck's share
+    of stability-profile cells kept within 5 m minus Cq's, above 0."""
+    return judge_cases({s: np.asarray(reps[s]["Ck"]["share"]) - np.asarray(reps[s]["Cq"]["share"]) for s in reps},
+                       0.0, ">", what="Ck's share of profile cells within 5 m minus Cq's", case="run", scale=100,
+                       unit="points", quick=quick)
+
+
+def k_range(sweep: dict, k_min: int = 3) -> float:
+    """The range (m) across k >= ``k_min`` of a selection sweep's max |d_xi| on road #4 (capped at :data:`LOST`)."""
+    k = np.asarray(sweep["k"])
+    m = np.minimum(np.asarray(sweep["max_dxi"], float)[k >= k_min], LOST)
+    return float(np.ptp(m))
+
+
+def claim3_claim(sweep_reps: dict, limit: float = OFFROAD_DXI, quick: bool | None = None) -> Verdict:
+    """Claim 3: once k >= 3 the input representation matters little, in closed loop: per run, over
+    the seeds' selection sweeps (``sweep_reps``: (run, seed) -> sweep), the range of max |d_xi| on
+    road #4 across k >= 3 (:func:`k_range`) below ``limit``."""
+    cases: dict = {}
+    for (s, _seed), sw in sweep_reps.items():
+        cases.setdefault(s, []).append(k_range(sw))
+    return judge_cases(cases, limit, "<", what="the range of max |d_ξ| on road #4 across k ≥ 3", case="run",
+                       unit="m", quick=quick)
+
+
+def pedal_factor(model_stats, human_stats) -> float:
+    """How far a drive's pedal use is from its human's: the larger of the factors (>= 1) by which the
+    gas/brake switching rate and the mean step |dphi| differ (:data:`~hcs_lib.experiments.ch04.PHI_STAT_NAMES`
+    columns 3 and 4)."""
+    m, h = np.asarray(model_stats, float), np.asarray(human_stats, float)
+    f = [max(m[j], 1e-9) / max(h[j], 1e-9) for j in (3, 4)]
+    return float(max(max(x, 1 / x) for x in f))
+
+
+def claim4_claim(factors, factor: float = 2.0, quick: bool | None = None) -> Verdict:
+    """Claim 4: continuous models cannot reproduce their human's gas/brake use: over every continuous
+    model drive (runs x kinds x seeds), :func:`pedal_factor` above ``factor`` (the typical model is off
+    by more than a factor of two)."""
+    return judge_replicates(np.asarray(factors, float), factor, ">",
+                            what="the factor by which a model's switching rate or pedal step is off its human's",
+                            quick=quick)
+
+
+def mlp_claim(rms_pairs: dict, quick: bool | None = None) -> Verdict:
+    """1998 against today: per run, the better cascade's test RMS minus the MLP's (one value per seed
+    given; holds when the cascade's is lower)."""
+    return judge_cases(rms_pairs, 0.0, "<", what="the better cascade's test RMS minus the MLP's", case="run",
+                       scale=1e3, unit="× 10⁻³", quick=quick)

@@ -29,7 +29,7 @@ from ... import _cache, _config
 from . import Verdict, judge, spell
 
 __all__ = ["Claim", "CLAIMS", "Entry", "record", "entries", "board", "board_counts", "versus_verdict",
-           "record_path"]
+           "record_path", "record_robustness", "robustness_path"]
 
 
 @dataclass(frozen=True)
@@ -45,8 +45,9 @@ class Claim:
     kind: str = "thesis"
 
 
-_C3, _C4, _C5, _C7, _C8, _CB = ("ch03_cascade_ndekf", "ch04_continuous_hcs", "ch05_discontinuous_hcs",
-                                "ch07_human_to_human", "ch08_human_to_model", "appB_hmm_training")
+_C3, _C4, _C5, _C6, _C7, _C8, _C9, _CB = (
+    "ch03_cascade_ndekf", "ch04_continuous_hcs", "ch05_discontinuous_hcs", "ch06_model_validation",
+    "ch07_human_to_human", "ch08_human_to_model", "ch09_conclusion", "appB_hmm_training")
 
 #: Every claim on the board, in the order of the thesis.
 CLAIMS = (
@@ -68,6 +69,10 @@ CLAIMS = (
     Claim("ch5.observables", _C5, "section 5.1.3", "Single-state, single-observable HMMs serve the pedal "
                                                    "better than richer ones"),
     Claim("ch5.vmin", _C5, "eq 5-27", "The v_min rule fires about once per 20 km"),
+    Claim("ch6.dynamics", _C6, "Tables 6-1/6-2, Fig. 6-1", "Models with one training error can have "
+                                                           "different dynamics (dominant poles)"),
+    Claim("ch6.correlation", _C6, "Fig. 6-2", "The steering model with the lower training error (Γ₂, its own "
+                                              "past steering) is the one that cannot drive"),
     Claim("ch7.identification", _C7, "Tables 7-4..7-9", "σ tells the six drivers apart"),
     Claim("ch7.ranking", _C7, "section 7.4", "σ groups a driver's data better than the Bayes classifier, "
                                              "the spectral measure and the one-sided measure"),
@@ -84,6 +89,11 @@ CLAIMS = (
     Claim("ch8.table2", _C8, "Table 8-2", "Each hybrid model resembles its own human most"),
     Claim("ch8.table3", _C8, "Table 8-3", "Ck models need not resemble their own human most"),
     Claim("ch8.best_k", _C8, "Fig. 8-3", "An input history of k = 3 is enough for the hybrid models"),
+    Claim("ch9.spsa", _C9, "section 9.2", "SPSA improves a learned model against a task criterion, on held-out "
+                                          "curves too"),
+    Claim("ch9.fidelity", _C9, "section 9.2", "Optimising a model for the task costs it fidelity to its human (σ)"),
+    Claim("ch9.monitor", _C9, "section 9.2", "σ over a moving window detects a change of driver in time, "
+                                             "without false alarms"),
     Claim("appB.baum_welch", _CB, "eqs B-30..B-35", "The printed multi-sequence Baum-Welch equations need the "
                                                     "correction; the corrected ones never lower the likelihood"),
     Claim("ch3.modern", _C3, "Table 3-2", "A PyTorch MLP (Adam, L-BFGS) against Ck on the benchmark functions",
@@ -100,12 +110,16 @@ _BY_KEY = {c.key: c for c in CLAIMS}
 
 @dataclass(frozen=True)
 class Entry:
-    """A claim's place on the board: ``status`` is "holds", "fails", "not judged" or "pending"."""
+    """A claim's place on the board: ``status`` is an outcome ("holds", "partly", "undecided",
+    "fails"), "not judged" or "pending"; ``robust`` says whether its outcome survives a
+    rounding-level perturbation of the book's inputs (Chapter 9's robustness section): "yes",
+    "no (holds → undecided)", or "not measured"."""
 
     claim: Claim
     status: str
     text: str
     evidence: str
+    robust: str = "not measured"
 
 
 def _mode() -> str:
@@ -162,7 +176,7 @@ def record(chapter: str, verdicts: Mapping[str, Verdict], evidence: Mapping[str,
         if not isinstance(v, Verdict):
             raise TypeError(f"the verdict of {k} must be a Verdict, got {type(v).__name__}")
     body = {"fingerprint": _fingerprint(chapter),
-            "claims": {k: {"text": v.text, "holds": v.holds, "figures": _plain(v.figures),
+            "claims": {k: {"text": v.text, "holds": v.holds, "outcome": v.outcome, "figures": _plain(v.figures),
                            "evidence": str(evidence.get(k, ""))} for k, v in verdicts.items()}}
     path = record_path(chapter)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -172,8 +186,45 @@ def record(chapter: str, verdicts: Mapping[str, Verdict], evidence: Mapping[str,
     return path
 
 
-def _status(holds) -> str:
-    return {True: "holds", False: "fails", None: "not judged"}[holds]
+def _status(rec) -> str:
+    if "outcome" in rec:
+        return rec["outcome"]
+    return {True: "holds", False: "fails", None: "not judged"}[rec["holds"]]
+
+
+def robustness_path() -> Path:
+    """Where Chapter 9's robustness section records, per claim, its outcome under perturbed inputs."""
+    return _cache.cache_dir() / "scoreboard" / _mode() / "robustness.json"
+
+
+def record_robustness(perturbed: Mapping[str, str]) -> Path:
+    """Record each claim's outcome recomputed from inputs perturbed at rounding level (claim key -> outcome)."""
+    unknown = sorted(set(perturbed) - set(_BY_KEY))
+    if unknown:
+        raise ValueError(f"{unknown} are not claims of the scoreboard")
+    path = robustness_path()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps({"fingerprint": {"library": _cache.library_hash(), "mode": _mode()},
+                               "perturbed": dict(perturbed)}, indent=1, sort_keys=True))
+    tmp.replace(path)
+    return path
+
+
+def _robust(key: str, status: str, perturbed: Mapping[str, str] | None) -> str:
+    if perturbed is None or key not in perturbed or status in ("pending", "not judged"):
+        return "not measured"
+    after = perturbed[key]
+    return "yes" if after == status else f"no ({status} → {after})"
+
+
+def _perturbed() -> dict | None:
+    path = robustness_path()
+    if not path.exists():
+        return None
+    body = json.loads(path.read_text())
+    fresh = body.get("fingerprint") == {"library": _cache.library_hash(), "mode": _mode()}
+    return body["perturbed"] if fresh else None
 
 
 def entries(kind: str | None = None) -> list:
@@ -185,6 +236,7 @@ def entries(kind: str | None = None) -> list:
     if kind not in (None, "thesis", "modern"):
         raise ValueError(f"kind must be None, 'thesis' or 'modern', got {kind!r}")
     loaded: dict = {}
+    perturbed = _perturbed()
     out = []
     for c in CLAIMS:
         if kind is not None and c.kind != kind:
@@ -198,27 +250,36 @@ def entries(kind: str | None = None) -> list:
         if rec is None:
             out.append(Entry(c, "pending", f"pending: {c.chapter} has not been executed by this build", ""))
         else:
-            out.append(Entry(c, _status(rec["holds"]), rec["text"], rec["evidence"]))
+            status = _status(rec)
+            out.append(Entry(c, status, rec["text"], rec["evidence"], _robust(c.key, status, perturbed)))
     return out
 
 
-_MARK = {"holds": "✓ holds", "fails": "✗ does not hold", "not judged": "– not judged", "pending": "… pending"}
+_MARK = {"holds": "✓ holds", "partly": "◐ partly", "undecided": "? undecided", "fails": "✗ fails",
+         "not judged": "– not judged", "pending": "… pending"}
 #: The marks of the "1998 against today" rows: ``holds`` there means the thesis's method held its own.
-_MODERN_MARK = {"holds": "1998 holds its own", "fails": "today's wins", "not judged": "– not judged",
-                "pending": "… pending"}
+_MODERN_MARK = {"holds": "1998 holds its own", "partly": "◐ mixed", "undecided": "? undecided",
+                "fails": "today's wins", "not judged": "– not judged", "pending": "… pending"}
 
 
 def board(kind: str = "thesis") -> list:
-    """Rows for a table: [where, claim, verdict mark, verdict text, key numbers]."""
+    """Rows for a table: [where, claim, outcome mark, verdict text, key numbers, robust to rounding]."""
     marks = _MODERN_MARK if kind == "modern" else _MARK
-    return [[e.claim.where, e.claim.statement, marks[e.status], e.text, e.evidence] for e in entries(kind)]
+    return [[e.claim.where, e.claim.statement, marks[e.status], e.text, e.evidence, e.robust]
+            for e in entries(kind)]
 
 
 def board_counts(kind: str = "thesis") -> dict:
-    """How many claims hold, fail, were not judged and are pending."""
-    counts = dict.fromkeys(_MARK, 0)
+    """How many claims have each outcome ("holds", "partly", "undecided", "fails"), were not judged
+    or are pending; ``robust``/``fragile``: how many judged claims kept / changed their outcome
+    under perturbed inputs (claims not measured count in neither)."""
+    counts = dict.fromkeys(_MARK, 0) | {"robust": 0, "fragile": 0}
     for e in entries(kind):
         counts[e.status] += 1
+        if e.robust == "yes":
+            counts["robust"] += 1
+        elif e.robust.startswith("no"):
+            counts["fragile"] += 1
     return counts
 
 
