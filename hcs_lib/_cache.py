@@ -9,9 +9,9 @@ with :mod:`ast` and resolved against its own module's package, as Python resolve
 it), so that editing an unrelated module (a plot helper, the table of thesis
 numbers) does not throw away hours of results.  A module is hashed by its syntax tree with
 docstrings and type hints removed (:func:`code_hash`): rewording a docstring, a comment or the
-layout re-keys nothing; changing a statement or a constant re-keys every result that depends on it.  Each file records what it holds
-(kind, parameters, deps: :func:`read_meta`) and carries a checksum of its contents and is written atomically (temporary
-file, then rename); a corrupt, partial or tampered file is detected, deleted and
+layout re-keys nothing; changing a statement or a constant re-keys every result that depends on it.
+Each file records what it holds (kind, parameters, deps: :func:`read_meta`) and carries a
+checksum of its contents and is written atomically (temporary file, then rename); a corrupt, partial or tampered file is detected, deleted and
 rebuilt, never loaded.
 
 Every result is computed with one BLAS thread, so that it does not depend on the machine's

@@ -46,7 +46,8 @@ __all__ = ["RUNS", "N_R", "KS", "RADII", "SPEEDS_MPH", "CQ", "CK", "MLP", "LOST"
            "fit_models", "chapter_fits", "selection_sweep", "selection_sweeps", "selected_k", "resolve_k",
            "model_key", "drive_test_road", "lost_at",
            "profile", "kept_share",
-           "ck_first_epoch", "cq_curve", "SEEDS", "repeated_trainings", "sweep_replicates", "switching_pca", "curve_speeds",
+           "ck_first_epoch", "cq_curve", "SEEDS", "repeated_trainings", "sweep_replicates", "switching_pca",
+           "curve_speeds",
            "worst_point", "phi_statistics", "PHI_STAT_NAMES", "switch_neighbours", "plot_controls",
            "plot_profiles"]
 

@@ -34,7 +34,7 @@ __all__ = ["SIGNALS", "TRANSFORMS", "run_signals", "row_index", "similarity_tabl
            "spectral_tables", "dtw_tables", "count_correct", "discrimination", "sigma_matrix",
            "maneuver_segments", "dtw_distance", "task_tables", "drift_tables", "vowels_tables",
            "protocol_table", "compute_tables", "chapter_tables", "TRIALS", "SEEDS", "N_STATES",
-           "KAPPAS", "DRIFT_SEEDS", "PLAIN_FRAMES"]
+           "KAPPAS", "REPLICATE_SEEDS", "PLAIN_FRAMES"]
 
 #: X^(i,j) of eq 7-5: the three states and the two commands.
 SIGNALS = ("v_xi", "v_eta", "omega", "delta", "phi")
@@ -280,7 +280,8 @@ def task_tables(trial: int = 0, seed: int = 0, kappa1: int = 16, kappa2: int = 8
         for turn in (0, 1):
             first = [halves[(turn, i, 0)] for i in range(N_SUBJ)]
             second = [halves[(turn, i, 1)] for i in range(N_SUBJ)]
-            enc = SymbolEncoder(transforms, kappa1, kappa2, n_symbols).fit([x for S in first for x in S], scale=s)
+            enc = SymbolEncoder(transforms, kappa1, kappa2, n_symbols, vq_params={"random_state": [seed, 7, turn]})
+            enc.fit([x for S in first for x in S], scale=s)
             sets = [[enc.transform(x) for x in S] for S in first + second]
             models = fit_hmms(sets, n_states, n_symbols, random_state=[seed, 7, turn], n_jobs=n_jobs)
             S_ = sigma_matrix(cross_probabilities(sets, models))
@@ -351,7 +352,8 @@ def vowels_tables(seed: int = 0, n_symbols: int = 64, n_states: int = 8, n_jobs:
     def compute():
         Xtr, ytr, Xte, yte = load_japanese_vowels()
         s = scale_vector(Xtr)
-        enc = SymbolEncoder(["G"] * 12, 1, 1, n_symbols).fit(Xtr, scale=s)
+        enc = SymbolEncoder(["G"] * 12, 1, 1, n_symbols, vq_params={"random_state": [seed, 13]})
+        enc.fit(Xtr, scale=s)
         Otr = [enc.transform(x) for x in Xtr]
         Ote = [enc.transform(x) for x in Xte]
         speakers = np.arange(1, 10)
@@ -423,9 +425,9 @@ TRIALS = quick_or_full((0, 1), (0, 1, 2))
 SEEDS = quick_or_full((0, 1), (0, 1, 2))
 N_STATES = quick_or_full((1, 2, 4, 8), tuple(range(1, 11)))
 KAPPAS = (1, 2, 3)
-#: Replicates of the drift experiment (each draws its HMMs and its LBG codebook): 10, so that the sign test
-#: of the verdicts can decide (at least 6 are needed: 2/64 < 0.05).
-DRIFT_SEEDS = quick_or_full((0, 1), tuple(range(10)))
+#: Replicates of the drift and the vowels experiments (each draws its HMMs and its LBG codebook): 10, so
+#: that the sign test of the verdicts can decide (at least 6 are needed: 2/64 < 0.05).
+REPLICATE_SEEDS = quick_or_full((0, 1), tuple(range(10)))
 #: The preprocessing variants of Fig. 7-6 set against eq 7-6's: raw samples ((1, 1) frames) and the
 #: identity transform on eq 7-6's frames.
 PLAIN_FRAMES = ((1, 1), (16, 8))
@@ -447,7 +449,7 @@ def chapter_tables(trials=TRIALS, seeds=SEEDS, n_states=N_STATES, kappas=KAPPAS)
     req += [("similarity", {"trial": t, "seed": s, "transforms": ["G"] * 5, "kappa1": k1, "kappa2": k2})
             for t in trials for s in seeds for k1, k2 in PLAIN_FRAMES]
     req += [("similarity", {"trial": t, "seed": s, "n_states": 1}) for t in trials for s in seeds]
-    req += [("drift", {"seed": s}) for s in DRIFT_SEEDS]
+    req += [("drift", {"seed": s}) for s in REPLICATE_SEEDS] + [("vowels", {"seed": s}) for s in REPLICATE_SEEDS]
     req += [("bayes", {"trial": t, "kappa": k}) for t in trials for k in kappas]
     req += [(name, {"trial": t}) for t in trials for name in ("bayes", "spectral", "dtw")]
     seen, out = set(), []

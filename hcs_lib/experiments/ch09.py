@@ -39,8 +39,8 @@ from .ch07 import SIGNALS, TRANSFORMS, run_signals
 from .ch08 import KAPPA1, KAPPA2, N_STATES, N_SYMBOLS, compare
 from .data import ROAD_LENGTH, book_road, load_run
 
-__all__ = ["NAMES", "TIGHT_RADII", "TIGHT_SPEEDS_MPH", "HELD_RADII", "HELD_SPEEDS_MPH", "SPSA", "SPSA_SEEDS", "SIGMA_SEEDS",
-           "LinearSteering", "tight_turning", "optimise", "SWITCHES", "T_SWITCH", "MONITOR",
+__all__ = ["NAMES", "TIGHT_RADII", "TIGHT_SPEEDS_MPH", "HELD_RADII", "HELD_SPEEDS_MPH", "SPSA", "SPSA_SEEDS",
+           "SIGMA_SEEDS", "LinearSteering", "tight_turning", "optimise", "SWITCHES", "T_SWITCH", "MONITOR",
            "N_CALIBRATION", "N_TRIALS", "T_DRIVE", "SwitchedSubject", "switch_drives", "monitor_trials",
            "fidelity_cost", "chapter_work"]
 
