@@ -11,8 +11,8 @@ numbers) does not throw away hours of results.  A module is hashed by its syntax
 docstrings and type hints removed (:func:`code_hash`): rewording a docstring, a comment or the
 layout re-keys nothing; changing a statement or a constant re-keys every result that depends on it.
 Each file records what it holds (kind, parameters, deps: :func:`read_meta`) and carries a
-checksum of its contents and is written atomically (temporary file, then rename); a corrupt, partial or tampered file is detected, deleted and
-rebuilt, never loaded.
+checksum of its contents and is written atomically (temporary file, then rename); a corrupt,
+partial or tampered file is detected, deleted and rebuilt, never loaded.
 
 Every result is computed with one BLAS thread, so that it does not depend on the machine's
 core count or on the process that computed it (a multi-threaded matrix product may round
