@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..ch07 import SIGNALS
-from . import Verdict, compare, judge, listing, relation, spell
+from . import Verdict, compare, judge, judge_cases, judge_replicates, listing, relation, spell
 
 __all__ = ["overlap_verdict", "single_signal_verdict", "time_history_verdict", "spectral_scale_verdict",
            "practice_speed_verdict", "drift_verdict", "published_range_verdict", "hmm_vs_bayes_verdict",
@@ -209,3 +209,85 @@ def one_sided_properties_verdict(s12: float, s21: float, quick: bool | None = No
     text = "; ".join(parts)
     return judge(asym and above, "as the thesis shows, " + text, "unlike the thesis's example, " + text,
                  quick=quick, s12=float(s12), s21=float(s21))
+
+
+# ------------------------------------------------------------------ the scoreboard's claims, over the replicates
+
+__all__ += ["identification_claim", "ranking_claim", "history_claim", "drift_claim", "real_claim",
+            "preprocessing_claim", "states_claim", "dtw_claim", "row_correct"]
+
+
+def row_correct(table, truth, larger_is_better: bool = True) -> np.ndarray:
+    """Per row of a (roads, rows, subjects) table, 1 when its best column is its own subject (``truth``,
+    the same shape as the first two axes), else 0: the rows :func:`~hcs_lib.experiments.ch07.count_correct`
+    counts."""
+    t = np.asarray(table)
+    best = t.argmax(axis=2) if larger_is_better else t.argmin(axis=2)
+    return (best == np.asarray(truth)).astype(float).ravel()
+
+
+def identification_claim(counts, total: int = 36, quick: bool | None = None) -> Verdict:
+    """Tables 7-4..7-9: sigma tells the six drivers apart, i.e. classifies all ``total`` runs correctly,
+    over the replicates (subject-noise trials x HMM/codebook seeds): the runs it gets wrong, below 1/2
+    (none) in significantly most replicates."""
+    wrong = total - np.asarray(counts, float)
+    return judge_replicates(wrong, 0.5, "<", what=f"runs of {total} that σ gets wrong", quick=quick)
+
+
+def ranking_claim(sigma_counts, rival_counts: dict, names=MEASURE_NAMES, quick: bool | None = None) -> Verdict:
+    """Section 7.4: sigma groups a driver's data better than each rival measure: per rival, paired by
+    replicate, sigma's correct count minus the rival's, above 0 (``rival_counts``: name -> counts, one per
+    replicate of sigma's; a measure without a seed repeats its trial's count)."""
+    s = np.asarray(sigma_counts, float)
+    return judge_cases({names.get(m, m): s - np.asarray(c, float) for m, c in rival_counts.items()}, 0.0, ">",
+                       what="σ's runs identified minus the rival's", case="rival", quick=quick)
+
+
+def history_claim(correct_single, correct_frames, kappa: int = 3, quick: bool | None = None) -> Verdict:
+    """Fig. 7-3: a time history (frames of ``kappa`` samples) does not rescue the Bayes classifier.
+
+    Paired by run and trial: correct with frames minus correct with single samples (1/0 each).  By
+    the book's rule it holds when the frames do significantly worse, fails when they do
+    significantly better; an effect the sign test cannot see is undecided (a claim of no effect
+    cannot be shown by a test).
+    """
+    d = np.asarray(correct_frames, float) - np.asarray(correct_single, float)
+    return judge_replicates(d, 0.0, "<", what=f"runs right with κ = {kappa} minus with single samples (per run)",
+                            quick=quick)
+
+
+def drift_claim(n_drift, thesis_n: int, quick: bool | None = None) -> Verdict:
+    """Table 7-14 (a): sigma detects the drift of Groucho's practice as often as in the thesis: per
+    replicate (HMM and codebook seed), the comparisons (of 6) that put an early run nearer his fourth,
+    at least the thesis's count."""
+    return judge_replicates(np.asarray(n_drift, float), thesis_n - 0.5, ">",
+                            what=f"comparisons of 6 that put Groucho's early runs nearer his fourth (thesis {thesis_n})",
+                            quick=quick)
+
+
+def real_claim(accuracy, low: float, quick: bool | None = None) -> Verdict:
+    """Section 7.6: on the spoken vowels the HMM classifier performs in the published range (not
+    below ``low`` %), over its replicates (HMM and codebook seeds)."""
+    return judge_replicates(np.asarray(accuracy, float), low, ">", what="the HMM classifier's accuracy",
+                            unit="%", quick=quick)
+
+
+def preprocessing_claim(ds_pre, ds_raw, quick: bool | None = None) -> Verdict:
+    """Fig. 7-6: the spectral preprocessing of eq 7-6 helps sigma discriminate: per replicate (trial x
+    seed), Delta_sigma with it minus the better of the raw encodings (``ds_raw``: one per replicate)."""
+    d = np.asarray(ds_pre, float) - np.asarray(ds_raw, float)
+    return judge_replicates(d, 0.0, ">", what="Δσ with eq 7-6 minus the better raw encoding's", quick=quick)
+
+
+def states_claim(ds_many, ds_one, n_states: int, quick: bool | None = None) -> Verdict:
+    """Fig. 7-7: more HMM states help sigma discriminate: per replicate (trial x seed), Delta_sigma with
+    ``n_states`` states minus with one."""
+    d = np.asarray(ds_many, float) - np.asarray(ds_one, float)
+    return judge_replicates(d, 0.0, ">", what=f"Δσ with n_s = {n_states} minus with n_s = 1", quick=quick)
+
+
+def dtw_claim(sigma_counts, dtw_counts, quick: bool | None = None) -> Verdict:
+    """1998 against today: paired by replicate, sigma's runs identified minus nearest-neighbour DTW's,
+    above 0 ("holds": sigma holds its own)."""
+    d = np.asarray(sigma_counts, float) - np.asarray(dtw_counts, float)
+    return judge_replicates(d, 0.0, ">", what="σ's runs identified minus DTW 1-NN's", quick=quick)

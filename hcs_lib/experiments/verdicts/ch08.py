@@ -11,7 +11,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from . import Verdict, judge, listing, spell
+from . import Verdict, decide, estimate, is_quick, judge, judge_cases, listing, not_judged, spell
 
 __all__ = ["continuous_verdict", "self_similarity_verdict", "priors_verdict", "matching_verdict", "best_k_verdict",
            "diagonal_rows"]
@@ -135,3 +135,121 @@ def best_k_verdict(best_k: Mapping[str, int], thesis_k: int = 3, quick: bool | N
     return judge(len(at) == len(ks), "holds: every subject's hybrid model is nearest its human at k = {k}",
                  "does not hold: the nearest k is {ks} (thesis: {k} for everyone)",
                  quick=quick, k=thesis_k, ks=listing(f"{k} for {n}" for n, k in ks.items()), n_at=len(at))
+
+
+# ------------------------------------------------------------------ the scoreboard's claims, over the replicates
+
+__all__ += ["own_sigma", "continuous_claim", "self_claim", "priors_claim", "own_human_margins", "table2_claim",
+            "table3_claim", "best_k_claim", "bc_claim"]
+
+#: A ratio whose denominator is 0 (both continuous models lost the road) is read as this large.
+RATIO_CAP = 1000.0
+
+
+def own_sigma(models, kinds: Sequence[str], kind: str) -> np.ndarray:
+    """From Chapter 8's stacked comparisons ``models`` (rep, seed, model subject, kind, human), sigma
+    between each subject's ``kind`` model and his own human, one value per replicate (rep x seed):
+    shape (subjects, replicates)."""
+    M = np.asarray(models, float)
+    j = list(kinds).index(kind)
+    n = M.shape[2]
+    return np.stack([M[:, :, i, j, i].ravel() for i in range(n)])
+
+
+def _ratio(a, b):
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = np.where(b > 0, a / np.where(b > 0, b, 1.0), np.where(a > 0, RATIO_CAP, 0.0))
+    return np.minimum(r, RATIO_CAP)
+
+
+def continuous_claim(models, kinds, names, factor: float = 2.0, quick: bool | None = None) -> Verdict:
+    """Table 8-1: the hybrid models resemble their humans far more than the Cq and Ck models: per
+    subject, over the replicates (drive x HMM and codebook seed), the hybrid model's sigma over the
+    better continuous model's of the same comparison, above ``factor`` (a drive that lost the road: sigma 0)."""
+    h = own_sigma(models, kinds, "hybrid")
+    c = np.maximum(own_sigma(models, kinds, "Cq"), own_sigma(models, kinds, "Ck"))
+    return judge_cases({n: _ratio(h[i], c[i]) for i, n in enumerate(names)}, factor, ">",
+                       what="the hybrid model's σ over the better continuous model's", quick=quick)
+
+
+def self_claim(models, humans, kinds, names, quick: bool | None = None) -> Verdict:
+    """Table 8-1: the hybrid models approach the humans' self-similarity: per subject and replicate,
+    the hybrid model's sigma minus the midpoint of the better continuous model's and the human's own
+    (his road-#5 drive against his training run), above 0."""
+    h = own_sigma(models, kinds, "hybrid")
+    c = np.maximum(own_sigma(models, kinds, "Cq"), own_sigma(models, kinds, "Ck"))
+    Hm = np.asarray(humans, float)
+    self_ = np.stack([Hm[:, :, i, i].ravel() for i in range(Hm.shape[2])])
+    return judge_cases({n: h[i] - 0.5 * (self_[i] + c[i]) for i, n in enumerate(names)}, 0.0, ">",
+                       what="the hybrid model's σ minus the midpoint of the continuous model's and the "
+                            "self-similarity", quick=quick)
+
+
+def priors_claim(models, kinds, names, quick: bool | None = None) -> Verdict:
+    """Eqs 8-3/8-4: the priors alone resemble the human less: per subject and replicate, the hybrid
+    model's sigma minus the priors-only controller's, above 0."""
+    h, p = own_sigma(models, kinds, "hybrid"), own_sigma(models, kinds, "priors")
+    return judge_cases({n: h[i] - p[i] for i, n in enumerate(names)}, 0.0, ">",
+                       what="the hybrid model's σ minus the priors alone's", quick=quick)
+
+
+def own_human_margins(models, kinds, kind: str) -> np.ndarray:
+    """Per subject's ``kind`` model and replicate: sigma with his own human minus the largest with any
+    other human (> 0: most similar to his own); shape (subjects, replicates)."""
+    M = np.asarray(models, float)[:, :, :, list(kinds).index(kind), :]
+    n = M.shape[2]
+    out = []
+    for i in range(n):
+        others = np.delete(M[:, :, i, :], i, axis=2).max(axis=2)
+        out.append((M[:, :, i, i] - others).ravel())
+    return np.stack(out)
+
+
+def table2_claim(models, kinds, names, quick: bool | None = None) -> Verdict:
+    """Table 8-2: each hybrid model resembles its own human most: per subject, over the replicates,
+    :func:`own_human_margins` above 0."""
+    m = own_human_margins(models, kinds, "hybrid")
+    return judge_cases({n: m[i] for i, n in enumerate(names)}, 0.0, ">",
+                       what="σ with the own human minus the largest with another", quick=quick)
+
+
+def table3_claim(models, kinds, names, quick: bool | None = None) -> Verdict:
+    """Table 8-3: Ck models *need not* resemble their own human most: holds when for at least one
+    subject the Ck model is significantly nearer another human (margin below 0), fails when every Ck
+    model is significantly nearest its own, undecided otherwise."""
+    m = own_human_margins(models, kinds, "Ck")
+    ests = {n: estimate(m[i]) for i, n in enumerate(names)}
+    each = {n: decide(m[i], 0.0, "<") for i, n in enumerate(names)}
+    figures = dict(estimates=ests, outcomes=each)
+    if is_quick(quick):
+        return not_judged(**figures)
+    other = [n for n in names if each[n] == "holds"]
+    outcome = "holds" if other else ("fails" if all(o == "fails" for o in each.values()) else "undecided")
+    txt = listing(f"{n} {ests[n]}" for n in names)
+    lead = {"holds": f"holds: {listing(other)}'s Ck model is nearer another human than his own",
+            "fails": "fails: every Ck model is significantly nearest its own human",
+            "undecided": "undecided: no Ck model is significantly nearer another human, nor every one nearest its own"}
+    return Verdict(f"{lead[outcome]} (σ with the own human minus the largest with another: {txt})",
+                   figures=figures, outcome=outcome)
+
+
+def best_k_claim(k_sigma: Mapping[str, object], ks, thesis_k: int = 3, quick: bool | None = None) -> Verdict:
+    """Fig. 8-3: an input history of k = ``thesis_k`` is enough for the hybrid models, i.e. their drives
+    are most like the human there: per subject, over the replicates (drive x seed), sigma at
+    ``thesis_k`` minus the largest sigma at any other k, above 0 (``k_sigma``: subject -> (n_k, replicates))."""
+    ks = list(ks)
+    a = ks.index(thesis_k)
+    cases = {}
+    for n, sig in k_sigma.items():
+        s = np.asarray(sig, float)
+        cases[n] = s[a] - np.delete(s, a, axis=0).max(axis=0)
+    return judge_cases(cases, 0.0, ">", what=f"σ at k = {thesis_k} minus the best at another k", quick=quick)
+
+
+def bc_claim(models, kinds, names, quick: bool | None = None) -> Verdict:
+    """1998 against today: per subject and replicate, the hybrid model's sigma minus behaviour cloning's
+    ("holds": the thesis's model holds its own)."""
+    h, b = own_sigma(models, kinds, "hybrid"), own_sigma(models, kinds, "bc")
+    return judge_cases({n: h[i] - b[i] for i, n in enumerate(names)}, 0.0, ">",
+                       what="the hybrid model's σ minus behaviour cloning's", quick=quick)

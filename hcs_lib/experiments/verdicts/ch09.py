@@ -5,7 +5,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from . import Verdict, judge, listing, spell
+from . import Verdict, conjunction, decide, is_quick, judge, judge_cases, listing, not_judged, sign_test, spell
 
 __all__ = ["spsa_verdict", "fidelity_cost_verdict", "monitor_verdict"]
 
@@ -89,3 +89,72 @@ def monitor_verdict(delays, false_alarms: int, n_unchanged: int, max_delay: floa
                  "holds in part: {in_time} of {n} changes detected within {max_delay:.0f} s ({n_found} at all; "
                  "median delay {median:.0f} s), and {false} of the {n_unchanged} unchanged drives raised an alarm",
                  quick=quick, **figures)
+
+
+# ------------------------------------------------------------------ the scoreboard's claims, over the replicates
+
+__all__ += ["spsa_claim", "fidelity_claim", "monitor_claim", "share_claim"]
+
+
+def spsa_claim(J0: Mapping[str, float], J: Mapping[str, object], H0: Mapping[str, float],
+               H: Mapping[str, object], quick: bool | None = None) -> Verdict:
+    """Section 9.2: SPSA improves a learned model against a task criterion, on held-out curves too.
+
+    Per subject, over the SPSA replicates (seeds), the relative change of J (optimised curves) and of
+    H (held-out curves) from the learned model's, below 0; both parts must hold (:func:`~.conjunction`).
+    """
+    J, H = _arrays(J, "J"), _arrays(H, "H")
+    if set(J) != set(J0) or set(J) != set(H0) or set(J) != set(H):
+        raise ValueError("J0, J, H0 and H must have the same subjects")
+    parts = {"optimised curves": judge_cases({n: J[n] / J0[n] - 1 for n in J}, 0.0, "<", scale=100, unit="%",
+                                             what="the change of J", quick=quick),
+             "held-out curves": judge_cases({n: H[n] / H0[n] - 1 for n in H}, 0.0, "<", scale=100, unit="%",
+                                            what="the change of the held-out J", quick=quick)}
+    return conjunction(parts, quick=quick)
+
+
+def fidelity_claim(before: Mapping[str, object], after: Mapping[str, object], quick: bool | None = None) -> Verdict:
+    """Skill against fidelity: optimising for the task costs the model fidelity to its human.
+
+    ``before``: per subject, sigma of the learned model's drive, one per sigma replicate (HMM and
+    codebook seed); ``after``: per subject, (sigma replicates, SPSA replicates).  Per sigma replicate,
+    the mean over the SPSA replicates of sigma after minus sigma before (the same encoding and HMMs),
+    below 0.
+    """
+    names = list(after)
+    if set(names) != set(before):
+        raise ValueError("before and after must have the same subjects")
+    d = {}
+    for n in names:
+        b = np.asarray(before[n], float).ravel()
+        a = np.asarray(after[n], float)
+        if a.ndim != 2 or a.shape[0] != b.size:
+            raise ValueError(f"after[{n!r}] must be (sigma replicates, SPSA replicates) with {b.size} rows, "
+                             f"got shape {a.shape}")
+        d[n] = a.mean(axis=1) - b
+    return judge_cases(d, 0.0, "<", what="σ to the human after minus before", quick=quick)
+
+
+def share_claim(indicator, what: str, quick: bool | None = None) -> Verdict:
+    """A claim about most cases, one 1/0 per case: holds when significantly more than half are 1."""
+    x = np.asarray(indicator, float)
+    t = sign_test(x, 0.5, ">")
+    figures = dict(test=t, n=int(x.size), k=int(np.sum(x > 0.5)))
+    if is_quick(quick):
+        return not_judged(**figures)
+    outcome = decide(x, 0.5, ">")
+    return Verdict(f"{outcome}: {what} in {figures['k']} of {x.size} (sign test p = {t['p']:.2g})", figures=figures,
+                   outcome=outcome)
+
+
+def monitor_claim(delays, unchanged_alarmed, max_delay: float, quick: bool | None = None) -> Verdict:
+    """sigma as an online monitor: a change detected within ``max_delay`` s (``delays``: one per changed
+    drive, NaN for never) and no alarm on an unchanged drive (``unchanged_alarmed``: 1/0 per unchanged
+    drive), each in significantly most drives (:func:`share_claim`); both parts must hold."""
+    d = np.asarray(delays, float).ravel()
+    if d.size == 0:
+        raise ValueError("delays is empty: give one per changed drive")
+    in_time = np.where(np.isfinite(d), d, np.inf) <= max_delay
+    quiet = 1.0 - np.asarray(unchanged_alarmed, float).ravel()
+    return conjunction({"changes": share_claim(in_time, f"detected within {max_delay:.0f} s", quick=quick),
+                        "unchanged drives": share_claim(quiet, "no alarm", quick=quick)}, quick=quick)
