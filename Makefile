@@ -7,7 +7,7 @@ VENV := .venv
 QUICK_BANNER := Quick build (HCS_QUICK=1): every experiment is shrunk, so no number on this page is a result of the book and no claim of the thesis is judged. Run make book for the full-size build.
 STAMP := $(VENV)/.installed
 
-.PHONY: book test env bench clean drive chapter timings
+.PHONY: book test env bench clean drive chapter timings compare rekeyed
 
 $(STAMP): environment.txt pyproject.toml
 	test -x $(VENV)/bin/python || $(PY) -m venv $(VENV)
@@ -60,6 +60,18 @@ LOG ?= _build/book.log
 timings: $(STAMP)
 	$(VENV)/bin/python scripts/record_timings.py $(LOG) --kind $(KIND) $(if $(TOTAL),--total $(TOTAL),) \
 		$(if $(PAGES),--merge --pages $(PAGES),)
+
+# Two builds against the book's rule for a change that alters rounding: every verdict's outcome
+# unchanged, every glued number inside its own spread (exit 1 otherwise): make compare A=DIR B=DIR
+# (each a repository after make book); STRICT=1: every cached array and glued value identical.
+compare: $(STAMP)
+	@test -n "$(A)" -a -n "$(B)" || { echo "usage: make compare A=BEFORE_REPO B=AFTER_REPO [STRICT=1]"; exit 2; }
+	$(VENV)/bin/python scripts/compare_builds.py $(A) $(B) $(if $(filter 1,$(STRICT)),--strict,)
+
+# Which pages' cached results the working tree would recompute, and about how long that takes
+# (from book/timings.json): the price of a change before making it.
+rekeyed: $(STAMP)
+	$(VENV)/bin/python scripts/rekeyed.py
 
 clean:
 	rm -rf _build .hcs_cache

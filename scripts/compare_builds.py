@@ -1,21 +1,39 @@
-"""Check that two full builds of the book computed the same things.
+"""Check that two full builds of the book agree: by the spread rule (default) or bit for bit (``--strict``).
 
-    python scripts/compare_builds.py BEFORE_REPO AFTER_REPO [--rename OLD=NEW ...]
+    make compare A=BEFORE_REPO B=AFTER_REPO          # the spread rule
+    python scripts/compare_builds.py BEFORE_REPO AFTER_REPO [--strict] [--rename OLD=NEW ...]
 
-Compares (1) every cached result: the files of each repository's ``.hcs_cache`` are
-matched by the kind and parameters each records (``hcs_lib._cache.read_meta``) and
-their arrays must be identical (dtype, shape and bytes); and (2) every glued value of
-every executed chapter (``_build/jupyter_execute``): its text and HTML must be
-identical.  A byte array that holds a pickle is compared opcode by opcode with
-:mod:`pickletools` (which reads a pickle without running it), module paths mapped
-through ``--rename`` (a refactor moves classes); figures are counted, not compared
-(their bytes carry renderer details).  Exit status 0 when everything matches.
+**The spread rule** (the book's rule for a change that alters rounding; README and
+``book/deviations.md``): the change is accepted when every verdict's outcome is unchanged and
+every glued number moves by less than its own stated spread.  Read from each build:
+
+* every glued value of every executed chapter (``_build/jupyter_execute``).  A glued verdict
+  (``application/json`` ``hcs_verdict``, :class:`hcs_lib.experiments.verdicts.Verdict`) must keep its
+  outcome, and each of its estimates must move by less than its spread; a glued estimate
+  (``hcs_estimate``) likewise.  The spread is half the width of the before build's interval of the
+  median (an unbounded interval, too few replicates, accepts any move; a zero one, replicates all
+  equal, accepts none).  A glued number with no spread must print the same at the precision its
+  chapter prints it (the format spec of its ``{glue:text}`` role); any other glued text must be equal;
+* every verdict record of the scoreboard (``.hcs_cache/scoreboard/full``): outcomes and estimates as above.
+
+Each number that moved is printed with its spread; the exit status is 1 on a changed outcome, a move
+beyond its spread, a changed number without a spread, or a changed text, and 0 otherwise.
+
+**Strict mode** (``--strict``): (1) every cached result: the files of each repository's
+``.hcs_cache`` are matched by the kind and parameters each records (``hcs_lib._cache.read_meta``) and
+their arrays must be identical (dtype, shape and bytes); and (2) every glued value: its text and
+HTML must be identical.  A byte array that holds a pickle is compared opcode by opcode with
+:mod:`pickletools` (which reads a pickle without running it), module paths mapped through
+``--rename`` (a refactor moves classes); figures are counted, not compared (their bytes carry
+renderer details).  Exit status 0 when everything matches.
 """
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import pickletools
+import re
 import sys
 from pathlib import Path
 
@@ -87,10 +105,132 @@ def _glued(repo: Path) -> dict:
     return out
 
 
+# ---------------------------------------------------------------- the spread rule
+
+_ROLE = re.compile(r"\{glue:text\}`([^`:]+)(?::([^`]+))?`")
+
+
+def _format_specs(repo: Path) -> dict:
+    """(chapter, glue name) -> the format spec its {glue:text} role prints it with ('' for none)."""
+    out = {}
+    for md in sorted((repo / "chapters").glob("*.md")):
+        for name, spec in _ROLE.findall(md.read_text()):
+            out.setdefault((md.stem, name), spec or "")
+    return out
+
+
+def _check_estimate(where: str, a: dict, b: dict, report: list) -> int:
+    """0 when estimate ``b`` lies within the spread of ``a``; 1 (and a line in ``report``) when not."""
+    lo, hi = float(a["lo"]), float(a["hi"])     # "inf" and "-inf" read as floats
+    spread = (hi - lo) / 2
+    move = abs(float(b["median"]) - float(a["median"]))
+    if move == 0:
+        return 0
+    scale = float(a.get("scale", 1.0))
+    line = (f"{where}: median {scale * float(a['median']):.6g} -> {scale * float(b['median']):.6g}, "
+            f"moved {scale * move:.3g}, spread {scale * spread:.3g}")
+    if not math.isfinite(spread):
+        report.append(line + " (too few replicates for an interval: accepted)")
+        return 0
+    if move < spread:
+        report.append(line + " (within)")
+        return 0
+    report.append(line + " BEYOND ITS SPREAD")
+    return 1
+
+
+def _check_verdict(where: str, a: dict, b: dict, report: list) -> int:
+    bad = 0
+    if a["outcome"] != b["outcome"]:
+        report.append(f"{where}: OUTCOME CHANGED {a['outcome']} -> {b['outcome']}")
+        bad += 1
+    for path, ea in a.get("estimates", {}).items():
+        eb = b.get("estimates", {}).get(path)
+        if eb is None:
+            report.append(f"{where}: estimate {path} only before")
+            bad += 1
+            continue
+        bad += _check_estimate(f"{where} [{path}]", ea, eb, report)
+    return bad
+
+
+def _as_printed(text: str, spec: str):
+    """A glued number as its chapter prints it (None: not a number)."""
+    try:
+        x = float(text)
+    except ValueError:
+        return None
+    try:
+        return format(x, spec) if spec else text
+    except ValueError:
+        return text
+
+
+def _records(repo: Path, mode: str = "full") -> dict:
+    out = {}
+    for f in sorted((repo / ".hcs_cache" / "scoreboard" / mode).glob("*.json")):
+        body = json.loads(f.read_text())
+        for key, rec in body.get("claims", {}).items():
+            out[key] = rec
+    return out
+
+
+def spread_rule(before: Path, after: Path) -> int:
+    """Compare two builds by the spread rule; print what moved; return the number of violations."""
+    report: list = []
+    bad = 0
+    specs = _format_specs(after)
+    gb, ga = _glued(before), _glued(after)
+    for k in sorted(set(gb) ^ set(ga)):
+        report.append(f"glue {k}: only {'before' if k in gb else 'after'}")
+        bad += 1
+    n_verdicts = n_estimates = n_numbers = n_texts = 0
+    for k in sorted(set(gb) & set(ga)):
+        a, b = gb[k], ga[k]
+        ja, jb = a.get("application/json") or {}, b.get("application/json") or {}
+        where = f"glue {k[0]}:{k[1]}"
+        if "hcs_verdict" in ja and "hcs_verdict" in jb:
+            n_verdicts += 1
+            bad += _check_verdict(where, ja["hcs_verdict"], jb["hcs_verdict"], report)
+        elif "hcs_estimate" in ja and "hcs_estimate" in jb:
+            n_estimates += 1
+            bad += _check_estimate(where, ja["hcs_estimate"], jb["hcs_estimate"], report)
+        elif a == b:
+            n_texts += 1
+        else:
+            ta, tb = str(a.get("text/plain", "")), str(b.get("text/plain", ""))
+            pa, pb = _as_printed(ta, specs.get(k, "")), _as_printed(tb, specs.get(k, ""))
+            if pa is not None and pb is not None:
+                n_numbers += 1
+                if pa != pb:
+                    report.append(f"{where}: {pa} -> {pb} as printed, MOVED WITH NO SPREAD STATED")
+                    bad += 1
+            else:
+                n_texts += 1
+                report.append(f"{where}: TEXT CHANGED {ta[:80]!r} -> {tb[:80]!r}")
+                bad += 1
+    rb, ra = _records(before), _records(after)
+    for key in sorted(set(rb) ^ set(ra)):
+        report.append(f"record {key}: only {'before' if key in rb else 'after'}")
+        bad += 1
+    for key in sorted(set(rb) & set(ra)):
+        a, b = rb[key], ra[key]
+        bad += _check_verdict(f"record {key}", {"outcome": a.get("outcome"), "estimates": a.get("estimates", {})},
+                              {"outcome": b.get("outcome"), "estimates": b.get("estimates", {})}, report)
+    for line in report:
+        print(line)
+    print(f"spread rule: {len(set(rb) & set(ra))} verdict records, {n_verdicts} glued verdicts, {n_estimates} glued "
+          f"estimates, {n_numbers} changed numbers without a spread and {n_texts} other glued values compared; "
+          f"violations: {bad}")
+    return bad
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("before", type=Path)
     ap.add_argument("after", type=Path)
+    ap.add_argument("--strict", action="store_true",
+                    help="every cached array and glued value identical (the rule within one version of the code)")
     ap.add_argument("--rename", action="append", default=[], metavar="OLD=NEW",
                     help="a module path that moved, e.g. hcs_lib.nn=hcs_lib.learning.networks")
     ap.add_argument("--timing", default="seconds,fit_seconds,fit_seconds_,time,elapsed",
@@ -99,6 +239,15 @@ def main(argv=None) -> int:
     ap.add_argument("--common-only", action="store_true",
                     help="compare only what both builds hold (a partial check while a build is unfinished)")
     args = ap.parse_args(argv)
+    for repo in (args.before, args.after):
+        if not (repo / "_build" / "jupyter_execute").is_dir():
+            raise SystemExit(f"{repo} has no executed build (_build/jupyter_execute): run make book there first")
+    if not args.strict:
+        return 1 if spread_rule(args.before, args.after) else 0
+    return strict(args)
+
+
+def strict(args) -> int:
     rename = dict(r.split("=", 1) for r in args.rename)
     # longest first so that hcs_lib.x.y maps before hcs_lib.x
     rename = dict(sorted(rename.items(), key=lambda kv: -len(kv[0])))

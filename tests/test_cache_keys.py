@@ -71,3 +71,31 @@ def test_code_hash_sees_statements_and_not_docstrings():
     assert h("class C:\n    x: int = 1\n") == h("class C:\n    x: float = 1\n")
     # a function whose whole body is its docstring is not the same as an empty module
     assert h("def f():\n    'doc'\n") == h("def f():\n    pass\n") != h("")
+
+
+def test_make_rekeyed_counts_what_a_change_would_recompute(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    import numpy as np
+
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[1]
+    env = dict(os.environ, HCS_CACHE_DIR=str(tmp_path))
+    code = ("from hcs_lib import _cache; import numpy as np; "
+            "_cache.cached('ch03_trial', {'n': 1}, lambda: {'a': np.zeros(2)}, deps='hcs_lib.experiments.ch03'); "
+            "_cache.cached('ch04_model', {'n': 2}, lambda: {'a': np.zeros(2)}, deps='hcs_lib.experiments.ch04')")
+    subprocess.run([sys.executable, "-c", code], env=env, check=True, timeout=120)
+    run = lambda: subprocess.run([sys.executable, str(root / "scripts" / "rekeyed.py")], env=env,  # noqa: E731
+                                 capture_output=True, text=True, timeout=120)
+    r = run()
+    assert r.returncode == 0, r.stderr
+    line = {ln.split()[0]: ln.split() for ln in r.stdout.splitlines() if ln.startswith("ch0")}
+    assert line["ch03_cascade_ndekf"][1:3] == ["1", "0"] and line["ch04_continuous_hcs"][1:3] == ["1", "0"]
+    # an entry of another code version (its file name is not the working tree's key) would be recomputed
+    f = next(tmp_path.glob("ch04_model-*.npz"))
+    f.rename(f.with_name("ch04_model-" + "0" * 32 + ".npz"))
+    line = {ln.split()[0]: ln.split() for ln in run().stdout.splitlines() if ln.startswith("ch0")}
+    assert line["ch04_continuous_hcs"][1:3] == ["1", "1"] and line["ch03_cascade_ndekf"][1:3] == ["1", "0"]
+    assert np.isfinite(float(line["ch04_continuous_hcs"][3].rstrip("m")))

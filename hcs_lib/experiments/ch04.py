@@ -313,9 +313,10 @@ def _repeat_row(subject, kind, k, seed) -> dict:
     def compute():
         m = fit_model(subject, kind, k, seed)
         net = m.network_
-        return {"test_rms": m.test_rms_, "n_hidden": getattr(net, "n_hidden_", 0),
-                "epochs": sum(net.history_["unit_epochs"]), "share": kept_share(profile(m)),
-                "fit_seconds": m.fit_seconds_}
+        # a cascade counts its epochs phase by phase; the MLP (a fixed network) has one count
+        epochs = sum(net.history_["unit_epochs"]) if kind != "MLP" else net.epochs_
+        return {"test_rms": m.test_rms_, "n_hidden": getattr(net, "n_hidden_", 0), "epochs": epochs,
+                "share": kept_share(profile(m)), "fit_seconds": m.fit_seconds_}
 
     return cached("ch04_repeat_row", params, compute, deps=__name__)
 

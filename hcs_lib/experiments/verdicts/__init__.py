@@ -69,7 +69,7 @@ def _outcome_of(holds, text) -> str:
     return "not judged" if text == NOT_JUDGED else "undecided"
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class Verdict:
     """A judgement and the figures it rests on.
 
@@ -99,11 +99,38 @@ class Verdict:
     def __str__(self) -> str:
         return self.text
 
+    def __repr__(self) -> str:
+        return f"Verdict({self.outcome}: {self.text!r})"
+
     def __getitem__(self, name):
         return self.figures[name]
 
     def _repr_markdown_(self) -> str:
         return self.text
+
+    def estimates(self) -> dict:
+        """Every :class:`Estimate` in ``figures`` (nested ones too), by its path ("estimates/Larry")."""
+        out: dict = {}
+
+        def walk(v, path):
+            if isinstance(v, Estimate):
+                out[path] = v
+            elif isinstance(v, Mapping):
+                for k, x in v.items():
+                    walk(x, f"{path}/{k}" if path else str(k))
+            elif isinstance(v, (list, tuple)):
+                for i, x in enumerate(v):
+                    walk(x, f"{path}/{i}")
+
+        walk(self.figures, "")
+        return out
+
+    def record(self) -> dict:
+        """What a build keeps of this verdict for ``make compare``: its outcome and its estimates."""
+        return {"outcome": self.outcome, "estimates": {k: e.record() for k, e in self.estimates().items()}}
+
+    def _repr_json_(self) -> dict:
+        return {"hcs_verdict": self.record()}
 
 
 def is_quick(quick: bool | None = None) -> bool:
@@ -320,7 +347,7 @@ def _fmt_at(x: float, dec) -> str:
     return txt[1:] if txt.startswith("-") and txt.strip("-0.") == "" else txt
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class Estimate:
     """A judged number over its replicates: the median, the distribution-free interval of the median
     (:func:`median_interval`), and the replicates themselves.  ``str``/Markdown: "3.1 [2.4, 3.9]",
@@ -358,12 +385,20 @@ class Estimate:
     def __str__(self) -> str:
         return self.text()
 
+    def __repr__(self) -> str:
+        return f"Estimate({self.text()}, n={self.n})"
+
     def _repr_markdown_(self) -> str:
         return self.text()
 
+    def record(self) -> dict:
+        """The numbers ``make compare`` weighs: median, interval, coverage, replicates."""
+        fin = lambda x: x if np.isfinite(x) else ("inf" if x > 0 else "-inf")   # noqa: E731  (JSON has no inf)
+        return {"median": self.median, "lo": fin(self.lo), "hi": fin(self.hi), "coverage": self.coverage,
+                "n": self.n, "scale": self.scale, "values": list(self.values)}
+
     def _repr_json_(self) -> dict:
-        return {"hcs_estimate": {"median": self.median, "lo": self.lo, "hi": self.hi, "coverage": self.coverage,
-                                 "n": self.n, "scale": self.scale, "values": list(self.values)}}
+        return {"hcs_estimate": self.record()}
 
     def __float__(self) -> float:
         return float(self.median)
@@ -457,7 +492,7 @@ def conjunction(parts: Mapping[str, Verdict], *, quick: bool | None = None) -> V
     its outcome is :func:`combine` of theirs; the text names each part's outcome and numbers."""
     if not parts:
         raise ValueError("give at least one part")
-    figures = {"parts": {k: v.outcome for k, v in parts.items()}}
+    figures = {"parts": {k: v.outcome for k, v in parts.items()}, "of": {k: dict(v.figures) for k, v in parts.items()}}
     if is_quick(quick) or any(v.outcome == "not judged" for v in parts.values()):
         return not_judged(**figures)
     outcome = combine({k: v.outcome for k, v in parts.items()})

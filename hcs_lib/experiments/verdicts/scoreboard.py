@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from ... import _cache, _config
-from . import Verdict, judge, spell
+from . import Estimate, Verdict, judge, spell
 
 __all__ = ["Claim", "CLAIMS", "Entry", "record", "entries", "board", "board_counts", "versus_verdict",
            "record_path", "record_robustness", "robustness_path"]
@@ -141,6 +141,8 @@ def _fingerprint(chapter: str) -> dict:
 
 
 def _plain(v):
+    if isinstance(v, Estimate):
+        return v.record()
     if isinstance(v, Mapping):
         return {str(k): _plain(x) for k, x in v.items()}
     if isinstance(v, (list, tuple, np.ndarray)):
@@ -177,7 +179,8 @@ def record(chapter: str, verdicts: Mapping[str, Verdict], evidence: Mapping[str,
             raise TypeError(f"the verdict of {k} must be a Verdict, got {type(v).__name__}")
     body = {"fingerprint": _fingerprint(chapter),
             "claims": {k: {"text": v.text, "holds": v.holds, "outcome": v.outcome, "figures": _plain(v.figures),
-                           "evidence": str(evidence.get(k, ""))} for k, v in verdicts.items()}}
+                           "estimates": v.record()["estimates"], "evidence": str(evidence.get(k, ""))}
+                       for k, v in verdicts.items()}}
     path = record_path(chapter)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(".tmp")

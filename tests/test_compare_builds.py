@@ -1,0 +1,133 @@
+"""`make compare` (scripts/compare_builds.py) on doctored builds: the spread rule and the strict mode,
+run as a user runs it, in a separate process."""
+from __future__ import annotations
+
+import copy
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hcs_lib.experiments.verdicts import estimate, judge_cases
+
+ROOT = Path(__file__).resolve().parents[1]
+SCRIPT = ROOT / "scripts" / "compare_builds.py"
+
+
+def _verdict(values):
+    return judge_cases({"Larry": values}, 0.0, ">", what="a difference", quick=False)
+
+
+def _build(root: Path, glued: dict, records: dict, md: str = "") -> Path:
+    """A build as make book leaves it: an executed notebook with glue outputs, the chapter's source, records."""
+    (root / "_build" / "jupyter_execute" / "chapters").mkdir(parents=True)
+    outputs = [{"output_type": "display_data", "metadata": {"scrapbook": {"name": name, "mime_prefix": ""}},
+                "data": data} for name, data in glued.items()]
+    nb = {"cells": [{"cell_type": "code", "outputs": outputs, "source": "", "metadata": {}}], "metadata": {},
+          "nbformat": 4, "nbformat_minor": 5}
+    (root / "_build" / "jupyter_execute" / "chapters" / "ch99_test.ipynb").write_text(json.dumps(nb))
+    (root / "chapters").mkdir()
+    (root / "chapters" / "ch99_test.md").write_text(md)
+    rec = root / ".hcs_cache" / "scoreboard" / "full"
+    rec.mkdir(parents=True)
+    (rec / "ch99_test.json").write_text(json.dumps({"claims": records}))
+    return root
+
+
+def _glue_of(obj) -> dict:
+    from IPython.core.formatters import format_display_data
+    return format_display_data(obj)[0]
+
+
+def _run(a: Path, b: Path, *extra) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, str(SCRIPT), str(a), str(b), *extra], capture_output=True, text=True,
+                          timeout=120)
+
+
+BASE = [0.30, 0.32, 0.35, 0.31, 0.33, 0.36, 0.34, 0.29, 0.37, 0.30]
+
+
+def _pair(tmp_path, after_values=BASE, after_number="0.4852", after_text="road #5"):
+    v0, v1 = _verdict(BASE), _verdict(after_values)
+    md = "σ is {glue:text}`sig:.3f` and {glue:md}`v`; {glue:text}`word`"
+    rec = lambda v: {"c.1": {"outcome": v.outcome, "estimates": v.record()["estimates"], "text": v.text}}  # noqa: E731
+    a = _build(tmp_path / "a", {"v": _glue_of(v0), "sig": {"text/plain": "0.4849"}, "word": {"text/plain": "road #5"},
+                                "e": _glue_of(estimate(BASE))}, rec(v0), md)
+    b = _build(tmp_path / "b", {"v": _glue_of(v1), "sig": {"text/plain": after_number},
+                                "word": {"text/plain": after_text}, "e": _glue_of(estimate(after_values))}, rec(v1), md)
+    return a, b
+
+
+def test_identical_builds_pass_both_modes(tmp_path):
+    a, b = _pair(tmp_path, after_number="0.4849")
+    r = _run(a, b)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "violations: 0" in r.stdout
+
+
+def test_a_move_within_the_spread_passes_and_is_printed(tmp_path):
+    moved = list(np.array(BASE) + 0.004)        # well inside the interval's half-width (about 0.02)
+    a, b = _pair(tmp_path, after_values=moved)
+    r = _run(a, b)
+    assert r.returncode == 0, r.stdout
+    assert "(within)" in r.stdout and "spread" in r.stdout
+    # a number without a spread that prints the same (0.4849 -> 0.4852 at .3f) is no move
+    assert "MOVED WITH NO SPREAD" not in r.stdout
+    # strict mode sees every change
+    assert _run(a, b, "--strict", "--common-only").returncode == 1
+
+
+def test_a_move_beyond_the_spread_fails(tmp_path):
+    a, b = _pair(tmp_path, after_values=list(np.array(BASE) + 0.05))
+    r = _run(a, b)
+    assert r.returncode == 1 and "BEYOND ITS SPREAD" in r.stdout
+
+
+def test_a_changed_outcome_fails(tmp_path):
+    a, b = _pair(tmp_path, after_values=list(-np.array(BASE)))
+    r = _run(a, b)
+    assert r.returncode == 1 and "OUTCOME CHANGED holds -> fails" in r.stdout
+
+
+def test_a_number_without_spread_must_print_the_same(tmp_path):
+    a, b = _pair(tmp_path, after_number="0.4871")
+    r = _run(a, b)
+    assert r.returncode == 1 and "0.485 -> 0.487 as printed, MOVED WITH NO SPREAD STATED" in r.stdout
+
+
+def test_a_changed_text_fails(tmp_path):
+    a, b = _pair(tmp_path, after_text="road #4")
+    r = _run(a, b)
+    assert r.returncode == 1 and "TEXT CHANGED" in r.stdout
+
+
+def test_a_record_changed_alone_is_caught(tmp_path):
+    a, b = _pair(tmp_path, after_number="0.4849")
+    f = b / ".hcs_cache" / "scoreboard" / "full" / "ch99_test.json"
+    body = json.loads(f.read_text())
+    body2 = copy.deepcopy(body)
+    body2["claims"]["c.1"]["outcome"] = "undecided"
+    f.write_text(json.dumps(body2))
+    r = _run(a, b)
+    assert r.returncode == 1 and "record c.1: OUTCOME CHANGED holds -> undecided" in r.stdout
+
+
+def test_a_directory_without_a_build_is_a_clear_error(tmp_path):
+    (tmp_path / "x").mkdir()
+    a, _ = _pair(tmp_path)
+    r = _run(a, tmp_path / "x")
+    assert r.returncode != 0 and "no executed build" in (r.stdout + r.stderr)
+
+
+@pytest.mark.parametrize("mode", [[], ["--strict"]])
+def test_make_compare_route(tmp_path, mode):
+    # the README's route: make compare A=... B=... (STRICT=1 for the strict mode)
+    a, b = _pair(tmp_path, after_number="0.4849")
+    args = ["make", "-s", "-C", str(ROOT), "compare", f"A={a}", f"B={b}"]
+    if mode:
+        args.append("STRICT=1")
+    r = subprocess.run(args, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stdout + r.stderr
