@@ -77,10 +77,9 @@ def test_make_rekeyed_counts_what_a_change_would_recompute(tmp_path):
     import os
     import subprocess
     import sys
+    from pathlib import Path
 
     import numpy as np
-
-    from pathlib import Path
     root = Path(__file__).resolve().parents[1]
     env = dict(os.environ, HCS_CACHE_DIR=str(tmp_path))
     code = ("from hcs_lib import _cache; import numpy as np; "

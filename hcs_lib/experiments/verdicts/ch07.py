@@ -261,7 +261,8 @@ def drift_claim(n_drift, thesis_n: int, quick: bool | None = None) -> Verdict:
     replicate (HMM and codebook seed), the comparisons (of 6) that put an early run nearer his fourth,
     at least the thesis's count."""
     return judge_replicates(np.asarray(n_drift, float), thesis_n - 0.5, ">",
-                            what=f"comparisons of 6 that put Groucho's early runs nearer his fourth (thesis {thesis_n})",
+                            what=f"comparisons of 6 that put Groucho's early runs nearer his fourth "
+                                 f"(thesis {thesis_n})",
                             quick=quick)
 
 
