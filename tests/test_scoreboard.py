@@ -120,3 +120,41 @@ def test_chapter9_verdicts_on_hand_made_numbers():
     assert V9.monitor_verdict([30.0], 0, 6, 60.0, quick=True).holds is None
     with pytest.raises(ValueError):
         V9.monitor_verdict([], 0, 6, 60.0, quick=False)
+
+
+def test_four_outcomes_are_counted_and_shown(cache):
+    keys = [c.key for c in SB.CLAIMS if c.chapter == CH8]
+    outcomes = ["holds", "partly", "undecided", "fails"] * 3
+    SB.record(CH8, {k: Verdict(f"{o}: {k}", outcome=o) for k, o in zip(keys, outcomes)})
+    got = {e.claim.key: e.status for e in SB.entries()}
+    assert [got[k] for k in keys] == outcomes[:len(keys)]
+    counts = SB.board_counts("thesis")
+    thesis_keys = [k for k in keys if SB._BY_KEY[k].kind == "thesis"]
+    for o in ("holds", "partly", "undecided", "fails"):
+        assert counts[o] == sum(outcomes[keys.index(k)] == o for k in thesis_keys)
+    marks = {r[2] for r in SB.board("thesis") if r[1] in {SB._BY_KEY[k].statement for k in thesis_keys}}
+    assert marks <= {"✓ holds", "◐ partly", "? undecided", "✗ fails"} and len(marks) > 1
+
+
+def test_every_chapter_that_judges_has_claims_chapter_6_and_9_included():
+    chapters = {c.chapter for c in SB.CLAIMS}
+    assert {"ch03_cascade_ndekf", "ch04_continuous_hcs", "ch05_discontinuous_hcs", "ch06_model_validation",
+            "ch07_human_to_human", "ch08_human_to_model", "ch09_conclusion", "appB_hmm_training"} == chapters
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[1] / "chapters"
+    for ch in chapters:                      # each chapter records its claims on the board itself
+        src = (root / f"{ch}.md").read_text()
+        assert "scoreboard.record(" in src or "record_claim(" in src, ch
+
+
+def test_robust_column_reads_the_perturbed_outcomes(cache):
+    keys = [c.key for c in SB.CLAIMS if c.chapter == CH8]
+    SB.record(CH8, {k: Verdict(f"holds: {k}", outcome="holds") for k in keys})
+    assert all(e.robust == "not measured" for e in SB.entries())
+    SB.record_robustness({keys[0]: "holds", keys[1]: "undecided"})
+    got = {e.claim.key: e.robust for e in SB.entries()}
+    assert got[keys[0]] == "yes" and got[keys[1]] == "no (holds → undecided)" and got[keys[2]] == "not measured"
+    c = SB.board_counts("thesis")
+    assert c["robust"] + c["fragile"] == sum(SB._BY_KEY[k].kind == "thesis" for k in keys[:2])
+    with pytest.raises(ValueError, match="not claims"):
+        SB.record_robustness({"ch99.nothing": "holds"})

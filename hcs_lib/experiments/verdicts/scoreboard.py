@@ -281,7 +281,7 @@ def board_counts(kind: str = "thesis") -> dict:
         counts[e.status] += 1
         if e.robust == "yes":
             counts["robust"] += 1
-        elif e.robust.startswith("no"):
+        elif e.robust.startswith("no ("):
             counts["fragile"] += 1
     return counts
 
