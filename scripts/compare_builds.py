@@ -8,7 +8,7 @@
 every glued number moves by less than its own stated spread.  Read from each build:
 
 * every glued value of every executed chapter (``_build/jupyter_execute``).  A glued verdict
-  (``application/json`` ``hcs_verdict``, :class:`hcs_lib.experiments.verdicts.Verdict`) must keep its
+  (display type ``text/x-hcs-record+json``, :class:`hcs_lib.experiments.verdicts.Verdict`) must keep its
   outcome, and each of its estimates must move by less than its spread; a glued estimate
   (``hcs_estimate``) likewise.  The spread is half the width of the before build's interval of the
   median (an unbounded interval, too few replicates, accepts any move; a zero one, replicates all
@@ -100,9 +100,21 @@ def _glued(repo: Path) -> dict:
                 name = o.get("metadata", {}).get("scrapbook", {}).get("name")
                 if name is None:
                     continue
-                data = o.get("data", {})
+                prefix = len(o["metadata"]["scrapbook"].get("mime_prefix", ""))
+                data = {k[prefix:]: v for k, v in o.get("data", {}).items()}
                 out[(nb.stem, name)] = {k: v for k, v in data.items() if not k.startswith("image/")}
     return out
+
+
+RECORD_MIME = "text/x-hcs-record+json"     # hcs_lib.experiments.verdicts.RECORD_MIME
+
+
+def _record_of(data: dict) -> dict:
+    """The record a glued verdict or estimate carries (its outcome, estimates and replicates), or {}."""
+    raw = data.get(RECORD_MIME)
+    if raw is None:
+        return {}
+    return json.loads("".join(raw) if isinstance(raw, list) else raw)
 
 
 # ---------------------------------------------------------------- the spread rule
@@ -187,7 +199,7 @@ def spread_rule(before: Path, after: Path) -> int:
     n_verdicts = n_estimates = n_numbers = n_texts = 0
     for k in sorted(set(gb) & set(ga)):
         a, b = gb[k], ga[k]
-        ja, jb = a.get("application/json") or {}, b.get("application/json") or {}
+        ja, jb = _record_of(a), _record_of(b)
         where = f"glue {k[0]}:{k[1]}"
         if "hcs_verdict" in ja and "hcs_verdict" in jb:
             n_verdicts += 1
@@ -198,7 +210,8 @@ def spread_rule(before: Path, after: Path) -> int:
         elif a == b:
             n_texts += 1
         else:
-            ta, tb = str(a.get("text/plain", "")), str(b.get("text/plain", ""))
+            ta, tb = ("".join(x) if isinstance(x, list) else str(x) for x in (a.get("text/plain", ""),
+                                                                             b.get("text/plain", "")))
             pa, pb = _as_printed(ta, specs.get(k, "")), _as_printed(tb, specs.get(k, ""))
             if pa is not None and pb is not None:
                 n_numbers += 1

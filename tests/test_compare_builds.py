@@ -21,11 +21,14 @@ def _verdict(values):
     return judge_cases({"Larry": values}, 0.0, ">", what="a difference", quick=False)
 
 
+PREFIX = "application/papermill.record/"       # myst_nb's glue prefix (display=False)
+
+
 def _build(root: Path, glued: dict, records: dict, md: str = "") -> Path:
     """A build as make book leaves it: an executed notebook with glue outputs, the chapter's source, records."""
     (root / "_build" / "jupyter_execute" / "chapters").mkdir(parents=True)
-    outputs = [{"output_type": "display_data", "metadata": {"scrapbook": {"name": name, "mime_prefix": ""}},
-                "data": data} for name, data in glued.items()]
+    outputs = [{"output_type": "display_data", "metadata": {"scrapbook": {"name": name, "mime_prefix": PREFIX}},
+                "data": {PREFIX + k: v for k, v in data.items()}} for name, data in glued.items()]
     nb = {"cells": [{"cell_type": "code", "outputs": outputs, "source": "", "metadata": {}}], "metadata": {},
           "nbformat": 4, "nbformat_minor": 5}
     (root / "_build" / "jupyter_execute" / "chapters" / "ch99_test.ipynb").write_text(json.dumps(nb))

@@ -32,13 +32,14 @@ outcome is "not judged".
 A glued number of a judged quantity is an :class:`Estimate`: it reads as its median with its
 interval, rounded to the interval's first significant digit (the second when that digit is 1 or
 2, the convention of metrology's GUM; :func:`round_to_spread`), and it carries its replicates
-to the build's record (``_repr_json_``), where ``make compare`` reads them.
+to the build's record (display type :data:`RECORD_MIME`), where ``make compare`` reads them.
 
 This module imports nothing from the rest of the library but the quick flag, so that
 the experiment modules can use it without tying their cached results to anything else.
 """
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
@@ -52,6 +53,8 @@ __all__ = ["NOT_JUDGED", "OUTCOMES", "LEVEL", "Verdict", "Estimate", "is_quick",
            "listing", "spell", "compare", "tally", "median_interval", "rate_interval", "sign_test", "decide",
            "combine", "judge_replicates", "judge_cases", "round_to_spread", "estimate"]
 
+#: The display type under which a glued verdict or estimate carries its record (JSON text) to the build.
+RECORD_MIME = "text/x-hcs-record+json"
 #: The text of every verdict in quick mode.
 NOT_JUDGED = "not judged in quick mode"
 #: The four outcomes of a judged claim (and "not judged", quick mode's).
@@ -129,8 +132,10 @@ class Verdict:
         """What a build keeps of this verdict for ``make compare``: its outcome and its estimates."""
         return {"outcome": self.outcome, "estimates": {k: e.record() for k, e in self.estimates().items()}}
 
-    def _repr_json_(self) -> dict:
-        return {"hcs_verdict": self.record()}
+    def _repr_mimebundle_(self, include=None, exclude=None) -> dict:
+        # a JSON string under a text type: a glue's mime types are prefixed, and nbformat wants a prefixed
+        # type's value to be a string
+        return {RECORD_MIME: json.dumps({"hcs_verdict": self.record()})}
 
 
 def is_quick(quick: bool | None = None) -> bool:
@@ -397,8 +402,8 @@ class Estimate:
         return {"median": self.median, "lo": fin(self.lo), "hi": fin(self.hi), "coverage": self.coverage,
                 "n": self.n, "scale": self.scale, "values": list(self.values)}
 
-    def _repr_json_(self) -> dict:
-        return {"hcs_estimate": self.record()}
+    def _repr_mimebundle_(self, include=None, exclude=None) -> dict:
+        return {RECORD_MIME: json.dumps({"hcs_estimate": self.record()})}
 
     def __float__(self) -> float:
         return float(self.median)
