@@ -144,6 +144,7 @@ def test_estimate_reads_as_median_and_interval_and_carries_its_replicates():
     e = estimate([0.51, 0.48, 0.50, 0.49, 0.47, 0.52, 0.50], scale=100, unit="%")
     assert isinstance(e, Estimate) and e.n == 7 and str(e) == "50.0 [47.0, 52.0] %"
     import json
+
     from hcs_lib.experiments.verdicts import RECORD_MIME
     j = json.loads(e._repr_mimebundle_()[RECORD_MIME])["hcs_estimate"]
     assert j["values"] == list(e.values) and j["lo"] == 0.47 and j["n"] == 7
