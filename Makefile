@@ -7,7 +7,7 @@ VENV := .venv
 QUICK_BANNER := Quick build (HCS_QUICK=1): every experiment is shrunk, so no number on this page is a result of the book and no claim of the thesis is judged. Run make book for the full-size build.
 STAMP := $(VENV)/.installed
 
-.PHONY: book test env bench clean drive chapter timings compare rekeyed
+.PHONY: book test env bench clean drive chapter timings compare rekeyed robustness
 
 $(STAMP): environment.txt pyproject.toml
 	test -x $(VENV)/bin/python || $(PY) -m venv $(VENV)
@@ -67,6 +67,17 @@ timings: $(STAMP)
 compare: $(STAMP)
 	@test -n "$(A)" -a -n "$(B)" || { echo "usage: make compare A=BEFORE_REPO B=AFTER_REPO [STRICT=1]"; exit 2; }
 	$(VENV)/bin/python scripts/compare_builds.py $(A) $(B) $(if $(filter 1,$(STRICT)),--strict,)
+
+# How fragile is the book? The whole book again with every subject run and learned model perturbed by
+# (1 + 1e-12 N(0, 1)) (HCS_PERTURB; its results cached beside the others under their own keys), into
+# _build/perturbed; then the spread rule between the two builds. Run after make book, then make book
+# again (warm), so that Chapter 9's robustness section and the scoreboard read both.
+robustness: $(STAMP)
+	mkdir -p _build
+	HCS_QUICK=0 HCS_PROGRESS=0 HCS_PERTURB=1e-12 $(VENV)/bin/jupyter-book build . -W -n --keep-going --all \
+		--path-output _build/perturbed 2>&1 | tee _build/perturbed.log
+	$(VENV)/bin/python scripts/compare_builds.py . _build/perturbed --records-after full-perturbed-1e-12 \
+		--cache-after .hcs_cache | tee _build/robustness.txt || true
 
 # Which pages' cached results the working tree would recompute, and about how long that takes
 # (from book/timings.json): the price of a change before making it.

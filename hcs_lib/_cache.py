@@ -21,6 +21,15 @@ differently); parallelism comes from running independent results side by side
 
 The cache's own machinery (this module and :mod:`hcs_lib._executor`, which decides only
 *where* a result is computed) is left out of every key: editing it never throws results away.
+
+**The robustness check** (``HCS_PERTURB=1e-12``; Chapter 9's section on how fragile the book is):
+with it set, every subject run (kind ``run``) and every learned model (:data:`INPUT_KINDS`) is
+read at its unperturbed key and returned with each floating-point array multiplied by
+(1 + eps N(0, 1)), N drawn with a seed from the entry's own key; every other result (the drives,
+profiles, sigma tables and optimisations computed from them) is keyed with the perturbation too,
+so it is recomputed from the perturbed inputs and cached beside the unperturbed one, never in its
+place.  Chapter 3's trials (synthetic benchmarks, no run, no closed loop) are left as they are.
+Without the variable nothing changes.
 """
 from __future__ import annotations
 
@@ -40,7 +49,7 @@ from threadpoolctl import threadpool_limits
 
 from . import _config
 
-__all__ = ["library_hash", "code_hash", "module_closure", "cached", "cache_path", "cache_dir", "read_meta", "on_miss",
+__all__ = ["library_hash", "code_hash", "perturbation", "module_closure", "cached", "cache_path", "cache_dir", "read_meta", "on_miss",
            "top_level_paths"]
 
 _CHECK = "__checksum__"
@@ -153,6 +162,37 @@ def module_closure(name: str) -> list:
 #: Modules that decide how and where results are computed and stored, never what they are.
 PLUMBING = frozenset({f"{_TOP}._cache", f"{_TOP}._executor"})
 
+#: The book's inputs for the robustness check: subject runs and learned models (read at their
+#: unperturbed keys, returned perturbed); and the kinds left alone by it (Chapter 3's benchmarks).
+INPUT_KINDS = frozenset({"run", "ch04_model", "ch05_model", "reader_models", "reader_sample"})
+UNPERTURBED_KINDS = frozenset({"ch03_trial"})
+
+
+def perturbation() -> float:
+    """The relative size eps of the robustness check's perturbation (``HCS_PERTURB``; 0: none)."""
+    raw = os.environ.get("HCS_PERTURB", "").strip()
+    if not raw or _NO_PERTURB.get():
+        return 0.0
+    try:
+        eps = float(raw)
+    except ValueError:
+        raise ValueError(f"HCS_PERTURB must be a small number such as 1e-12, got {raw!r}") from None
+    if not (0.0 <= eps < 1e-3):
+        raise ValueError(f"HCS_PERTURB must lie in [0, 1e-3) (a perturbation at rounding level), got {raw!r}")
+    return eps
+
+
+def _perturbed(arrays: dict, eps: float, seed_text: str) -> dict:
+    """``arrays`` with every floating-point array multiplied by (1 + eps N(0, 1)), seeded by ``seed_text``."""
+    rng = np.random.default_rng(int.from_bytes(hashlib.sha256(seed_text.encode()).digest()[:8], "little"))
+    out = {}
+    for k in sorted(arrays):
+        a = arrays[k]
+        if np.issubdtype(a.dtype, np.floating) and a.size:
+            a = (a * (1.0 + eps * rng.standard_normal(a.shape))).astype(a.dtype)
+        out[k] = a
+    return out
+
 
 @lru_cache(maxsize=64)
 def _closure_hash(name: str) -> str:
@@ -192,8 +232,12 @@ def cache_path(kind: str, params: dict, deps: str | None = None) -> Path:
     if deps is not None and not (isinstance(deps, str) and _is_module(deps)):
         raise ValueError(f"deps must name an hcs_lib module, got {deps!r}")
     src = library_hash() if deps is None else _closure_hash(deps)
+    key_of = {"kind": kind, "params": params, "lib": src}
+    eps = perturbation()
+    if eps and kind not in INPUT_KINDS and kind not in UNPERTURBED_KINDS:
+        key_of["perturb"] = eps              # computed from perturbed inputs: its own entry
     try:
-        blob = json.dumps({"kind": kind, "params": params, "lib": src}, sort_keys=True, default=_plain)
+        blob = json.dumps(key_of, sort_keys=True, default=_plain)
     except TypeError as exc:
         raise ValueError(f"cache parameters must be JSON-serialisable: {exc}") from None
     key = hashlib.sha256(blob.encode()).hexdigest()[:32]
@@ -248,6 +292,7 @@ def _write(path: Path, arrays: dict, meta: dict) -> None:
 _ON_MISS = contextvars.ContextVar("hcs_on_miss", default=None)
 _TOP_PATHS = contextvars.ContextVar("hcs_top_paths", default=None)
 _DEPTH = contextvars.ContextVar("hcs_cache_depth", default=0)
+_NO_PERTURB = contextvars.ContextVar("hcs_no_perturb", default=False)
 
 
 class on_miss:
@@ -286,6 +331,17 @@ class top_level_paths:
         _TOP_PATHS.reset(self._token)
 
 
+class _unperturbed:
+    """Within this block (this thread's context only), no perturbation: an input is read, or computed,
+    as in the unperturbed book."""
+
+    def __enter__(self):
+        self._token = _NO_PERTURB.set(True)
+
+    def __exit__(self, *exc):
+        _NO_PERTURB.reset(self._token)
+
+
 def cached(kind: str, params: dict, compute, deps: str | None = None):
     """Return ``compute()`` (a dict of arrays), from the cache when it holds a valid copy.
 
@@ -293,6 +349,11 @@ def cached(kind: str, params: dict, compute, deps: str | None = None):
     the source of that module and of the hcs_lib modules it imports.  Without it, on the
     whole library.
     """
+    eps = perturbation()
+    if eps and kind in INPUT_KINDS:          # the robustness check: the unperturbed input, perturbed
+        with _unperturbed():
+            got = cached(kind, params, compute, deps)
+        return _perturbed(got, eps, f"{kind}|{cache_path(kind, params, deps).name}")
     path = cache_path(kind, params, deps)
     depth = _DEPTH.get()
     seen = _TOP_PATHS.get()

@@ -178,20 +178,23 @@ def _as_printed(text: str, spec: str):
         return text
 
 
-def _records(repo: Path, mode: str = "full") -> dict:
+def _records(repo: Path, mode: str = "full", cache: Path | None = None) -> dict:
     out = {}
-    for f in sorted((repo / ".hcs_cache" / "scoreboard" / mode).glob("*.json")):
+    for f in sorted(((cache or repo / ".hcs_cache") / "scoreboard" / mode).glob("*.json")):
         body = json.loads(f.read_text())
         for key, rec in body.get("claims", {}).items():
             out[key] = rec
     return out
 
 
-def spread_rule(before: Path, after: Path) -> int:
-    """Compare two builds by the spread rule; print what moved; return the number of violations."""
+def spread_rule(before: Path, after: Path, records=("full", "full"), caches=(None, None)) -> int:
+    """Compare two builds by the spread rule; print what moved; return the number of violations.
+
+    ``records``: the scoreboard folders (modes) of the two builds' verdict records; ``caches``: their
+    cache folders (default each repository's ``.hcs_cache``)."""
     report: list = []
     bad = 0
-    specs = _format_specs(after)
+    specs = _format_specs(after if (after / "chapters").is_dir() else before)
     gb, ga = _glued(before), _glued(after)
     for k in sorted(set(gb) ^ set(ga)):
         report.append(f"glue {k}: only {'before' if k in gb else 'after'}")
@@ -222,7 +225,7 @@ def spread_rule(before: Path, after: Path) -> int:
                 n_texts += 1
                 report.append(f"{where}: TEXT CHANGED {ta[:80]!r} -> {tb[:80]!r}")
                 bad += 1
-    rb, ra = _records(before), _records(after)
+    rb, ra = _records(before, records[0], caches[0]), _records(after, records[1], caches[1])
     for key in sorted(set(rb) ^ set(ra)):
         report.append(f"record {key}: only {'before' if key in rb else 'after'}")
         bad += 1
@@ -251,12 +254,18 @@ def main(argv=None) -> int:
                          "times: reported, not required to match")
     ap.add_argument("--common-only", action="store_true",
                     help="compare only what both builds hold (a partial check while a build is unfinished)")
+    ap.add_argument("--records-before", default="full", help="the before build's scoreboard folder (mode)")
+    ap.add_argument("--records-after", default="full",
+                    help="the after build's scoreboard folder, e.g. full-perturbed-1e-12 for make robustness")
+    ap.add_argument("--cache-before", type=Path, default=None, help="the before build's cache (default REPO/.hcs_cache)")
+    ap.add_argument("--cache-after", type=Path, default=None, help="the after build's cache (default REPO/.hcs_cache)")
     args = ap.parse_args(argv)
     for repo in (args.before, args.after):
         if not (repo / "_build" / "jupyter_execute").is_dir():
             raise SystemExit(f"{repo} has no executed build (_build/jupyter_execute): run make book there first")
     if not args.strict:
-        return 1 if spread_rule(args.before, args.after) else 0
+        return 1 if spread_rule(args.before, args.after, (args.records_before, args.records_after),
+                                (args.cache_before, args.cache_after)) else 0
     return strict(args)
 
 

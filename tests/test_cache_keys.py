@@ -98,3 +98,32 @@ def test_make_rekeyed_counts_what_a_change_would_recompute(tmp_path):
     line = {ln.split()[0]: ln.split() for ln in run().stdout.splitlines() if ln.startswith("ch0")}
     assert line["ch04_continuous_hcs"][1:3] == ["1", "1"] and line["ch03_cascade_ndekf"][1:3] == ["1", "0"]
     assert np.isfinite(float(line["ch04_continuous_hcs"][3].rstrip("m")))
+
+
+def test_the_robustness_check_perturbs_inputs_and_keys_the_rest_apart(tmp_path, monkeypatch):
+    import numpy as np
+
+    from hcs_lib import _config
+    monkeypatch.setattr(_config, "CACHE_DIR", tmp_path)
+    run = lambda: {"x": np.linspace(1.0, 2.0, 50), "n": np.arange(3)}   # noqa: E731
+    base = _cache.cached("run", {"r": 1}, run)
+    drive_key = _cache.cache_path("ch04_drive", {"m": 1}, "hcs_lib.experiments.ch04")
+    trial_key = _cache.cache_path("ch03_trial", {"t": 1}, "hcs_lib.experiments.ch03")
+    monkeypatch.setenv("HCS_PERTURB", "1e-12")
+    assert _cache.perturbation() == 1e-12
+    p1 = _cache.cached("run", {"r": 1}, run)
+    p2 = _cache.cached("run", {"r": 1}, run)
+    rel = p1["x"] / base["x"] - 1
+    assert 0 < np.abs(rel).max() < 1e-10 and np.std(rel) > 1e-14       # every number moved, at rounding level
+    np.testing.assert_array_equal(p1["x"], p2["x"])                      # deterministic by the entry's key
+    np.testing.assert_array_equal(p1["n"], base["n"])                    # integers are not signals
+    # the input is read at its unperturbed key; a result computed from inputs is keyed apart
+    assert len(list(tmp_path.glob("run-*.npz"))) == 1
+    assert _cache.cache_path("ch04_drive", {"m": 1}, "hcs_lib.experiments.ch04") != drive_key
+    assert _cache.cache_path("ch03_trial", {"t": 1}, "hcs_lib.experiments.ch03") == trial_key
+    monkeypatch.setenv("HCS_PERTURB", "abc")
+    with pytest.raises(ValueError, match="HCS_PERTURB"):
+        _cache.perturbation()
+    monkeypatch.setenv("HCS_PERTURB", "0.5")
+    with pytest.raises(ValueError, match="rounding level"):
+        _cache.perturbation()

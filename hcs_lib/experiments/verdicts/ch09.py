@@ -158,3 +158,28 @@ def monitor_claim(delays, unchanged_alarmed, max_delay: float, quick: bool | Non
     quiet = 1.0 - np.asarray(unchanged_alarmed, float).ravel()
     return conjunction({"changes": share_claim(in_time, f"detected within {max_delay:.0f} s", quick=quick),
                         "unchanged drives": share_claim(quiet, "no alarm", quick=quick)}, quick=quick)
+
+
+__all__ += ["robustness_verdict"]
+
+
+def robustness_verdict(outcomes: Mapping[str, str], perturbed: Mapping[str, str],
+                       quick: bool | None = None) -> Verdict:
+    """How fragile is the book: the claims' outcomes with the inputs as they are and perturbed at
+    rounding level.  The target (and so "holds"): no claim moves between "holds" and "fails" (a move
+    to or from "undecided" or "partly" is the rule doing its work and is listed, not counted against it)."""
+    keys = [k for k in outcomes if k in perturbed and outcomes[k] not in ("not judged", "pending")]
+    if not keys:
+        raise ValueError("no claim has an outcome in both builds")
+    moved = {k: (outcomes[k], perturbed[k]) for k in keys if outcomes[k] != perturbed[k]}
+    flips = [k for k, (a, b) in moved.items() if {a, b} == {"holds", "fails"}]
+    figures = dict(n=len(keys), n_same=len(keys) - len(moved), moved=moved, flips=flips)
+    if is_quick(quick):
+        return not_judged(**figures)
+    others = listing(f"{k} ({a} → {b})" for k, (a, b) in moved.items() if k not in flips)
+    if flips:
+        return Verdict(f"fails: {listing(flips)} moved between holds and fails; the rule is wrong for "
+                       f"{'it' if len(flips) == 1 else 'them'}", figures=figures, outcome="fails")
+    tail = f"; {others} moved, each to or from an outcome that admits its noise" if moved else ""
+    return Verdict(f"holds: no claim moved between holds and fails; {len(keys) - len(moved)} of {len(keys)} kept "
+                   f"their outcome{tail}", figures=figures, outcome="holds")

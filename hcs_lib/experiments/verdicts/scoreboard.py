@@ -29,7 +29,8 @@ from ... import _cache, _config
 from . import Estimate, Verdict, judge, spell
 
 __all__ = ["Claim", "CLAIMS", "Entry", "record", "entries", "board", "board_counts", "versus_verdict",
-           "record_path", "record_robustness", "robustness_path"]
+           "record_path", "record_robustness", "robustness_path", "perturbed_outcomes", "claim_records",
+           "shift_ratio"]
 
 
 @dataclass(frozen=True)
@@ -123,7 +124,58 @@ class Entry:
 
 
 def _mode() -> str:
-    return "quick" if _config.QUICK else "full"
+    """"quick" or "full"; the robustness check's perturbed build (HCS_PERTURB) keeps its own records."""
+    base = "quick" if _config.QUICK else "full"
+    eps = _cache.perturbation()
+    return f"{base}-perturbed-{eps:g}" if eps else base
+
+
+def claim_records() -> dict:
+    """This build's record of every claim (claim key -> outcome, estimates, text), from fresh records only."""
+    out = {}
+    for c in {c.chapter for c in CLAIMS}:
+        path = record_path(c)
+        if path.exists():
+            body = json.loads(path.read_text())
+            if body.get("fingerprint") == _fingerprint(c):
+                out.update(body["claims"])
+    return out
+
+
+def shift_ratio(before: Mapping, after: Mapping) -> float:
+    """The largest move of a claim's estimates between two records, in units of the before record's
+    spread (half its interval); 0 when nothing moved, inf when an estimate with no spread moved."""
+    worst = 0.0
+    for path, a in before.get("estimates", {}).items():
+        b = after.get("estimates", {}).get(path)
+        if b is None:
+            continue
+        move = abs(float(b["median"]) - float(a["median"]))
+        spread = (float(a["hi"]) - float(a["lo"])) / 2
+        if move > 0:
+            worst = max(worst, move / spread if spread > 0 else float("inf"))
+    return worst
+
+
+def perturbed_outcomes(eps: float = 1e-12) -> dict | None:
+    """Each claim's outcome in the build whose inputs were perturbed by ``eps`` (claim key -> outcome),
+    from that build's records (made with this code), or None when there is no such build."""
+    base = "quick" if _config.QUICK else "full"
+    folder = _cache.cache_dir() / "scoreboard" / f"{base}-perturbed-{eps:g}"
+    if not folder.is_dir():
+        return None
+    out = {}
+    for c in {c.chapter for c in CLAIMS}:
+        path = folder / f"{c}.json"
+        if not path.exists():
+            continue
+        body = json.loads(path.read_text())
+        fp = body.get("fingerprint", {})
+        if fp.get("library") != _cache.library_hash() or fp.get("source") != _source_hash(c):
+            continue
+        out.update({k: {"outcome": r.get("outcome"), "estimates": r.get("estimates", {})}
+                    for k, r in body["claims"].items()})
+    return out or None
 
 
 def record_path(chapter: str) -> Path:
