@@ -187,7 +187,8 @@ def _records(repo: Path, mode: str = "full", cache: Path | None = None) -> dict:
     return out
 
 
-def spread_rule(before: Path, after: Path, records=("full", "full"), caches=(None, None)) -> int:
+def spread_rule(before: Path, after: Path, records=("full", "full"), caches=(None, None),
+                common_only: bool = False) -> int:
     """Compare two builds by the spread rule; print what moved; return the number of violations.
 
     ``records``: the scoreboard folders (modes) of the two builds' verdict records; ``caches``: their
@@ -196,6 +197,14 @@ def spread_rule(before: Path, after: Path, records=("full", "full"), caches=(Non
     bad = 0
     specs = _format_specs(after if (after / "chapters").is_dir() else before)
     gb, ga = _glued(before), _glued(after)
+    rb, ra = _records(before, records[0], caches[0]), _records(after, records[1], caches[1])
+    if common_only:       # e.g. an after build of one chapter (make chapter): what both builds hold
+        pages = {k[0] for k in gb} & {k[0] for k in ga}
+        gb = {k: v for k, v in gb.items() if k[0] in pages}
+        ga = {k: v for k, v in ga.items() if k[0] in pages}
+        rb = {k: v for k, v in rb.items() if k in ra}
+        ra = {k: v for k, v in ra.items() if k in rb}
+        report.append(f"common only: pages {', '.join(sorted(pages))}; {len(rb)} verdict records")
     for k in sorted(set(gb) ^ set(ga)):
         report.append(f"glue {k}: only {'before' if k in gb else 'after'}")
         bad += 1
@@ -225,7 +234,6 @@ def spread_rule(before: Path, after: Path, records=("full", "full"), caches=(Non
                 n_texts += 1
                 report.append(f"{where}: TEXT CHANGED {ta[:80]!r} -> {tb[:80]!r}")
                 bad += 1
-    rb, ra = _records(before, records[0], caches[0]), _records(after, records[1], caches[1])
     for key in sorted(set(rb) ^ set(ra)):
         report.append(f"record {key}: only {'before' if key in rb else 'after'}")
         bad += 1
@@ -265,7 +273,7 @@ def main(argv=None) -> int:
             raise SystemExit(f"{repo} has no executed build (_build/jupyter_execute): run make book there first")
     if not args.strict:
         return 1 if spread_rule(args.before, args.after, (args.records_before, args.records_after),
-                                (args.cache_before, args.cache_after)) else 0
+                                (args.cache_before, args.cache_after), args.common_only) else 0
     return strict(args)
 
 
