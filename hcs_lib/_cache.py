@@ -49,8 +49,8 @@ from threadpoolctl import threadpool_limits
 
 from . import _config
 
-__all__ = ["library_hash", "code_hash", "perturbation", "module_closure", "cached", "cache_path", "cache_dir", "read_meta", "on_miss",
-           "top_level_paths"]
+__all__ = ["library_hash", "code_hash", "perturbation", "module_closure", "cached", "cache_path", "cache_dir",
+           "read_meta", "on_miss", "top_level_paths"]
 
 _CHECK = "__checksum__"
 _META = "__meta__"   # JSON of kind, parameters and deps: what the file holds, for readers and checks

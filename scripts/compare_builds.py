@@ -265,7 +265,8 @@ def main(argv=None) -> int:
     ap.add_argument("--records-before", default="full", help="the before build's scoreboard folder (mode)")
     ap.add_argument("--records-after", default="full",
                     help="the after build's scoreboard folder, e.g. full-perturbed-1e-12 for make robustness")
-    ap.add_argument("--cache-before", type=Path, default=None, help="the before build's cache (default REPO/.hcs_cache)")
+    ap.add_argument("--cache-before", type=Path, default=None,
+                    help="the before build's cache (default REPO/.hcs_cache)")
     ap.add_argument("--cache-after", type=Path, default=None, help="the after build's cache (default REPO/.hcs_cache)")
     args = ap.parse_args(argv)
     for repo in (args.before, args.after):
