@@ -16,7 +16,8 @@ every glued number moves by less than its own stated spread.  Read from each bui
   chapter prints it (the format spec of its ``{glue:text}`` role); any other glued text must be equal;
 * every verdict record of the scoreboard (``.hcs_cache/scoreboard/full``): outcomes and estimates as above.
 
-Each number that moved is printed with its spread; the exit status is 1 on a changed outcome, a move
+Glued wall-clock times (:data:`TIME_GLUE`: how long a page, a fit or a drive took) are not results and are
+not compared.  Each number that moved is printed with its spread; the exit status is 1 on a changed outcome, a move
 beyond its spread, a changed number without a spread, or a changed text, and 0 otherwise.
 
 **Strict mode** (``--strict``): (1) every cached result: the files of each repository's
@@ -187,6 +188,11 @@ def _records(repo: Path, mode: str = "full", cache: Path | None = None) -> dict:
     return out
 
 
+#: Glued values that are wall-clock times (how long a page, a fit or a drive took), not results: reported,
+#: never counted (the chapters' glue of time.perf_counter() and fit_seconds_; simulated times are results).
+TIME_GLUE = re.compile(r"^(run_time|ch\d_minutes|t_(total|sweep|drive|h20|profile|repeats)|fit_(cq|mlp)|f[kq]_share)$")
+
+
 def spread_rule(before: Path, after: Path, records=("full", "full"), caches=(None, None),
                 common_only: bool = False) -> int:
     """Compare two builds by the spread rule; print what moved; return the number of violations.
@@ -213,6 +219,10 @@ def spread_rule(before: Path, after: Path, records=("full", "full"), caches=(Non
         a, b = gb[k], ga[k]
         ja, jb = _record_of(a), _record_of(b)
         where = f"glue {k[0]}:{k[1]}"
+        if TIME_GLUE.match(k[1]):
+            if a != b:
+                report.append(f"{where}: a wall-clock time, not compared")
+            continue
         if "hcs_verdict" in ja and "hcs_verdict" in jb:
             n_verdicts += 1
             bad += _check_verdict(where, ja["hcs_verdict"], jb["hcs_verdict"], report)
