@@ -7,7 +7,7 @@
 ``book/deviations.md``): the change is accepted when every verdict's outcome is unchanged and
 every glued number moves by less than its own stated spread.  Read from each build:
 
-* every glued value of every executed chapter (``_build/jupyter_execute``).  A glued verdict
+* every glued value of every executed chapter (``_build/jupyter_execute``, its ``*.glue.json``).  A glued verdict
   (display type ``text/x-hcs-record+json``, :class:`hcs_lib.experiments.verdicts.Verdict`) must keep its
   outcome, and each of its estimates must move by less than its spread; a glued estimate
   (``hcs_estimate``) likewise.  The spread is half the width of the before build's interval of the
@@ -92,18 +92,27 @@ def _same(a: np.ndarray, b: np.ndarray, rename: dict, timing: frozenset = frozen
     return False
 
 
+def _glue_output(out: dict, page: str, name: str, o: dict) -> None:
+    prefix = o.get("metadata", {}).get("scrapbook", {}).get("mime_prefix", "")
+    # a notebook's glue output keeps its prefixed display types; myst-nb's glue.json has them without
+    data = {(k[len(prefix):] if prefix and k.startswith(prefix) else k): v for k, v in o.get("data", {}).items()}
+    out[(page, name)] = {k: v for k, v in data.items() if not k.startswith("image/")}
+
+
 def _glued(repo: Path) -> dict:
-    out = {}
-    for nb in sorted((repo / "_build" / "jupyter_execute").rglob("*.ipynb")):
-        cells = json.loads(nb.read_text())["cells"]
-        for cell in cells:
+    """(page, glue name) -> the glued value's data by display type, from an executed build: myst-nb's
+    ``PAGE.glue.json`` beside each executed notebook, or glue outputs inside the notebook itself."""
+    out: dict = {}
+    root = repo / "_build" / "jupyter_execute"
+    for f in sorted(root.rglob("*.glue.json")):
+        for name, o in json.loads(f.read_text()).items():
+            _glue_output(out, f.name[: -len(".glue.json")], name, o)
+    for nb in sorted(root.rglob("*.ipynb")):
+        for cell in json.loads(nb.read_text())["cells"]:
             for o in cell.get("outputs", []):
                 name = o.get("metadata", {}).get("scrapbook", {}).get("name")
-                if name is None:
-                    continue
-                prefix = len(o["metadata"]["scrapbook"].get("mime_prefix", ""))
-                data = {k[prefix:]: v for k, v in o.get("data", {}).items()}
-                out[(nb.stem, name)] = {k: v for k, v in data.items() if not k.startswith("image/")}
+                if name is not None:
+                    _glue_output(out, nb.stem, name, o)
     return out
 
 
@@ -232,9 +241,13 @@ def spread_rule(before: Path, after: Path, records=("full", "full"), caches=(Non
         elif a == b:
             n_texts += 1
         else:
-            ta, tb = ("".join(x) if isinstance(x, list) else str(x) for x in (a.get("text/plain", ""),
-                                                                             b.get("text/plain", "")))
+            ta, tb = ("".join(x) if isinstance(x, list) else str(x)
+                      for x in (a.get("text/markdown", a.get("text/plain", "")),
+                                b.get("text/markdown", b.get("text/plain", ""))))
             pa, pb = _as_printed(ta, specs.get(k, "")), _as_printed(tb, specs.get(k, ""))
+            if pa is not None and pb is not None and pa == pb:
+                n_numbers += 1
+                continue
             if pa is not None and pb is not None:
                 n_numbers += 1
                 if pa != pb:
@@ -242,7 +255,7 @@ def spread_rule(before: Path, after: Path, records=("full", "full"), caches=(Non
                     bad += 1
             else:
                 n_texts += 1
-                report.append(f"{where}: TEXT CHANGED {ta[:80]!r} -> {tb[:80]!r}")
+                report.append(f"{where}: TEXT CHANGED {ta[:160]!r} -> {tb[:160]!r}")
                 bad += 1
     for key in sorted(set(rb) ^ set(ra)):
         report.append(f"record {key}: only {'before' if key in rb else 'after'}")

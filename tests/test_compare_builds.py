@@ -29,9 +29,12 @@ def _build(root: Path, glued: dict, records: dict, md: str = "") -> Path:
     (root / "_build" / "jupyter_execute" / "chapters").mkdir(parents=True)
     outputs = [{"output_type": "display_data", "metadata": {"scrapbook": {"name": name, "mime_prefix": PREFIX}},
                 "data": {PREFIX + k: v for k, v in data.items()}} for name, data in glued.items()]
-    nb = {"cells": [{"cell_type": "code", "outputs": outputs, "source": "", "metadata": {}}], "metadata": {},
+    nb = {"cells": [{"cell_type": "code", "outputs": [], "source": "", "metadata": {}}], "metadata": {},
           "nbformat": 4, "nbformat_minor": 5}
     (root / "_build" / "jupyter_execute" / "chapters" / "ch99_test.ipynb").write_text(json.dumps(nb))
+    # myst-nb 1.4 keeps a page's glue beside its executed notebook, name -> output
+    (root / "_build" / "jupyter_execute" / "chapters" / "ch99_test.glue.json").write_text(
+        json.dumps({o["metadata"]["scrapbook"]["name"]: o for o in outputs}))
     (root / "chapters").mkdir()
     (root / "chapters" / "ch99_test.md").write_text(md)
     rec = root / ".hcs_cache" / "scoreboard" / "full"
