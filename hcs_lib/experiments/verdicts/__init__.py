@@ -506,3 +506,19 @@ def conjunction(parts: Mapping[str, Verdict], *, quick: bool | None = None) -> V
 
 
 __all__ += ["conjunction"]
+
+
+def judge_share(indicator, what: str, *, quick: bool | None = None, **figures) -> Verdict:
+    """A claim about most cases, one 1/0 per case: by :func:`decide`, holds when significantly more than
+    half are 1, fails when significantly fewer.  The text: "holds: ``what`` in 10 of 10 (sign test p = 0.002)"."""
+    x = _values(indicator, "indicator")
+    t = sign_test(x, 0.5, ">")
+    figures = dict(figures, test=t, n=int(x.size), k=int(np.sum(x > 0.5)))
+    if is_quick(quick):
+        return not_judged(**figures)
+    outcome = decide(x, 0.5, ">")
+    return Verdict(f"{outcome}: {what} in {figures['k']} of {x.size} (sign test p = {t['p']:.2g})", figures=figures,
+                   outcome=outcome)
+
+
+__all__ += ["judge_share"]

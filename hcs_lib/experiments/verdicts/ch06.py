@@ -2,7 +2,7 @@
 
 Table 6-1's models are exact arithmetic, with no replicate to vary: their verdict is decided by
 the numbers themselves.  Fig. 6-2's finding rests on a driver's run, so it is judged over
-replicate runs (noise seeds) by the book's sign test (:func:`~hcs_lib.experiments.verdicts.decide`).
+replicate runs (noise seeds) by the book's sign test (:func:`~hcs_lib.experiments.verdicts.judge_share`).
 """
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from . import Verdict, decide, is_quick, listing, not_judged, sign_test
+from . import Verdict, is_quick, judge_share, listing, not_judged
 
 __all__ = ["dynamics_claim", "correlation_claim", "correlation_holds"]
 
@@ -51,11 +51,4 @@ def correlation_claim(found, quick: bool | None = None) -> Verdict:
     """Fig. 6-2: the model with the lower training error is the one that cannot drive, over replicate
     runs (``found``: :func:`correlation_holds` per run); by the book's rule, holds when it is found in
     significantly more than half of them, fails when significantly fewer."""
-    x = np.asarray(found, float)
-    t = sign_test(x, 0.5, ">")
-    figures = dict(test=t, n=int(x.size), n_found=int(np.sum(x > 0.5)))
-    if is_quick(quick):
-        return not_judged(**figures)
-    outcome = decide(x, 0.5, ">")
-    return Verdict(f"{outcome}: the lower-error model is the one that cannot drive in {figures['n_found']} of "
-                   f"{x.size} runs (sign test p = {t['p']:.2g})", figures=figures, outcome=outcome)
+    return judge_share(found, "the lower-error model is the one that cannot drive", quick=quick)

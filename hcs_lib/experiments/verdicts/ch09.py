@@ -5,7 +5,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from . import Verdict, conjunction, decide, is_quick, judge, judge_cases, listing, not_judged, sign_test, spell
+from . import Verdict, conjunction, is_quick, judge, judge_cases, judge_share, listing, not_judged, spell
 
 __all__ = ["spsa_verdict", "fidelity_cost_verdict", "monitor_verdict"]
 
@@ -136,15 +136,8 @@ def fidelity_claim(before: Mapping[str, object], after: Mapping[str, object], qu
 
 
 def share_claim(indicator, what: str, quick: bool | None = None) -> Verdict:
-    """A claim about most cases, one 1/0 per case: holds when significantly more than half are 1."""
-    x = np.asarray(indicator, float)
-    t = sign_test(x, 0.5, ">")
-    figures = dict(test=t, n=int(x.size), k=int(np.sum(x > 0.5)))
-    if is_quick(quick):
-        return not_judged(**figures)
-    outcome = decide(x, 0.5, ">")
-    return Verdict(f"{outcome}: {what} in {figures['k']} of {x.size} (sign test p = {t['p']:.2g})", figures=figures,
-                   outcome=outcome)
+    """A claim about most cases, one 1/0 per case (:func:`~hcs_lib.experiments.verdicts.judge_share`)."""
+    return judge_share(indicator, what, quick=quick)
 
 
 def monitor_claim(delays, unchanged_alarmed, max_delay: float, quick: bool | None = None) -> Verdict:
