@@ -2,12 +2,9 @@
 book's data (:mod:`.data`: roads #1..#5 at the book's length, the virtual subjects' runs).
 
 This is the only layer that reads the quick-mode flag (``HCS_QUICK=1``, set by the tests):
-:data:`QUICK` and :func:`quick_or_full` are re-exported here for the chapters, with
-:func:`perturbation` (the relative size of the robustness build's rounding-level perturbation of
-the cached runs and models, ``HCS_PERTURB``; 0 in every other build).
+:data:`QUICK` and :func:`quick_or_full` are re-exported here for the chapters.
 """
-from .._cache import perturbation
 from .._config import QUICK, quick_or_full
 from .data import ROAD_LENGTH, book_road, load_run
 
-__all__ = ["QUICK", "quick_or_full", "perturbation", "ROAD_LENGTH", "book_road", "load_run"]
+__all__ = ["QUICK", "quick_or_full", "ROAD_LENGTH", "book_road", "load_run"]
