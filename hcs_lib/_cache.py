@@ -182,13 +182,19 @@ def perturbation() -> float:
     return eps
 
 
+#: Arrays the robustness check leaves alone: a run's clock (its time column ``t``) is not a measured
+#: signal, and a reader's run must keep stepping by exactly DT (:func:`hcs_lib.experiments.reader.check_run`).
+CLOCK_ARRAYS = frozenset({"t"})
+
+
 def _perturbed(arrays: dict, eps: float, seed_text: str) -> dict:
-    """``arrays`` with every floating-point array multiplied by (1 + eps N(0, 1)), seeded by ``seed_text``."""
+    """``arrays`` with every floating-point array (but a clock, :data:`CLOCK_ARRAYS`) multiplied by
+    (1 + eps N(0, 1)), seeded by ``seed_text``."""
     rng = np.random.default_rng(int.from_bytes(hashlib.sha256(seed_text.encode()).digest()[:8], "little"))
     out = {}
     for k in sorted(arrays):
         a = arrays[k]
-        if np.issubdtype(a.dtype, np.floating) and a.size:
+        if np.issubdtype(a.dtype, np.floating) and a.size and k not in CLOCK_ARRAYS:
             a = (a * (1.0 + eps * rng.standard_normal(a.shape))).astype(a.dtype)
         out[k] = a
     return out

@@ -105,7 +105,7 @@ def test_the_robustness_check_perturbs_inputs_and_keys_the_rest_apart(tmp_path, 
 
     from hcs_lib import _config
     monkeypatch.setattr(_config, "CACHE_DIR", tmp_path)
-    run = lambda: {"x": np.linspace(1.0, 2.0, 50), "n": np.arange(3)}   # noqa: E731
+    run = lambda: {"x": np.linspace(1.0, 2.0, 50), "n": np.arange(3), "t": np.arange(50) * 0.02}   # noqa: E731
     base = _cache.cached("run", {"r": 1}, run)
     drive_key = _cache.cache_path("ch04_drive", {"m": 1}, "hcs_lib.experiments.ch04")
     trial_key = _cache.cache_path("ch03_trial", {"t": 1}, "hcs_lib.experiments.ch03")
@@ -117,6 +117,7 @@ def test_the_robustness_check_perturbs_inputs_and_keys_the_rest_apart(tmp_path, 
     assert 0 < np.abs(rel).max() < 1e-10 and np.std(rel) > 1e-14       # every number moved, at rounding level
     np.testing.assert_array_equal(p1["x"], p2["x"])                      # deterministic by the entry's key
     np.testing.assert_array_equal(p1["n"], base["n"])                    # integers are not signals
+    np.testing.assert_array_equal(p1["t"], base["t"])                    # nor is a run's clock
     # the input is read at its unperturbed key; a result computed from inputs is keyed apart
     assert len(list(tmp_path.glob("run-*.npz"))) == 1
     assert _cache.cache_path("ch04_drive", {"m": 1}, "hcs_lib.experiments.ch04") != drive_key
