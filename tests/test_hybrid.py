@@ -436,3 +436,16 @@ def test_set_eps_after_reset_drives_with_the_new_posterior(data):
     a.set_eps(0.0)
     out = a.act(X, 0)
     assert "_pedal" in a.__dict__ and out.shape == (len(X), 2)
+
+
+def test_pedal_increments_read_rounding_noise_as_a_held_pedal():
+    """A held pedal with rounding-level noise on phi (the robustness check's perturbation) is not a press:
+    the increments read off the noisy data are those of the clean data (found by the robustness build)."""
+    from hcs_lib.learning.hybrid import pedal_increments
+    rng = np.random.default_rng(0)
+    steps = rng.choice([0.0, 0.0, 0.0, 300.0, -300.0], size=4000)
+    phi = np.clip(np.cumsum(steps), -3000.0, 1500.0)
+    clean = pedal_increments(phi[:-1], phi[1:])
+    noisy = phi * (1.0 + 1e-12 * rng.standard_normal(phi.size))
+    assert clean == (300.0, 300.0)
+    np.testing.assert_allclose(pedal_increments(noisy[:-1], noisy[1:]), clean, rtol=1e-9)

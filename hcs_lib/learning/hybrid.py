@@ -104,13 +104,17 @@ def pedal_actions(phi_k, phi_next, dphi_g: float, dphi_b: float, params: Vehicle
     return lab + 1
 
 
-def pedal_increments(phi_k, phi_next, params: VehicleParams | None = None) -> tuple:
+def pedal_increments(phi_k, phi_next, params: VehicleParams | None = None, atol: float = 1e-6) -> tuple:
     """(dphi_g, dphi_b) read off recorded transitions: the median step of pressing harder on each pedal
-    away from its limit (the subjects set their own, section 2.2.1 and Table 5-1)."""
+    away from its limit (the subjects set their own, section 2.2.1 and Table 5-1).
+
+    A change of phi by ``atol`` (N) or less is a held pedal, not a press, as in :func:`pedal_actions`:
+    rounding-level noise on recorded data (the robustness check's perturbation) must not be read as
+    an increment."""
     p = params if params is not None else VehicleParams()
     a, b = np.asarray(phi_k, dtype=np.float64), np.asarray(phi_next, dtype=np.float64)
-    up = (a >= 0) & (b > a) & (b < p.phi_max)
-    down = (a < 0) & (b < a) & (b > p.phi_min)
+    up = (a >= 0) & (b > a + atol) & (b < p.phi_max)
+    down = (a < 0) & (b < a - atol) & (b > p.phi_min)
     if not up.any() or not down.any():
         raise ValueError("the data never press harder on both pedals away from their limits: give dphi_g and "
                          "dphi_b explicitly")
