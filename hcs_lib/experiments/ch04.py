@@ -21,8 +21,6 @@ cheap and done afresh.  Independent fits, sweeps and repeated trainings run in p
 """
 from __future__ import annotations
 
-import hashlib
-import json
 import time
 
 import numpy as np
@@ -35,12 +33,26 @@ from ..learning.hcs_model import HCSModel
 from ..learning.mlp import MLPRegressor
 from ..learning.ndekf import output_epochs
 from ..learning.networks import CascadeNetwork, rms
-from ..plant.control import drive, stability_profile, steps_to_drive
-from ..plant.input_space import InputSpace, Normalizer
-from ..plant.roads import OFFROAD_DXI
+from ..plant.control import drive, steps_to_drive
+from ..plant.input_space import Normalizer
 from ..plant.runs import MPS_TO_MPH, Run
-from ..plant.sim import DT
 from .data import book_road, check_road, load_run
+from .protocol import (
+    KS,
+    LOST,
+    N_R,
+    PHI_STAT_NAMES,
+    RADII,
+    RUNS,
+    SPEEDS_MPH,
+    TRAINING_SEEDS,
+    check_subject,
+    kept_share,
+    model_key,
+    phi_statistics,
+    profile,
+    space_k,
+)
 
 __all__ = ["RUNS", "N_R", "KS", "RADII", "SPEEDS_MPH", "CQ", "CK", "MLP", "LOST", "space_k", "fit_model",
            "fit_models", "chapter_fits", "selection_sweep", "selection_sweeps", "selected_k", "resolve_k",
@@ -51,17 +63,6 @@ __all__ = ["RUNS", "N_R", "KS", "RADII", "SPEEDS_MPH", "CQ", "CK", "MLP", "LOST"
            "worst_point", "phi_statistics", "PHI_STAT_NAMES", "switch_neighbours", "plot_controls",
            "plot_profiles"]
 
-#: The four runs of Chapter 4: subject -> road of the run.
-RUNS = {"Larry": 2, "Moe": 1, "Groucho": 1, "Harpo": 2}
-#: Road-view points of every model (eq 4-1).
-N_R = 10
-#: History lengths k of the input-selection sweep (eq 4-1).
-KS = quick_or_full((1, 2, 3, 5), tuple(range(1, 21)))
-#: Stability-profile grid (Figs 4-12..4-15): radii (m) and initial speeds (mi/h).
-RADII = quick_or_full(np.array([90.0, 170.0, 250.0]), np.arange(90.0, 251.0, 10.0))
-SPEEDS_MPH = quick_or_full(np.array([20.0, 60.0, 100.0]), np.arange(20.0, 101.0, 5.0))
-#: A run is over once the car is this far (m) from the median: it has lost the road.
-LOST = 20.0
 #: Cq (section 4.1.3).  ``patience`` (our choice: the thesis gives only the 500-epoch cap)
 #: ends a phase after that many epochs without 1 % (outputs) / 3 % (candidates) gain.
 CQ = dict(trainer="quickprop", n_candidates=8, qp_max_epochs=quick_or_full(60, 500),
@@ -72,11 +73,6 @@ CK = dict(trainer="ndekf", n_candidates=1, epochs_per_unit=10, eta_q=0.0, eta_p=
 MLP = dict(hidden=(64, 64), lr=1e-3, batch_size=64, max_epochs=quick_or_full(8, 200),
            patience=quick_or_full(3, 20))
 _SEED = 0
-
-
-def space_k(k: int, n_r: int = N_R) -> InputSpace:
-    """{x^k, u^k, z^n_r} of eq 4-1."""
-    return InputSpace.short(int(k), int(k), int(n_r))
 
 
 def _network(kind: str, seed: int):
@@ -91,11 +87,6 @@ def _network(kind: str, seed: int):
     raise ValueError(f"kind must be 'Cq', 'Ck', 'Ck+1' or 'MLP', got {kind!r}")
 
 
-def _check_subject(subject):
-    if subject not in RUNS:
-        raise ValueError(f"subject must be one of {sorted(RUNS)} (the runs of Chapter 4), got {subject!r}")
-
-
 def _check_k(k) -> int:
     if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 1:
         raise ValueError(f"k (the input history of eq 4-1) must be a positive integer, got {k!r}")
@@ -105,7 +96,7 @@ def _check_k(k) -> int:
 def resolve_k(subject: str, k: int | None) -> int:
     """The history k of {x^k, u^k, z^10} for ``subject``'s run: ``k`` itself (a positive integer), or
     for None the k that Chapter 4 selected (:func:`selected_k`)."""
-    _check_subject(subject)
+    check_subject(subject)
     return selected_k(subject) if k is None else _check_k(k)
 
 
@@ -115,7 +106,7 @@ def fit_model(subject: str, kind: str, k: int, seed: int = _SEED) -> HCSModel:
     Input space {x^k, u^k, z^10}; trained on the run of :data:`RUNS` (cached).
     "Ck+1" always uses its hidden unit, whatever the test error says (Fig. 4-10).
     """
-    _check_subject(subject)
+    check_subject(subject)
     _network(kind, seed)    # validates kind
     k = _check_k(k)
     road = RUNS[subject]
@@ -147,7 +138,7 @@ def fit_models(specs, n_jobs: int = 2) -> list:
     for s in specs:
         if len(s) not in (3, 4):
             raise ValueError(f"each spec is (subject, kind, k) or (subject, kind, k, seed), got {s!r}")
-        _check_subject(s[0])
+        check_subject(s[0])
         _network(s[1], 0)
     return run_jobs(fit_model, specs, n_jobs=n_jobs, desc="Chapter 4 models", cost=lambda s: _FIT_COST[s[1]])
 
@@ -163,31 +154,6 @@ def chapter_fits(selected: dict) -> list:
     specs += [("Larry", "Ck+1", selected["Larry"], _SEED)] + [("Harpo", kind, 20, _SEED) for kind in ("Cq", "Ck")]
     specs += [(s, kind, selected[s], seed) for s in RUNS for kind in ("Cq", "Ck", "Ck+1") for seed in SEEDS]
     return list(dict.fromkeys(specs))
-
-
-def _without_times(obj):
-    """A model's description (``to_arrays``' ``__estimator__``) less its recorded times (``*seconds_``)."""
-    if isinstance(obj, dict):
-        return {k: _without_times(v) for k, v in obj.items() if not (isinstance(k, str) and k.endswith("seconds_"))}
-    if isinstance(obj, list):
-        return [_without_times(v) for v in obj]
-    return obj
-
-
-def model_key(model) -> str:
-    """A SHA-256 of a fitted model's stored arrays (:meth:`~hcs_lib._estimator.Estimator.to_arrays`):
-    the cache key of what is computed from the model alone (its drives, its stability profile), so a
-    result is reused exactly when the same model comes back, and recomputed for any other."""
-    h = hashlib.sha256()
-    arrays = model.to_arrays()
-    # how long the fit took is not the model: a refit of the same model keeps its results' keys
-    arrays["__estimator__"] = np.array(json.dumps(_without_times(json.loads(str(arrays["__estimator__"]))),
-                                                  sort_keys=True))
-    for name, a in sorted(arrays.items()):
-        a = np.ascontiguousarray(a)
-        h.update(f"{name}|{a.dtype.str}|{a.shape}|".encode())
-        h.update(a.tobytes())
-    return h.hexdigest()
 
 
 def _drive_one(model, road, v0=0.0):
@@ -221,7 +187,7 @@ def lost_at(run, lost: float = LOST) -> float:
 
 def selection_sweep(subject: str, seed: int = _SEED) -> dict:
     """Eqs 4-1..4-3: for each k in :data:`KS` a linear Ck model, its test RMS and max |d_xi| over road #4."""
-    _check_subject(subject)
+    check_subject(subject)
     params = {"subject": subject, "ks": list(KS), "seed": seed, "lost": LOST}
 
     def compute():
@@ -243,7 +209,7 @@ def selection_sweeps(subjects, seed: int = _SEED, n_jobs: int = 2) -> dict:
     """:func:`selection_sweep` of each of ``subjects``, in parallel: subject -> sweep."""
     subjects = list(subjects)
     for s in subjects:
-        _check_subject(s)
+        check_subject(s)
     return dict(zip(subjects, run_jobs(selection_sweep, [(s, seed) for s in subjects], n_jobs=n_jobs,
                                        desc="Chapter 4 selection sweeps")))
 
@@ -253,7 +219,7 @@ def sweep_replicates(subjects=tuple(RUNS), seeds=None, n_jobs: int = 2) -> dict:
     parallel: (subject, seed) -> sweep.  The replicates of claim 3 (the closed-loop spread across k)."""
     subjects = list(subjects)
     for s in subjects:
-        _check_subject(s)
+        check_subject(s)
     seeds = list(SEEDS if seeds is None else seeds)
     jobs = [(s, int(seed)) for s in subjects for seed in seeds]
     return dict(zip(jobs, run_jobs(selection_sweep, jobs, n_jobs=n_jobs, desc="Chapter 4 sweep replicates")))
@@ -265,10 +231,8 @@ def selected_k(subject: str, seed: int = _SEED) -> int:
     return int(sw["k"][int(np.argmin(sw["max_dxi"]))])
 
 
-#: Seeds of the repeated trainings (claims 1 and 2, and the replicates of claim 3's sweeps): each seed
-#: draws a new training/test split and new initial weights.  Six, the fewest with which the exact
-#: two-sided sign test of the verdicts can decide at 5 % (2/64 = 0.031).
-SEEDS = quick_or_full((0, 1), (0, 1, 2, 3, 4, 5))
+#: Seeds of the repeated trainings (claims 1 and 2, and claim 3's sweep replicates): :data:`~.protocol.TRAINING_SEEDS`.
+SEEDS = TRAINING_SEEDS
 _REPEAT_FIELDS = ("test_rms", "n_hidden", "epochs", "share", "fit_seconds")
 
 
@@ -280,7 +244,7 @@ def repeated_trainings(subject: str, k: int, kinds=("Cq", "Ck", "Ck+1"), seeds=S
     ``epochs`` (all phases), ``share`` (fraction of the stability profile's cells kept
     within 5 m) and ``fit_seconds``; plus ``seeds`` (cached).
     """
-    _check_subject(subject)
+    check_subject(subject)
     for kind in kinds:
         _network(kind, 0)
     seeds = [int(x) for x in seeds]
@@ -319,19 +283,6 @@ def _repeat_row(subject, kind, k, seed) -> dict:
                 "share": kept_share(profile(m)), "fit_seconds": m.fit_seconds_}
 
     return cached("ch04_repeat_row", params, compute, deps=__name__)
-
-
-def profile(model) -> dict:
-    """The stability profile of ``model`` over :data:`RADII` x :data:`SPEEDS_MPH` (one batch; cached by
-    the model's content, :func:`model_key`)."""
-    params = {"model": model_key(model), "radii": RADII.tolist(), "speeds_mph": SPEEDS_MPH.tolist(), "lost": LOST}
-    return cached("ch04_profile", params, lambda: stability_profile(model, RADII, SPEEDS_MPH, lost=LOST),
-                  deps=__name__)
-
-
-def kept_share(prof: dict) -> float:
-    """Fraction of a stability profile's cells in which the car stays within 5 m of the median."""
-    return float(np.mean(prof["max_dxi"] <= OFFROAD_DXI))
 
 
 def ck_first_epoch(subject: str, k: int, n_points: int = quick_or_full(20, 60), seed: int = _SEED) -> dict:
@@ -391,7 +342,7 @@ def switching_pca(subject: str, k: int) -> dict:
     in the panels of Fig. 4-19; eq 4-9 as printed says phi(k) > 0), and ``ratios``
     |sigma_i / sigma_1| of the eigenvalues (eq 4-6).
     """
-    _check_subject(subject)
+    check_subject(subject)
     space = space_k(k)
     model = HCSModel(space, _network("Ck", 0))
     X, Y = model.training_data([load_run(subject, RUNS[subject])], [book_road(RUNS[subject])])
@@ -460,25 +411,6 @@ def worst_point(run, subject_run, road: int = 5, before: float = 50.0, window: f
     return {"max_dxi": float(np.abs(d[i])), "s": s_pt, "radius": 1.0 / kmax if kmax > 0 else float("inf"),
             "v": float(v_run[np.nanargmin(np.abs(s_run - target))]),
             "v_subject": float(v_subj[np.argmin(np.abs(s_subj - target))])}
-
-
-#: The pedal statistics of :func:`phi_statistics`.
-PHI_STAT_NAMES = ("v mean (mi/h)", "phi std (kN)", "braking (% of time)", "gas/brake switches per min",
-                  "mean |dphi| per step (N)")
-
-
-def phi_statistics(run) -> np.ndarray:
-    """Claim (4) in numbers: speed and how a run uses the pedal (see :data:`PHI_STAT_NAMES`)."""
-    phi = run["phi"]
-    phi = phi[np.isfinite(phi)]
-    v = np.hypot(run["v_xi"], run["v_eta"])
-    v = v[np.isfinite(v)]
-    minutes = len(phi) * DT / 60.0
-    sgn = np.sign(phi[phi != 0])
-    switches = int(np.sum(sgn[1:] != sgn[:-1]))
-    return np.array([v.mean() * MPS_TO_MPH, phi.std() / 1000.0, 100.0 * np.mean(phi < 0), switches / minutes,
-                     np.mean(np.abs(np.diff(phi)))])
-
 
 
 # ------------------------------------------------------------------ figures

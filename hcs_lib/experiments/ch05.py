@@ -1,6 +1,6 @@
 """Chapter 5's experiments: the hybrid continuous/discontinuous controller on the four runs of Chapter 4.
 
-Each run X^(1,2), X^(3,1), X^(4,1), X^(5,2) (:data:`~hcs_lib.experiments.ch04.RUNS`) gets a
+Each run X^(1,2), X^(3,1), X^(4,1), X^(5,2) (:data:`~hcs_lib.experiments.RUNS`) gets a
 :class:`~hcs_lib.learning.hybrid.HybridModel` on the input space Chapter 4 selected for it
 (eqs 4-1..4-3, Table 4-1 as this book chose it), with Chapter 4's linear Ck model as its
 steering, L = 512 codes (section 5.2.1), eps_s chosen on validation road #4 and the
@@ -30,13 +30,13 @@ from ..validation.hmm import DiscreteHMM
 from ..validation.vq import LBGQuantizer
 from . import ch04
 from .data import book_road, load_run
+from .protocol import LOST, RADII, RUNS, SPEEDS_MPH, kept_share, profile, space_k
 
 __all__ = ["RUNS", "N_CODES", "N_DRIVES", "N_CHECK", "fit_hybrid", "fit_hybrids", "road5_drives", "drive_stats",
            "STAT_NAMES", "curve_road", "curve_drives", "switch_near_edge", "posterior_stretch", "switch_waits",
            "profiles", "example_run", "vmin_per_20km", "subject_increments", "chapter_work", "BC", "PEDALS",
            "OBS_CONFIGS", "observable_comparison", "PROFILE_SEEDS", "hybrid_shares", "OBS_SEEDS"]
 
-RUNS = ch04.RUNS
 #: L of eq 5-17 (section 5.2.1: 512 levels).
 N_CODES = quick_or_full(64, 512)
 #: Stochastic drives of each hybrid model over road #5 (one batch).
@@ -77,13 +77,13 @@ def fit_hybrid(subject: str, eps_s: float | None = None, n_codes: int = N_CODES,
     k = ch04.resolve_k(subject, k)
     road = RUNS[subject]
     params = {"subject": subject, "road": road, "k": k, "eps_s": None if eps_s is None else float(eps_s),
-              "n_codes": int(n_codes), "n_check": N_CHECK, "grid": list(EPS_GRID), "lost": ch04.LOST,
+              "n_codes": int(n_codes), "n_check": N_CHECK, "grid": list(EPS_GRID), "lost": LOST,
               "pedal": pedal, "bc": {a: list(b) if isinstance(b, tuple) else b for a, b in BC.items()}}
 
     def compute():
         steering = ch04.fit_model(subject, "Ck", k)
-        m = HybridModel(ch04.space_k(k), n_codes=int(n_codes), eps_s=eps_s, steering=steering, n_check=N_CHECK,
-                        lost=ch04.LOST, pedal=pedal, classifier=MLPClassifier(random_state=0, **BC),
+        m = HybridModel(space_k(k), n_codes=int(n_codes), eps_s=eps_s, steering=steering, n_check=N_CHECK,
+                        lost=LOST, pedal=pedal, classifier=MLPClassifier(random_state=0, **BC),
                         random_state=0)
         m.fit([load_run(subject, road)], [book_road(road)], validation_road=book_road(4))
         return m.to_arrays()
@@ -125,14 +125,14 @@ def road5_drives(subject: str, eps_s: float | None = None, n: int = N_DRIVES, se
     """
     _check(subject)
     params = {"subject": subject, "eps_s": None if eps_s is None else float(eps_s), "n": int(n), "seed": int(seed),
-              "n_codes": N_CODES, "lost": ch04.LOST, "pedal": pedal}
+              "n_codes": N_CODES, "lost": LOST, "pedal": pedal}
 
     def compute():
         m = fit_hybrid(subject, pedal=pedal).set_params(random_state=int(seed))
         if eps_s is not None:
             m.set_eps(eps_s)             # the same statistics, other priors (eps_s = 0: unmodified)
         road = book_road(5)
-        runs = drive(m, [road] * int(n), steps_to_drive(road), v0=0.0, stop_offroad=ch04.LOST)
+        runs = drive(m, [road] * int(n), steps_to_drive(road), v0=0.0, stop_offroad=LOST)
         stats = np.array([drive_stats(r, int(f)) for r, f in zip(runs, m.vmin_count_)])
         return {"stats": stats} | {f"run__{c}": runs[0][c] for c in (*COLUMNS, "s")} | {
             "finished": np.array(runs[0].finished)}
@@ -189,9 +189,9 @@ def curve_drives(subject: str, n: int = N_DRIVES, seed: int = 0) -> dict:
         v0 = float(np.mean(X["v_eta"]))
         human = drive_subject(subject, road, seed=run_seed(subject, 1, 0), v0=v0)
         m = fit_hybrid(subject).set_params(random_state=int(seed))
-        model = drive(m, [road] * int(n), steps_to_drive(road), v0=v0, stop_offroad=ch04.LOST)
+        model = drive(m, [road] * int(n), steps_to_drive(road), v0=v0, stop_offroad=LOST)
         hs = drive(ch04.fit_model(subject, "Ck", ch04.selected_k(subject)), road, steps_to_drive(road), v0=v0,
-                   stop_offroad=ch04.LOST)[0]
+                   stop_offroad=LOST)[0]
         out = {"human": np.array(_curve_times(human)), "model": np.array([_curve_times(r) for r in model]),
                "ck": np.array(_curve_times(hs)), "v0": np.array(v0)}
         for name, r in (("human", human), ("model", model[0])):
@@ -249,15 +249,15 @@ def profiles(subject: str) -> dict:
     """Stability profiles (the s-curve grid of Fig. 4-11) of the hybrid model, the behaviour-cloning
     baseline and the linear Ck model (cached)."""
     _check(subject)
-    params = {"subject": subject, "radii": ch04.RADII.tolist(), "speeds": ch04.SPEEDS_MPH.tolist(),
-              "lost": ch04.LOST, "n_codes": N_CODES, "quick": QUICK}
+    params = {"subject": subject, "radii": RADII.tolist(), "speeds": SPEEDS_MPH.tolist(),
+              "lost": LOST, "n_codes": N_CODES, "quick": QUICK}
 
     def compute():
         out = {}
         for name, model in (("hybrid", fit_hybrid(subject)), ("bc", fit_hybrid(subject, pedal="mlp")),
                             ("switched", fit_hybrid(subject, pedal="switched")),
                             ("ck", ch04.fit_model(subject, "Ck", ch04.selected_k(subject)))):
-            prof = ch04.profile(model)
+            prof = profile(model)
             out[name], out[f"{name}_finished"] = prof["max_dxi"], prof["finished"]
         return out
 
@@ -274,13 +274,13 @@ def hybrid_shares(subject: str, seeds=PROFILE_SEEDS) -> dict:
     stability profile per seed of its random draws (cached); ``ck``: the linear Ck model's share."""
     _check(subject)
     seeds = [int(x) for x in seeds]
-    params = {"subject": subject, "seeds": seeds, "radii": ch04.RADII.tolist(), "speeds": ch04.SPEEDS_MPH.tolist(),
-              "lost": ch04.LOST, "n_codes": N_CODES, "quick": QUICK}
+    params = {"subject": subject, "seeds": seeds, "radii": RADII.tolist(), "speeds": SPEEDS_MPH.tolist(),
+              "lost": LOST, "n_codes": N_CODES, "quick": QUICK}
 
     def compute():
         m = fit_hybrid(subject)
-        shares = [ch04.kept_share(ch04.profile(m.set_params(random_state=seed))) for seed in seeds]
-        ck = ch04.kept_share(ch04.profile(ch04.fit_model(subject, "Ck", ch04.selected_k(subject))))
+        shares = [kept_share(profile(m.set_params(random_state=seed))) for seed in seeds]
+        ck = kept_share(profile(ch04.fit_model(subject, "Ck", ch04.selected_k(subject))))
         return {"seeds": np.array(seeds), "hybrid": np.array(shares), "ck": np.array(ck)}
 
     return cached("ch05_shares", params, compute, deps=__name__)
@@ -328,7 +328,7 @@ def observable_comparison(subject: str, n_codes: int = N_CODES, rho: float = 1e-
         out = {"n_O": [], "n_s": [], "ll_all": [], "ll_switch": []}
         for n_obs, n_states in OBS_CONFIGS:
             m = k if n_obs == 0 else 1
-            space = ch04.space_k(k if n_obs == 1 else 1)
+            space = space_k(k if n_obs == 1 else 1)
             X, Y = linear_ck(space).training_data([run], [road])
             i_phi = space.labels().index("phi(k)")
             acts = pedal_actions(X[:, i_phi], Y[:, 1], *subject_increments(subject))

@@ -29,6 +29,7 @@ from ..validation.similarity import (
 )
 from ..validation.spectral import feature_matrix, normalize, scale_vector
 from .data import ROAD_LENGTH, book_road, load_run
+from .protocol import SIGNALS, TRANSFORMS, check_columns, run_signals
 
 __all__ = ["SIGNALS", "TRANSFORMS", "run_signals", "row_index", "similarity_tables", "bayes_tables",
            "spectral_tables", "dtw_tables", "count_correct", "discrimination", "sigma_matrix",
@@ -36,26 +37,8 @@ __all__ = ["SIGNALS", "TRANSFORMS", "run_signals", "row_index", "similarity_tabl
            "protocol_table", "compute_tables", "chapter_tables", "TRIALS", "SEEDS", "N_STATES",
            "KAPPAS", "REPLICATE_SEEDS", "PLAIN_FRAMES"]
 
-#: X^(i,j) of eq 7-5: the three states and the two commands.
-SIGNALS = ("v_xi", "v_eta", "omega", "delta", "phi")
-#: Transform per signal (eq 7-6): Hamming-Fourier PSD for states, Walsh PSD for commands.
-TRANSFORMS = {"v_xi": "HF", "v_eta": "HF", "omega": "HF", "delta": "W", "phi": "W", "d_xi": "HF"}
 ROADS = (1, 2, 3)
 N_SUBJ = len(SUBJECT_NAMES)
-
-
-def _check_columns(columns) -> tuple:
-    columns = (columns,) if isinstance(columns, str) else tuple(columns)
-    unknown = [c for c in columns if c not in TRANSFORMS]
-    if not columns or unknown:
-        raise ValueError(f"columns must be signal names among {list(TRANSFORMS)}; got {list(columns)!r} "
-                         f"({', '.join(map(repr, unknown)) or 'none'} unknown)")
-    return columns
-
-
-def run_signals(run, columns=SIGNALS) -> np.ndarray:
-    """The (t, D) data set X of a run with the given columns (names of :data:`TRANSFORMS`)."""
-    return np.column_stack([getattr(run, c) for c in _check_columns(columns)])
 
 
 def row_index(k: int):
@@ -86,7 +69,7 @@ def similarity_tables(trial: int = 0, seed: int = 0, columns=SIGNALS, transforms
     P(O(i,j,k) | lambda_(l,k)) / P(O(l,k,k) | lambda_(l,k)).  ``n_iter`` gives the Baum-Welch
     iterations of every model.
     """
-    columns = _check_columns(columns)
+    columns = check_columns(columns)
     transforms = tuple(TRANSFORMS[c] for c in columns) if transforms is None else tuple(transforms)
     params = _key(trial, seed=int(seed), columns=list(columns), transforms=list(transforms), kappa1=kappa1,
                   kappa2=kappa2, n_symbols=n_symbols, n_states=n_states)

@@ -9,7 +9,7 @@ n_s = 8, with the scale vector and the codebook fitted over every trajectory of 
 comparison (eq 8-2).
 
 One *comparison* (:func:`similarity_tables`) takes replicate ``rep`` of every model of every
-subject: the continuous models of training seed ``ch04.SEEDS[rep]`` (Chapter 4's repeated
+subject: the continuous models of training seed ``TRAINING_SEEDS[rep]`` (Chapter 4's repeated
 trainings) and drive ``rep`` of each stochastic model (the cars of one seeded batch, each
 car its own random draws), together with the four humans' training runs X^(i,j) and their
 own drives of road #5 (the reference of a human's self-similarity).  A drive that loses the
@@ -29,18 +29,30 @@ from .._config import QUICK, quick_or_full
 from .._executor import run_jobs
 from ..learning.hybrid import HybridModel, posterior_table
 from ..plant.control import drive, steps_to_drive
-from ..validation.similarity import SymbolEncoder, cross_log_probabilities, fit_hmms, sigma_table
 from . import ch04
 from . import ch05 as C5
-from .ch07 import SIGNALS, TRANSFORMS, _check_columns, run_signals
 from .data import ROAD_LENGTH, book_road, check_road, load_run
+from .protocol import (
+    KAPPA1,
+    KAPPA2,
+    KS,
+    LOST,
+    N_STATES,
+    N_SYMBOLS,
+    NAMES,
+    RUNS,
+    SIGNALS,
+    TRAINING_SEEDS,
+    compare,
+    phi_statistics,
+    run_signals,
+)
 
 __all__ = ["NAMES", "KINDS", "KIND_LABELS", "CONTINUOUS", "N_REPS", "HMM_SEEDS", "DIMS", "KAPPA1", "KAPPA2",
            "N_SYMBOLS", "N_STATES", "K_HYBRID", "CK_SUBJECT", "priors_only", "model_for", "drives",
            "compare", "similarity_tables", "k_distances", "ck_distances", "summary", "fidelity", "chapter_work"]
 
 #: The four runs of Chapters 4 and 5, in the thesis's order.
-NAMES = tuple(ch04.RUNS)
 #: The models compared: Chapter 4's two, the thesis's "just P(A_i)" and hybrid, and two beyond the thesis.
 KINDS = ("Cq", "Ck", "priors", "hybrid", "bc", "switched")
 KIND_LABELS = {"Cq": "Cq", "Ck": "Ck", "priors": "just P(A_i)", "hybrid": "hybrid",
@@ -49,13 +61,11 @@ KIND_LABELS = {"Cq": "Cq", "Ck": "Ck", "priors": "just P(A_i)", "hybrid": "hybri
 CONTINUOUS = ("Cq", "Ck")
 _PEDAL = {"priors": "vq", "hybrid": "vq", "bc": "mlp", "switched": "switched"}
 #: Replicates of every comparison: the seeds of Chapter 4's repeated trainings, as many drives of each stochastic model.
-N_REPS = len(ch04.SEEDS)
+N_REPS = len(TRAINING_SEEDS)
 #: Seeds of each similarity replicate's random draws: the HMMs' initialisation and the LBG codebook's splits.
 HMM_SEEDS = quick_or_full((0,), (0, 1))
 #: The signals compared: {x, u} (all five) and {u} (delta and phi only), Table 8-1.
 DIMS = {"xu": SIGNALS, "u": ("delta", "phi")}
-#: Eq 8-1.
-KAPPA1, KAPPA2, N_SYMBOLS, N_STATES = 16, 8, 128, 8
 #: Fig. 8-3: the hybrid models' k (thesis: 1..6).
 K_HYBRID = quick_or_full((1, 2, 3), tuple(range(1, 7)))
 #: Fig. 8-2's subject.
@@ -87,7 +97,7 @@ def priors_only(model: HybridModel) -> HybridModel:
     return m
 
 
-def model_for(subject: str, kind: str, k: int | None = None, seed: int = ch04.SEEDS[0]):
+def model_for(subject: str, kind: str, k: int | None = None, seed: int = TRAINING_SEEDS[0]):
     """The ``kind`` model of ``subject``'s run on {x^k, u^k, z^10} (None: Chapter 4's k), from the caches
     of Chapters 4 and 5; ``seed`` is the training seed of a continuous model."""
     _check_subject(subject)
@@ -102,71 +112,42 @@ def model_for(subject: str, kind: str, k: int | None = None, seed: int = ch04.SE
 def drives(subject: str, kind: str, k: int | None = None, road: int = 5, n: int = N_REPS, seed: int = 0) -> dict:
     """``n`` closed-loop drives of ``subject``'s ``kind`` model over road #``road`` from rest (cached).
 
-    A continuous model's drives are those of its first ``n`` training seeds (``ch04.SEEDS``); a
+    A continuous model's drives are those of its first ``n`` training seeds (``TRAINING_SEEDS``); a
     stochastic model's are ``n`` cars of one batch, its random draws seeded by ``seed``.  A drive
-    ends when it reaches the end of the road or strays ``ch04.LOST`` m from the median.
+    ends when it reaches the end of the road or strays ``LOST`` m from the median.
 
     Returns ``x<r>`` (T_r, 5) the signals of :data:`~hcs_lib.experiments.ch07.SIGNALS` of drive r
     (float32), ``finished`` (n,), ``max_dxi`` (n,) and ``stats`` (n, 5) of
-    :func:`~hcs_lib.experiments.ch04.phi_statistics`.
+    :func:`~hcs_lib.experiments.phi_statistics`.
     """
     _check_subject(subject)
     _check_kind(kind)
     road = check_road(road)
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
         raise ValueError(f"n must be a positive integer, got {n!r}")
-    if kind in CONTINUOUS and n > len(ch04.SEEDS):
-        raise ValueError(f"a continuous model has {len(ch04.SEEDS)} training seeds (ch04.SEEDS); n={n} is too many")
+    if kind in CONTINUOUS and n > len(TRAINING_SEEDS):
+        raise ValueError(f"a continuous model has {len(TRAINING_SEEDS)} training seeds (protocol.TRAINING_SEEDS); "
+                         f"n={n} is too many")
     k = ch04.resolve_k(subject, k)
     params = {"subject": subject, "kind": kind, "k": k, "road": int(road), "n": int(n), "seed": int(seed),
-              "lost": ch04.LOST, "length": ROAD_LENGTH, "quick": QUICK}
+              "lost": LOST, "length": ROAD_LENGTH, "quick": QUICK}
 
     def compute():
         rd = book_road(int(road))
         steps = steps_to_drive(rd)
         if kind in CONTINUOUS:     # one car per training seed, each its own controller, in one drive
-            models = [model_for(subject, kind, k, s) for s in ch04.SEEDS[:n]]
-            runs = drive(models, [rd] * len(models), steps, v0=0.0, stop_offroad=ch04.LOST)
+            models = [model_for(subject, kind, k, s) for s in TRAINING_SEEDS[:n]]
+            runs = drive(models, [rd] * len(models), steps, v0=0.0, stop_offroad=LOST)
         else:
             m = model_for(subject, kind, k).set_params(random_state=int(seed))
-            runs = drive(m, [rd] * int(n), steps, v0=0.0, stop_offroad=ch04.LOST)
+            runs = drive(m, [rd] * int(n), steps, v0=0.0, stop_offroad=LOST)
         out = {f"x{r}": run_signals(run).astype(np.float32) for r, run in enumerate(runs)}
         out["finished"] = np.array([bool(run.finished) for run in runs])
         out["max_dxi"] = np.array([float(np.max(np.abs(run["d_xi"]))) for run in runs])
-        out["stats"] = np.array([ch04.phi_statistics(run) for run in runs])
+        out["stats"] = np.array([phi_statistics(run) for run in runs])
         return out
 
     return cached("ch08_drives", params, compute, deps=__name__)
-
-
-def compare(sets, columns=SIGNALS, seed=0, n_jobs: int = 2, vq_seed=None) -> np.ndarray:
-    """sigma (eq 6-15) between every pair of data sets, under eq 8-2's encoding fitted on all of them.
-
-    ``sets``: (T, len(columns)) arrays of the ``columns`` (names of
-    :data:`~hcs_lib.experiments.ch07.SIGNALS`), or None for a drive that lost the road; a None
-    takes no part in the encoding and scores 0 with everything (itself included).  ``seed``
-    seeds the HMMs, ``vq_seed`` the LBG codebook's splits (None: the thesis's unseeded LBG;
-    :class:`~hcs_lib.validation.vq.LBGQuantizer`).  Returns the symmetric (n, n) table, ones on the
-    diagonal of the data sets.
-    """
-    columns = _check_columns(columns)
-    sets = list(sets)
-    real = [a for a, x in enumerate(sets) if x is not None]
-    if len(real) < 2:
-        raise ValueError("give at least two data sets (not None): sigma compares two")
-    data = []
-    for a in real:
-        x = np.asarray(sets[a], dtype=np.float64)
-        if x.ndim != 2 or x.shape[1] != len(columns):
-            raise ValueError(f"data set {a} must be a (T, {len(columns)}) array, got shape {x.shape}")
-        data.append(x)
-    vq = None if vq_seed is None else {"random_state": vq_seed}
-    enc = SymbolEncoder([TRANSFORMS[c] for c in columns], KAPPA1, KAPPA2, N_SYMBOLS, vq_params=vq).fit(data)
-    O = [[enc.transform(x)] for x in data]
-    models = fit_hmms(O, N_STATES, N_SYMBOLS, random_state=seed, n_jobs=n_jobs)
-    out = np.zeros((len(sets), len(sets)))
-    out[np.ix_(real, real)] = sigma_table(cross_log_probabilities(O, models))
-    return out
 
 
 def _columns(dims):
@@ -192,7 +173,7 @@ def similarity_tables(rep: int = 0, seed: int = 0, dims: str = "xu", n_jobs: int
 
     def compute():
         n = len(NAMES)
-        sets = [run_signals(load_run(s, ch04.RUNS[s]), cols) for s in NAMES]
+        sets = [run_signals(load_run(s, RUNS[s]), cols) for s in NAMES]
         sets += [run_signals(load_run(s, 5), cols) for s in NAMES]
         stable = np.zeros((n, len(KINDS)), dtype=bool)
         for i, s in enumerate(NAMES):
@@ -220,7 +201,7 @@ def k_distances(subject: str, seed: int = 0, dims: str = "xu", n_jobs: int = 2) 
               "kappa": [KAPPA1, KAPPA2], "L": N_SYMBOLS, "n_s": N_STATES, "length": ROAD_LENGTH, "quick": QUICK}
 
     def compute():
-        sets = [run_signals(load_run(subject, ch04.RUNS[subject]), cols)]
+        sets = [run_signals(load_run(subject, RUNS[subject]), cols)]
         stable = np.zeros((len(K_HYBRID), N_REPS), dtype=bool)
         for a, k in enumerate(K_HYBRID):
             d = drives(subject, "hybrid", k)
@@ -235,29 +216,29 @@ def k_distances(subject: str, seed: int = 0, dims: str = "xu", n_jobs: int = 2) 
 
 def ck_distances(subject: str = CK_SUBJECT, seed: int = 0, dims: str = "xu", n_jobs: int = 2) -> dict:
     """Fig. 8-2 (eqs 8-5/8-6): d(Gamma_k, Gamma_k+1) = -log sigma (eq 6-28) between the drives over
-    validation road #4 of ``subject``'s linear Ck models for consecutive k of ``ch04.KS`` (cached;
+    validation road #4 of ``subject``'s linear Ck models for consecutive k of ``KS`` (cached;
     the models are those of Chapter 4's selection sweep).
 
     Returns ``k`` (the smaller k of each pair), ``d`` (inf where either drive lost the road) and
-    ``stable`` (one per k of ``ch04.KS``).
+    ``stable`` (one per k of ``KS``).
     """
     _check_subject(subject)
     cols, idx = _columns(dims)
-    params = {"subject": subject, "seed": int(seed), "dims": dims, "ks": list(ch04.KS),
+    params = {"subject": subject, "seed": int(seed), "dims": dims, "ks": list(KS),
               "kappa": [KAPPA1, KAPPA2], "L": N_SYMBOLS, "n_s": N_STATES, "length": ROAD_LENGTH, "quick": QUICK}
 
     def compute():
-        runs = [drives(subject, "Ck", k, road=4, n=1) for k in ch04.KS]
+        runs = [drives(subject, "Ck", k, road=4, n=1) for k in KS]
         stable = np.array([bool(d["finished"][0]) for d in runs])
         if stable.sum() < 2:
             raise ValueError(f"fewer than two of {subject}'s Ck models finish road #4: no distance to compute")
         seeds = [int(seed), 82, NAMES.index(subject)]
         S = compare([d["x0"][:, idx] if ok else None for d, ok in zip(runs, stable)], cols, seeds, n_jobs,
                     vq_seed=seeds)
-        pair = np.array([S[a, a + 1] for a in range(len(ch04.KS) - 1)])
+        pair = np.array([S[a, a + 1] for a in range(len(KS) - 1)])
         with np.errstate(divide="ignore"):
             dist = -np.log(pair)                  # d of eq 6-28; inf where a drive lost the road (sigma = 0)
-        return {"k": np.array(ch04.KS[:-1]), "k_next": np.array(ch04.KS[1:]), "d": dist, "stable": stable}
+        return {"k": np.array(KS[:-1]), "k_next": np.array(KS[1:]), "d": dist, "stable": stable}
 
     return cached("ch08_ckdist", params, compute, deps=__name__)
 
@@ -285,7 +266,7 @@ def fidelity(subject: str, kind: str) -> dict:
     """Explainable fidelity figures of ``subject``'s ``kind`` drives over road #5 beside his training run:
     the gaps (model minus human) in gas/brake switches per minute and in braking share (% of time),
     one per drive (NaN-free: every drive, finished or not, has both)."""
-    human = ch04.phi_statistics(load_run(subject, ch04.RUNS[subject]))
+    human = phi_statistics(load_run(subject, RUNS[subject]))
     st = drives(subject, kind)["stats"]
     return {"switch_gap": st[:, 3] - human[3], "brake_gap": st[:, 2] - human[2], "human": human, "model": st}
 
@@ -303,7 +284,7 @@ def chapter_work(n_jobs: int = 2) -> None:
     comparison of Tables 8-1..8-3 and Figs 8-2 and 8-3 in one pool (the longest first)."""
     specs = [(s, kind, ch04.selected_k(s)) for s in NAMES for kind in KINDS]
     specs += [(s, "hybrid", k) for s in NAMES for k in K_HYBRID if k != ch04.selected_k(s)]
-    specs += [(CK_SUBJECT, "Ck", k, 4, 1) for k in ch04.KS]
+    specs += [(CK_SUBJECT, "Ck", k, 4, 1) for k in KS]
     cost = {"Cq": 2, "Ck": 1, "priors": 1, "hybrid": 1, "bc": 2, "switched": 1}
 
     def drive_cost(job):
@@ -316,5 +297,5 @@ def chapter_work(n_jobs: int = 2) -> None:
     jobs = [("sigma", r, s, d) for d in DIMS for r in range(N_REPS) for s in HMM_SEEDS]
     jobs += [("k", s, seed) for s in NAMES for seed in HMM_SEEDS]
     jobs += [("ck", CK_SUBJECT, seed) for seed in HMM_SEEDS]
-    n_sets = {"sigma": len(NAMES) * (2 + len(KINDS)), "k": 1 + N_REPS * len(K_HYBRID), "ck": len(ch04.KS)}
+    n_sets = {"sigma": len(NAMES) * (2 + len(KINDS)), "k": 1 + N_REPS * len(K_HYBRID), "ck": len(KS)}
     run_jobs(_comparison_job, jobs, n_jobs=n_jobs, desc="Chapter 8 comparisons", cost=lambda j: n_sets[j[0]])

@@ -5,7 +5,7 @@ thesis proposes to refine its weights against a task criterion J by a stochastic
 optimiser such as SPSA (:mod:`hcs_lib.learning.spsa`).  Our criterion is *tight turning*:
 the mean, over a grid of s-curves (Fig. 4-11) tighter than any of the stability profile's
 and of several entry speeds, of the largest distance from the median (capped at
-``ch04.LOST``).  SPSA perturbs the model's steering row (its weights in the network's own
+``LOST``).  SPSA perturbs the model's steering row (its weights in the network's own
 normalised coordinates) and leaves its pedal row as learned.  Every replicate's pair of
 trials, for all seeds, is one batch of closed-loop drives.  Besides J on the grid it was
 optimised on, the result reports J on held-out curves and the price in fidelity: sigma of
@@ -35,9 +35,21 @@ from ..plant.runs import MPH_TO_MPS
 from ..plant.sim import DT
 from ..validation.monitor import SimilarityMonitor, first_alarm
 from . import ch04
-from .ch07 import SIGNALS, TRANSFORMS, run_signals
-from .ch08 import KAPPA1, KAPPA2, N_STATES, N_SYMBOLS, compare
 from .data import ROAD_LENGTH, book_road, load_run
+from .protocol import (
+    KAPPA1,
+    KAPPA2,
+    LOST,
+    N_STATES,
+    N_SYMBOLS,
+    NAMES,
+    RUNS,
+    SIGNALS,
+    TRANSFORMS,
+    check_subject,
+    compare,
+    run_signals,
+)
 
 __all__ = ["NAMES", "TIGHT_RADII", "TIGHT_SPEEDS_MPH", "HELD_RADII", "HELD_SPEEDS_MPH", "SPSA", "SPSA_SEEDS",
            "SIGMA_SEEDS", "LinearSteering", "tight_turning", "optimise", "SWITCHES", "T_SWITCH", "MONITOR",
@@ -45,7 +57,6 @@ __all__ = ["NAMES", "TIGHT_RADII", "TIGHT_SPEEDS_MPH", "HELD_RADII", "HELD_SPEED
            "fidelity_cost", "chapter_work"]
 
 #: The four runs of Chapters 4, 5 and 8.
-NAMES = tuple(ch04.RUNS)
 #: The tight-turning grid SPSA optimises on: s-curve radii (m) and entry speeds (mi/h).
 TIGHT_RADII = (50.0, 60.0, 75.0)
 TIGHT_SPEEDS_MPH = (30.0, 45.0, 60.0)
@@ -120,7 +131,7 @@ def _curves(radii, speeds):
 
 
 def tight_turning(model: HCSModel, thetas, radii=TIGHT_RADII, speeds_mph=TIGHT_SPEEDS_MPH) -> np.ndarray:
-    """J for each row of ``thetas``: the mean over the grid of min(max |d_xi|, ``ch04.LOST``) (m).
+    """J for each row of ``thetas``: the mean over the grid of min(max |d_xi|, ``LOST``) (m).
 
     One batch of ``len(thetas) * len(radii) * len(speeds_mph)`` closed-loop drives through the
     s-curves of Fig. 4-11 (90-degree arcs), each from the straight before the curve at its entry speed.
@@ -130,8 +141,8 @@ def tight_turning(model: HCSModel, thetas, radii=TIGHT_RADII, speeds_mph=TIGHT_S
     roads = [r for _ in range(len(th)) for r, _ in cells]
     v0 = np.array([v for _ in range(len(th)) for _, v in cells])
     ctrl = LinearSteering(model, np.repeat(th, len(cells), axis=0))
-    runs = drive(ctrl, roads, n_steps, v0=v0, stop_offroad=ch04.LOST)
-    worst = np.array([min(float(np.max(np.abs(r.d_xi))), ch04.LOST) for r in runs])
+    runs = drive(ctrl, roads, n_steps, v0=v0, stop_offroad=LOST)
+    worst = np.array([min(float(np.max(np.abs(r.d_xi))), LOST) for r in runs])
     return worst.reshape(len(th), len(cells)).mean(axis=1)
 
 
@@ -151,7 +162,7 @@ def optimise(subject: str, seeds=SPSA_SEEDS, n_iter: int = SPSA["n_iter"], a: fl
     drives (signals of :data:`~hcs_lib.experiments.ch07.SIGNALS`, float32) of the model before
     (``x_before``) and after (``x_after<i>``) with ``finished`` ((1 + r,), before first).
     """
-    ch04._check_subject(subject)
+    check_subject(subject)
     seeds = [int(s) for s in seeds]
     if not seeds:
         raise ValueError("give at least one SPSA seed")
@@ -159,7 +170,7 @@ def optimise(subject: str, seeds=SPSA_SEEDS, n_iter: int = SPSA["n_iter"], a: fl
     params = {"subject": subject, "seeds": seeds, "n_iter": n_iter, "a": float(a), "c": float(c),
               "max_step": float(max_step), "alpha": SPSA["alpha"], "gamma": SPSA["gamma"],
               "eval_every": SPSA["eval_every"], "radii": list(TIGHT_RADII), "speeds": list(TIGHT_SPEEDS_MPH),
-              "held": [list(HELD_RADII), list(HELD_SPEEDS_MPH)], "lost": ch04.LOST, "length": ROAD_LENGTH,
+              "held": [list(HELD_RADII), list(HELD_SPEEDS_MPH)], "lost": LOST, "length": ROAD_LENGTH,
               "quick": QUICK}
 
     def compute():
@@ -172,7 +183,7 @@ def optimise(subject: str, seeds=SPSA_SEEDS, n_iter: int = SPSA["n_iter"], a: fl
         both = np.vstack([theta0, res.best_theta])
         held = tight_turning(model, both, HELD_RADII, HELD_SPEEDS_MPH)
         rd = book_road(5)
-        runs = drive(LinearSteering(model, both), [rd] * len(both), steps_to_drive(rd), v0=0.0, stop_offroad=ch04.LOST)
+        runs = drive(LinearSteering(model, both), [rd] * len(both), steps_to_drive(rd), v0=0.0, stop_offroad=LOST)
         out = {"theta0": theta0, "theta": res.best_theta, "loss": res.loss, "evaluated_at": res.evaluated_at,
                "J0": float(res.loss[0, 0]), "J": res.best_loss, "H0": float(held[0]), "H": held[1:],
                "n_points": np.array(res.n_points // len(seeds)),
@@ -199,7 +210,7 @@ def fidelity_cost(subject: str, hmm_seed: int = 0, **kw) -> dict:
 
     def compute():
         r = len(opt["J"])
-        sets = [run_signals(load_run(subject, ch04.RUNS[subject])), run_signals(load_run(subject, 5))]
+        sets = [run_signals(load_run(subject, RUNS[subject])), run_signals(load_run(subject, 5))]
         sets.append(opt["x_before"] if opt["finished"][0] else None)
         sets += [opt[f"x_after{i}"] if opt["finished"][1 + i] else None for i in range(r)]
         seeds = [int(hmm_seed), 9]
@@ -292,7 +303,7 @@ def monitor_trials(before: str, after: str) -> dict:
               "length": ROAD_LENGTH, "quick": QUICK}
 
     def compute():
-        ref = run_signals(load_run(before, ch04.RUNS[before]))
+        ref = run_signals(load_run(before, RUNS[before]))
         calib = switch_drives(before, None, _seeds(before, 0, N_CALIBRATION))
         mon = SimilarityMonitor([TRANSFORMS[c] for c in SIGNALS], KAPPA1, KAPPA2, N_SYMBOLS, N_STATES, dt=DT,
                                 random_state=NAMES.index(before), **MONITOR).fit(ref, calib)

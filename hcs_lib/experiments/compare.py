@@ -12,8 +12,7 @@ use :mod:`hcs_lib.validation.similarity` directly.
 from __future__ import annotations
 
 from ..plant.runs import Run
-from .ch07 import SIGNALS, _check_columns, run_signals
-from .ch08 import compare
+from .protocol import SIGNALS, check_columns, compare, run_signals
 
 __all__ = ["run_similarity"]
 
@@ -28,5 +27,5 @@ def run_similarity(run_a: Run, run_b: Run, columns=SIGNALS, seed: int = 0) -> fl
         if not isinstance(r, Run):
             raise TypeError(f"{name} must be a hcs_lib.plant.runs.Run (e.g. load_run('Larry', 1)), "
                             f"got {type(r).__name__}")
-    columns = _check_columns(columns)
+    columns = check_columns(columns)
     return float(compare([run_signals(run_a, columns), run_signals(run_b, columns)], columns, seed)[0, 1])

@@ -30,9 +30,8 @@ from ..plant.runs import COLUMNS, OPTIONAL, Run
 from ..plant.sim import DT
 from ..plant.subjects import SUBJECT_NAMES
 from . import ch04
-from .ch07 import SIGNALS, run_signals
-from .ch08 import compare
 from .data import book_road, load_run
+from .protocol import LOST, RADII, SIGNALS, SPEEDS_MPH, compare, profile, run_signals, space_k
 
 __all__ = ["READER_ENV", "MIN_SECONDS", "K", "N_CODES", "N_DRIVES", "road_of", "check_run", "load_folder",
            "sample_runs", "reader_runs", "digest", "whom_like", "reader_models"]
@@ -179,7 +178,7 @@ def reader_models(runs: dict, k: int = K, seed: int = 0) -> dict:
     """The reader's linear Ck model and hybrid model on {x^k, u^k, z^10}, fitted on all the runs (cached).
 
     Each drives test road #5 (the hybrid model :data:`N_DRIVES` times) and the s-curve grid of
-    Fig. 4-11 (``ch04.profile``); sigma compares each drive with each of the reader's runs.
+    Fig. 4-11 (``profile``); sigma compares each drive with each of the reader's runs.
     Returns ``sigma_ck`` (n_runs,), ``sigma_hybrid`` (N_DRIVES, n_runs) (0 for a lost drive),
     ``finished_ck``, ``finished_hybrid``, ``profile_ck``, ``profile_hybrid`` (max |d_xi| grids),
     ``eps_s`` and ``names``.
@@ -189,25 +188,25 @@ def reader_models(runs: dict, k: int = K, seed: int = 0) -> dict:
         raise ValueError(f"k must be a positive integer, got {k!r}")
     names = sorted(runs)
     params = {"digest": digest(runs), "k": int(k), "seed": int(seed), "n_codes": N_CODES, "n": N_DRIVES,
-              "lost": ch04.LOST, "radii": ch04.RADII.tolist(), "speeds": ch04.SPEEDS_MPH.tolist(), "quick": QUICK}
+              "lost": LOST, "radii": RADII.tolist(), "speeds": SPEEDS_MPH.tolist(), "quick": QUICK}
 
     def compute():
         rs = [runs[n] for n in names]
         roads = [check_run(r, n) for r, n in zip(rs, names)]
-        space = ch04.space_k(k)
+        space = space_k(k)
         ck = linear_ck(space, seed).fit(rs, roads)
-        hyb = HybridModel(space, n_codes=N_CODES, steering=ck, n_check=quick_or_full(2, 4), lost=ch04.LOST,
+        hyb = HybridModel(space, n_codes=N_CODES, steering=ck, n_check=quick_or_full(2, 4), lost=LOST,
                           random_state=seed).fit(rs, roads, validation_road=book_road(4))
         d_ck = ch04.drive_test_road(ck, 5)
         road5 = book_road(5)
-        d_h = drive(hyb, [road5] * N_DRIVES, steps_to_drive(road5), v0=0.0, stop_offroad=ch04.LOST)
+        d_h = drive(hyb, [road5] * N_DRIVES, steps_to_drive(road5), v0=0.0, stop_offroad=LOST)
         drives_ = [d_ck] + list(d_h)
         sets = [run_signals(r) for r in rs] + [run_signals(d) if d.finished else None for d in drives_]
         S = compare(sets, SIGNALS, [int(seed), 101], n_jobs=2)
         n = len(rs)
         return {"sigma_ck": S[n, :n], "sigma_hybrid": S[n + 1:, :n], "finished_ck": np.array(bool(d_ck.finished)),
                 "finished_hybrid": np.array([bool(d.finished) for d in d_h]),
-                "profile_ck": ch04.profile(ck)["max_dxi"], "profile_hybrid": ch04.profile(hyb)["max_dxi"],
+                "profile_ck": profile(ck)["max_dxi"], "profile_hybrid": profile(hyb)["max_dxi"],
                 "eps_s": np.array(hyb.eps_s_), "names": np.array(names)}
 
     return cached("reader_models", params, compute, deps=__name__)
