@@ -198,7 +198,9 @@ def _on_dask(fn, jobs, order, missing, address, desc):
         with Client(address, set_as_default=False) as client:
             futures = {client.submit(_remote_call, fn, jobs[i], missing[i], pure=False,
                                      key=f"{fn.__name__}-{missing[i]}-{i}"): i for i in order}
-            for fut in as_completed(futures):
+            # this client is not the process's default (a build holds none): as_completed must be
+            # given its loop, or it looks for a default client and fails with "No clients found"
+            for fut in as_completed(futures, loop=client.loop):
                 i = futures[fut]
                 results = fut.result()             # a job that raised raises here, with its own error
 

@@ -214,7 +214,9 @@ def cluster(tmp_path_factory):
                                        "--no-dashboard", "--name", f"w{w}", "--local-directory", str(root / f"w{w}")],
                                       env=wenv, cwd=root, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
     from distributed import Client
-    client = Client(address, timeout=60)
+    # not the test process's default client: run_jobs must work in a process that holds none, as a
+    # build or a user's script does (a default client here hid the README's route failing)
+    client = Client(address, timeout=60, set_as_default=False)
     client.wait_for_workers(2, timeout=60)
     yield {"address": address, "client": client, "root": root, "procs": procs}
     client.close()
@@ -248,6 +250,27 @@ def test_dask_results_are_identical_to_the_local_run(cache, cluster, monkeypatch
     assert done == {"run_trial-" + n for n in names}
     on_workers = [f.name for f in cluster["root"].glob("worker*_cache/ch03_trial-*.npz")]
     assert sorted(on_workers) == sorted(names)
+
+
+def test_dask_route_as_the_readme_gives_it(cluster, tmp_path):
+    """Chapter 3's run_trials in a separate process with only HCS_DASK_SCHEDULER set (and the quick flag
+    and a cache folder), no Dask client of its own: the trials run on the workers and land here."""
+    from distributed import default_client
+    with pytest.raises(ValueError, match="No clients found"):
+        default_client()                                 # the test process holds no default client either
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("HCS_", "DASK_"))}
+    env.update(HCS_DASK_SCHEDULER=cluster["address"], HCS_QUICK="1", HCS_PROGRESS="0",
+               HCS_CACHE_DIR=str(tmp_path / "cache"))
+    code = ("from hcs_lib.experiments import ch03\n"
+            f"out = ch03.run_trials({QUICK_JOBS[:2]!r})\n"
+            "print(len(out), sorted(out[0]))")
+    done = subprocess.run([sys.executable, "-c", code], env=env, cwd=tmp_path, capture_output=True, text=True,
+                          timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert done.stdout.startswith("2 ")
+    assert len(list((tmp_path / "cache").glob("ch03_trial-*.npz"))) == 2
+    on_workers = {f.name for f in cluster["root"].glob("worker*_cache/ch03_trial-*.npz")}
+    assert {f.name for f in (tmp_path / "cache").glob("ch03_trial-*.npz")} <= on_workers
 
 
 def test_dask_jobs_sharing_a_prerequisite_all_come_back(cache, cluster, monkeypatch):
