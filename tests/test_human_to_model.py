@@ -74,7 +74,10 @@ def test_compare_on_two_columns_and_bad_input():
     with pytest.raises(ValueError, match="columns"):
         C8.compare([a, b], columns=("speed",))
     with pytest.raises(ValueError, match="at least two"):
-        C8.compare([a, None], columns=("delta", "phi"))
+        C8.compare([a], columns=("delta", "phi"))
+    # every drive lost the road: nothing to encode, the run is itself and the lost drives score 0
+    np.testing.assert_array_equal(C8.compare([a, None, None], columns=("delta", "phi")), np.diag([1.0, 0.0, 0.0]))
+    np.testing.assert_array_equal(C8.compare([None, None], columns=("delta", "phi")), np.zeros((2, 2)))
     with pytest.raises(ValueError, match=r"\(T, 2\)"):
         C8.compare([a, np.ones((100, 3))], columns=("delta", "phi"))
 

@@ -163,23 +163,27 @@ def compare(sets, columns=SIGNALS, seed=0, n_jobs: int = 2, vq_seed=None) -> np.
     drive that lost the road; a None takes no part in the encoding and scores 0 with everything
     (itself included).  ``seed`` seeds the HMMs, ``vq_seed`` the LBG codebook's splits (None: the
     thesis's unseeded LBG; :class:`~hcs_lib.validation.vq.LBGQuantizer`).  Returns the symmetric
-    (n, n) table, ones on the diagonal of the data sets.
+    (n, n) table, ones on the diagonal of the data sets.  With fewer than two data sets left (every
+    drive lost the road) there is nothing to encode: the table is that diagonal alone.
     """
     columns = check_columns(columns)
     sets = list(sets)
+    if len(sets) < 2:
+        raise ValueError(f"give at least two data sets (or None for a lost drive), got {len(sets)}: sigma compares two")
     real = [a for a, x in enumerate(sets) if x is not None]
-    if len(real) < 2:
-        raise ValueError("give at least two data sets (not None): sigma compares two")
     data = []
     for a in real:
         x = np.asarray(sets[a], dtype=np.float64)
         if x.ndim != 2 or x.shape[1] != len(columns):
             raise ValueError(f"data set {a} must be a (T, {len(columns)}) array, got shape {x.shape}")
         data.append(x)
+    out = np.zeros((len(sets), len(sets)))
+    if len(real) < 2:
+        out[real, real] = 1.0
+        return out
     vq = None if vq_seed is None else {"random_state": vq_seed}
     enc = SymbolEncoder([TRANSFORMS[c] for c in columns], KAPPA1, KAPPA2, N_SYMBOLS, vq_params=vq).fit(data)
     O = [[enc.transform(x)] for x in data]
     models = fit_hmms(O, N_STATES, N_SYMBOLS, random_state=seed, n_jobs=n_jobs)
-    out = np.zeros((len(sets), len(sets)))
     out[np.ix_(real, real)] = sigma_table(cross_log_probabilities(O, models))
     return out
