@@ -199,7 +199,8 @@ def _records(repo: Path, mode: str = "full", cache: Path | None = None) -> dict:
 
 #: Glued values that are wall-clock times (how long a page, a fit or a drive took), not results: reported,
 #: never counted (the chapters' glue of time.perf_counter() and fit_seconds_; simulated times are results).
-TIME_GLUE = re.compile(r"^(run_time|ch\d_minutes|t_(total|sweep|drive|h20|profile|repeats)|fit_(cq|mlp)|f[kq]_share)$")
+TIME_GLUE = re.compile(r"^(run_time|ch\d_minutes|t_(total|sweep|drive|h20|profile|repeats)|fit_(cq|mlp)|f[kq]_share"
+                       r"|rec_steps_per_s)$")
 
 
 def spread_rule(before: Path, after: Path, records=("full", "full"), caches=(None, None),
@@ -343,13 +344,17 @@ def strict(args) -> int:
     for k in sorted(set(gb) ^ set(ga)):
         print(f"glue: only {'before' if k in gb else 'after'}: {k}")
         bad += 1
+    n_time_glue = 0
     for k in sorted(set(gb) & set(ga)):
+        if TIME_GLUE.match(k[1]):
+            n_time_glue += 1
+            continue
         if gb[k] != ga[k]:
             print(f"glue: {k}: {str(gb[k])[:120]} != {str(ga[k])[:120]}")
             bad += 1
     print(f"cache entries compared: {len(set(cb) & set(ca))} ({n_arrays} arrays, {n_timing} of them wall-clock "
           f"times not compared, {n_pickles} pickles equal after renaming modules); glued values compared: "
-          f"{len(set(gb) & set(ga))}; differences: {bad}")
+          f"{len(set(gb) & set(ga)) - n_time_glue} ({n_time_glue} wall-clock times not compared); differences: {bad}")
     return 1 if bad else 0
 
 

@@ -123,7 +123,10 @@ def sample_runs() -> dict:
 
             rec = Recorder(road, name="scripted driver (FollowScript, not a person)", seconds=seconds,
                            realtime=False, render=False)
-            return _to_arrays(rec.run(FollowScript()))
+            run = rec.run(FollowScript())
+            # a cached result is a function of its key: the wall-clock start of the scripted drive is not
+            run.meta["provenance"]["started"] = None
+            return _to_arrays(run)
 
         out[f"sample-road{road}.npz"] = _from_arrays(cached("reader_sample", params, compute, deps=__name__))
     return out
