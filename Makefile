@@ -43,8 +43,13 @@ bench: $(STAMP)
 # One chapter executed, every page built (citations and links work): make chapter CH=ch08_human_to_model [QUICK=1]
 CH ?= ch01_introduction
 QUICK ?= 0
+# QUICK takes 1/0, true/false, yes/no or on/off; anything else is refused (it would build at full size)
+_YES := 1 true yes on TRUE YES ON True Yes On
+_NO := 0 false no off FALSE NO OFF False No Off
+QUICK_FLAG = $(if $(filter $(_YES),$(QUICK)),--quick,$(if $(filter-out $(_NO),$(QUICK)),BAD,))
 chapter: $(STAMP)
-	HCS_PROGRESS=0 $(VENV)/bin/python scripts/build_chapter.py $(CH) $(if $(filter 1,$(QUICK)),--quick,)
+	@test "$(QUICK_FLAG)" != BAD || { echo "QUICK must be 1 or 0 (or true/false, yes/no, on/off), got '$(QUICK)'"; exit 2; }
+	HCS_PROGRESS=0 $(VENV)/bin/python scripts/build_chapter.py $(CH) $(QUICK_FLAG)
 
 # Drive the simulator yourself and record the run: make drive ROAD=1 NAME=me (writes runs/NAME-roadROAD.npz).
 ROAD ?= 1

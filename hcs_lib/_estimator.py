@@ -20,6 +20,7 @@ Python and NumPy numbers alike and name the parameter and what to fix.
 from __future__ import annotations
 
 import dataclasses
+import errno
 import importlib
 import json
 import numbers
@@ -62,6 +63,9 @@ class Estimator(BaseEstimator):
     def load(cls, path):
         """Read an estimator written by :meth:`save` (it must be a ``cls``)."""
         path = Path(path)
+        if not path.is_file():
+            raise FileNotFoundError(errno.ENOENT, "no such estimator file" if not path.exists() else
+                                    "not a file (an estimator is one .npz file)", str(path))
         try:
             with np.load(path, allow_pickle=False) as z:
                 arrays = {k: z[k] for k in z.files}

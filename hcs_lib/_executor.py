@@ -33,7 +33,7 @@ from __future__ import annotations
 import os
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
-from . import _cache
+from . import _cache, _config
 
 __all__ = ["run_jobs", "scheduler_address", "local_jobs", "progress_enabled", "WorkerMismatch"]
 
@@ -72,9 +72,12 @@ def local_jobs(n_jobs: int) -> int:
     return int(raw)
 
 
+local_jobs(1)      # a bad HCS_JOBS is refused at import, before any work reaches the workers
+
+
 def progress_enabled() -> bool:
     """False when ``HCS_PROGRESS`` is 0/false/no/off (the book build and the tests)."""
-    return os.environ.get("HCS_PROGRESS", "1").strip().lower() not in {"0", "false", "no", "off"}
+    return _config.env_flag("HCS_PROGRESS", True)
 
 
 def _worker_init():
@@ -144,7 +147,7 @@ def run_jobs(fn, jobs, n_jobs: int = 2, desc: str | None = None, cost=None) -> l
     if isinstance(n_jobs, bool) or not isinstance(n_jobs, int) or n_jobs < 1:
         raise ValueError(f"n_jobs must be a positive integer, got {n_jobs!r}")
     n_jobs = local_jobs(n_jobs)
-    serial = _IN_WORKER or os.environ.get("HCS_SERIAL", "").strip() not in {"", "0"}
+    serial = _IN_WORKER or _config.env_flag("HCS_SERIAL")
     address = None if serial else scheduler_address()
     if serial or (address is None and n_jobs == 1):
         return [fn(*j) for j in jobs]

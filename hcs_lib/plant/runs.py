@@ -16,6 +16,7 @@ File format (``.npz``, no pickles): one float64 array per column of
 """
 from __future__ import annotations
 
+import errno
 import json
 import zipfile
 import zlib
@@ -129,6 +130,9 @@ class Run:
         what is wrong; nothing in the file is unpickled or executed.
         """
         path = Path(path)
+        if not path.is_file():
+            raise FileNotFoundError(errno.ENOENT, "no such run file" if not path.exists() else
+                                    "not a file (a run is one .npz file)", str(path))
         try:
             arrays = read_npz(path)
         except (OSError, ValueError) as exc:
