@@ -13,8 +13,8 @@ import numpy as np
 
 from hcs_lib.learning.hybrid import HybridModel
 from hcs_lib.plant import control, roads, subjects
+from hcs_lib.plant._kernels import pedal_next
 from hcs_lib.plant.input_space import InputSpace
-from hcs_lib.plant.sim import _pedal_next
 
 
 class StepHybrid(HybridModel):
@@ -49,7 +49,7 @@ class NumpyHybrid(StepHybrid):
                     p[3] = 0.0
                     p = p / p.sum() if p.sum() > 0 else np.array([0.0, 1.0, 0.0, 0.0])
             a = int(np.searchsorted(np.cumsum(p), u[c], side="right"))
-            out[c] = _pedal_next(phi[c], (1 if gas else 5) + min(a, 3), self.dphi_g_, self.dphi_b_, -8000.0, 4000.0)
+            out[c] = pedal_next(phi[c], (1 if gas else 5) + min(a, 3), self.dphi_g_, self.dphi_b_, -8000.0, 4000.0)
         return np.column_stack([delta, out])
 
 

@@ -6,6 +6,7 @@ import pytest
 from sklearn.base import clone
 
 from hcs_lib._estimator import NotFittedError
+from hcs_lib.learning import _kernels
 from hcs_lib.learning import hybrid as H
 from hcs_lib.learning.hybrid import HybridModel
 from hcs_lib.plant import control, roads, sim, subjects
@@ -294,7 +295,7 @@ def _numpy_step(model, zeta, u):
     delta = model.steering_.predict(zeta)[:, 0]
     phi_k = zeta[:, model._i_phi].copy()
     fired = np.zeros(len(zeta), dtype=np.int64)
-    phi = H._act_kernel(_numpy_probs(model, zeta), phi_k, zeta[:, model._i_v].copy(), model.v_min_, u,
+    phi = _kernels.act_kernel(_numpy_probs(model, zeta), phi_k, zeta[:, model._i_v].copy(), model.v_min_, u,
                         model.dphi_g_, model.dphi_b_, H._PHI_MIN, H._PHI_MAX, fired)
     if model.pedal == "switched":
         Z1 = np.column_stack([model.norm_.transform(zeta), np.ones(len(zeta))])
@@ -344,20 +345,21 @@ def test_a_cars_controls_do_not_depend_on_the_batch(any_pedal, data):
     rows = np.ascontiguousarray(X[:37])
     road, _ = data
     m.reset([road])
-    delta, Z = H._steer(rows, *m._fast)
+    delta, Z = _kernels.linear_steer(rows, *m._fast)
     phi = np.ascontiguousarray(rows[:, m._i_phi])
     P = m._probs(Z, phi, m._pedal)[0]
     for i in range(len(rows)):
-        d1, Z1 = H._steer(rows[i:i + 1], *m._fast)
+        d1, Z1 = _kernels.linear_steer(rows[i:i + 1], *m._fast)
         assert d1[0] == delta[i]
         np.testing.assert_array_equal(m._probs(Z1, phi[i:i + 1], m._pedal)[0][0], P[i])
     if m.pedal == "switched":
         drawn = np.where(phi >= 0, 1.0, -1.0)             # no switch anywhere: every row takes its model's force
         together = drawn.copy()
-        H._switched_force(Z, phi, together, *m.pedal_models_, H._PHI_MIN, H._PHI_MAX, H._BRAKE_MIN)
+        _kernels.switched_force(Z, phi, together, *m.pedal_models_, H._PHI_MIN, H._PHI_MAX, H._BRAKE_MIN)
         for i in range(len(rows)):
             one = drawn[i:i + 1].copy()
-            H._switched_force(Z[i:i + 1], phi[i:i + 1], one, *m.pedal_models_, H._PHI_MIN, H._PHI_MAX, H._BRAKE_MIN)
+            _kernels.switched_force(Z[i:i + 1], phi[i:i + 1], one, *m.pedal_models_, H._PHI_MIN, H._PHI_MAX,
+                                    H._BRAKE_MIN)
             assert one[0] == together[i]
 
 

@@ -6,8 +6,8 @@ from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from hcs_lib._estimator import NotFittedError, check_fit_data
+from hcs_lib.learning import _kernels, networks
 from hcs_lib.learning import ndekf as K
-from hcs_lib.learning import networks
 from hcs_lib.learning.mlp import MLPRegressor
 from hcs_lib.learning.networks import EXPLODE, CascadeNetwork, DivergenceError, DivergenceWarning, FixedNetwork
 from hcs_lib.learning.quickprop import minimize
@@ -79,7 +79,7 @@ def test_N2_best_stage_is_never_a_non_finite_stage(monkeypatch):
         return sse
 
     X = rng.uniform(-1, 1, (40, 3))
-    monkeypatch.setattr(K, "candidate_epochs", poisoned)
+    monkeypatch.setattr(_kernels, "candidate_epochs", poisoned)
     net = CascadeNetwork("ndekf", n_candidates=4, max_hidden=2, epochs_per_unit=4, random_state=0).fit(X, y, X, y)
     assert all(np.all(np.isfinite(u["w"])) for u in net.hidden_)
     assert np.all(np.isfinite(net.history_["val_rms"])) and np.all(np.isfinite(net.predict(X)))
@@ -90,14 +90,14 @@ def test_N2_best_stage_is_never_a_non_finite_stage(monkeypatch):
         sse[:] = np.nan
         return sse
 
-    monkeypatch.setattr(K, "candidate_epochs", all_nan)
+    monkeypatch.setattr(_kernels, "candidate_epochs", all_nan)
     with pytest.warns(DivergenceWarning, match="training stopped after stage 0 .*every candidate"):
         net = CascadeNetwork("ndekf", n_candidates=4, max_hidden=2, epochs_per_unit=4, random_state=0).fit(X, y)
     assert len(net.stages_) == 1 and net.hidden_ == [] and net.best_stage_ == 0
     assert len(net.history_["train_rms"]) == 1 and len(net.history_["unit_epochs"]) == 1
     assert np.all(np.isfinite(net.predict(X)))
     # stage 0 itself has nothing to fall back on: an error
-    monkeypatch.setattr(K, "output_epochs", lambda Z, Y, W, perms, eta_q, eta_p: np.full((1, 4, 4), np.nan))
+    monkeypatch.setattr(_kernels, "output_epochs", lambda Z, Y, W, perms, eta_q, eta_p: np.full((1, 4, 4), np.nan))
     with pytest.raises(DivergenceError, match="output phase of stage 0"):
         CascadeNetwork("ndekf", max_hidden=2, random_state=0).fit(X, y)
 

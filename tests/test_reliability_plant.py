@@ -15,7 +15,7 @@ import pytest
 from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
-from hcs_lib.plant import control, roads, sim, subjects
+from hcs_lib.plant import _kernels, control, roads, sim, subjects
 from hcs_lib.plant.input_space import InputSpace, Normalizer, input_vectors
 from hcs_lib.plant.roads import Road, Segment
 from hcs_lib.plant.runs import COLUMNS
@@ -107,7 +107,8 @@ def test_R1b_track_from_past_the_end():
     s, d = ROAD1.track(np.array([0.0, 1.0]), np.array([0.0, 1.0]), s0=1e6)
     np.testing.assert_allclose(s, [0.0, 1.0], atol=1e-9)     # road #1 opens with a straight along +y
     np.testing.assert_allclose(d, [0.0, 1.0], atol=1e-9)
-    s2, d2 = roads._track(ROAD1.table, ROAD1.ds, np.array([0.0, 1.0]), np.array([0.0, 1.0]), np.nan, np.nan, False)
+    s2, d2 = _kernels.track_trajectory(ROAD1.table, ROAD1.ds, np.array([0.0, 1.0]), np.array([0.0, 1.0]), np.nan,
+                                       np.nan, False)
     np.testing.assert_allclose(s2, s, atol=1e-9)
 
 
@@ -482,7 +483,7 @@ def test_prop_road_kernels_never_read_out_of_bounds(seed, x, y, hint, window, s,
     roads.view_into(tab, ds, s, 0.0, 0.0, th, 4, 100.0, out)
     assert np.all(np.isfinite(out)) == bool(np.isfinite(s) and np.isfinite(th))
     if usable:
-        ss, dd = roads._track(tab, ds, np.array([x, 0.0, x]), np.array([y, 0.0, y]), hint, window,
+        ss, dd = _kernels.track_trajectory(tab, ds, np.array([x, 0.0, x]), np.array([y, 0.0, y]), hint, window,
                               not np.isfinite(hint))
         assert np.all(np.isfinite(ss)) and np.all(np.isfinite(dd))
         assert np.all((ss >= 0) & (ss <= road.length))

@@ -10,7 +10,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from hcs_lib.validation import spectral, vq
+from hcs_lib.validation import _kernels, spectral, vq
 from hcs_lib.validation.hmm import DiscreteHMM
 from hcs_lib.validation.similarity import (
     cross_initialise,
@@ -58,12 +58,12 @@ def test_H1_kernels_never_read_outside_the_model():
     with pytest.raises(ValueError, match="n_states=3"):
         m.fit([np.array([0, 1, 2])], init=False)
     # the compiled kernel checks its own bounds too
-    from hcs_lib.validation.hmm import _loglik_all
+    from hcs_lib.validation._kernels import loglik_all
     pi, A, B = np.full(2, 0.5), np.full((2, 2), 0.5), np.full((2, 3), 1 / 3)
     with pytest.raises(ValueError, match="outside"):
-        _loglik_all(pi, A, B, np.array([0, 3]), np.array([2]))
+        loglik_all(pi, A, B, np.array([0, 3]), np.array([2]))
     with pytest.raises(ValueError, match="add up"):
-        _loglik_all(pi, A, B, np.array([0, 1]), np.array([5]))
+        loglik_all(pi, A, B, np.array([0, 1]), np.array([5]))
     with pytest.raises(TypeError, match="rho must be a real number"):
         DiscreteHMM(2, 3, random_state=0).init_random().floor("0.1")
 
@@ -87,9 +87,9 @@ def test_V2_distortion_checks_dimensions():
     with pytest.raises(ValueError, match="2 features"):
         q.predict(np.ones((3, 3)))
     with pytest.raises(ValueError, match="same number of columns"):
-        vq._assign(np.ones((5, 3)), np.zeros((2, 2)))     # the kernel itself
+        _kernels.assign(np.ones((5, 3)), np.zeros((2, 2)))     # the kernel itself
     with pytest.raises(ValueError, match="empty"):
-        vq._assign(np.ones((5, 2)), np.zeros((0, 2)))
+        _kernels.assign(np.ones((5, 2)), np.zeros((0, 2)))
     assert vq.distortion(np.ones((5, 2)), np.zeros((1, 2))) == 10.0
 
 

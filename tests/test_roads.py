@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from hcs_lib.plant import roads
+from hcs_lib.plant import _kernels, roads
 from hcs_lib.plant.roads import Road, Segment
 
 
@@ -155,7 +155,7 @@ def _window_oracle(tab, ds, x, y, s_hint, window):
             and not (ib == i1 and ib < n - 1 and d2[ib + 1] < best)
     if not ok:
         ib = int(np.argmin(d2))
-    return roads._refine(tab, ds, x, y, ib)
+    return _kernels.refine(tab, ds, x, y, ib)
 
 
 def test_the_windowed_projection_is_the_plain_scan_bit_for_bit():

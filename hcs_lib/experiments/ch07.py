@@ -11,7 +11,6 @@ by the trial (noise seed) of the runs.
 """
 from __future__ import annotations
 
-import numba as nb
 import numpy as np
 
 from .._cache import cached
@@ -19,6 +18,7 @@ from .._config import QUICK, quick_or_full
 from .._executor import run_jobs
 from ..plant.runs import run_statistics
 from ..plant.subjects import SUBJECT_NAMES, SUBJECTS_VERSION
+from ..validation.dtw import dtw_distance
 from ..validation.similarity import (
     GaussianBayes,
     SymbolEncoder,
@@ -160,39 +160,6 @@ def spectral_tables(trial: int = 0, length: int = 2**16) -> dict:
         return {"sigma_s": out, "d_s": dist}
 
     return cached("ch07_spectral", params, compute, deps=__name__)
-
-
-@nb.njit(cache=True, nogil=True)
-def _dtw(a, b):
-    n, m = a.shape[0], b.shape[0]
-    prev = np.full(m + 1, np.inf)
-    cur = np.empty(m + 1)
-    prev[0] = 0.0
-    for i in range(1, n + 1):
-        cur[0] = np.inf
-        for j in range(1, m + 1):
-            d = 0.0
-            for c in range(a.shape[1]):
-                e = a[i - 1, c] - b[j - 1, c]
-                d += e * e
-            best = prev[j - 1]
-            if prev[j] < best:
-                best = prev[j]
-            if cur[j - 1] < best:
-                best = cur[j - 1]
-            cur[j] = np.sqrt(d) + best
-        for j in range(m + 1):
-            prev[j] = cur[j]
-    return prev[m]
-
-
-def dtw_distance(a, b) -> float:
-    """Dynamic-time-warping distance (Euclidean local cost, unconstrained warping path)."""
-    a = np.ascontiguousarray(a, dtype=np.float64)
-    b = np.ascontiguousarray(b, dtype=np.float64)
-    if a.ndim != 2 or b.ndim != 2 or a.shape[1] != b.shape[1] or min(len(a), len(b)) == 0:
-        raise ValueError("a and b must be non-empty (T, D) arrays with the same D")
-    return float(_dtw(a, b))
 
 
 def dtw_tables(trial: int = 0, rate_hz: float = 2.0) -> dict:

@@ -30,17 +30,29 @@ section 6.2.7), so that no code makes an observed action impossible (deviation 4
 """
 from __future__ import annotations
 
-import numba as nb
 import numpy as np
 from sklearn.base import clone
 
 from .._estimator import Estimator, check_choice, check_fitted, check_int, check_real
-from ..plant.control import Controller, _advance, _observe, _store_controls, drive, steps_to_drive
+from ..plant.control import Controller, drive, steps_to_drive
 from ..plant.input_space import InputSpace, Normalizer
 from ..plant.roads import Road
 from ..plant.runs import MPH_TO_MPS
-from ..plant.sim import VehicleParams, _pedal_next
-from ..validation.vq import LBGQuantizer, _assign_many, _assign_near, code_neighbours
+from ..plant.sim import VehicleParams
+from ..validation._kernels import assign_many
+from ..validation.vq import LBGQuantizer, code_neighbours
+from ._kernels import (
+    PEDAL_MLP,
+    PEDAL_SWITCHED,
+    PEDAL_VQ,
+    act_kernel,
+    drive_steps,
+    hybrid_step,
+    label_transitions,
+    mlp_probs,
+    switched_force,
+    table_probs,
+)
 from .hcs_model import HCSModel
 from .mlp import MLPClassifier
 from .networks import CascadeNetwork
@@ -66,21 +78,6 @@ def linear_ck(space: InputSpace, random_state=0) -> HCSModel:
     return HCSModel(space, net, random_state=random_state)
 
 
-@nb.njit(cache=True)
-def _label(phi0, phi1, dg, db, phi_min, phi_max, atol):
-    """Action (0-based) taking phi0[k] to phi1[k] (ties: hold, press, ease, switch); -1 if none does."""
-    out = np.empty(phi0.size, dtype=np.int64)
-    for k in range(phi0.size):
-        base = 1 if phi0[k] >= 0.0 else 5
-        best, bj = np.inf, -1
-        for j in range(4):
-            e = abs(_pedal_next(phi0[k], base + j, dg, db, phi_min, phi_max) - phi1[k])
-            if e < best:
-                best, bj = e, j
-        out[k] = base + bj - 1 if best <= atol else -1
-    return out
-
-
 def _active_pedal(phi) -> np.ndarray:
     """(n, 8) booleans: the four actions of the pedal active at each phi (A1..A4 for the gas, A5..A8 the brake)."""
     gas = np.asarray(phi) >= 0
@@ -95,7 +92,7 @@ def pedal_actions(phi_k, phi_next, dphi_g: float, dphi_b: float, params: Vehicle
     b = np.ascontiguousarray(phi_next, dtype=np.float64).ravel()
     if a.shape != b.shape or not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
         raise ValueError("phi_k and phi_next must be finite arrays of the same length")
-    lab = _label(a, b, float(dphi_g), float(dphi_b), p.phi_min, p.phi_max, atol)
+    lab = label_transitions(a, b, float(dphi_g), float(dphi_b), p.phi_min, p.phi_max, atol)
     bad = np.flatnonzero(lab < 0)
     if bad.size:
         k = int(bad[0])
@@ -163,243 +160,8 @@ def posterior_table(emission, priors) -> np.ndarray:
     return post
 
 
-@nb.njit(cache=True)
-def _act_kernel(P, phi, v, v_min, u, dg, db, phi_min, phi_max, fired):
-    """Draw each car's action from its row of ``P`` (n, 8) (eq 5-5, with rule 5-27); return phi(k+1)."""
-    n = phi.size
-    out = np.empty(n)
-    p = np.empty(4)
-    for c in range(n):
-        gas = phi[c] >= 0.0
-        for j in range(4):
-            p[j] = P[c, j] if gas else P[c, 4 + j]
-        if v[c] < v_min:
-            if not gas:                       # eq 5-27: release the brake
-                for j in range(4):
-                    p[j] = 0.0
-                p[3] = 1.0
-                fired[c] += 1
-            else:                             # our rule for the gas: no switch to the brake
-                p[3] = 0.0
-                tot = p[0] + p[1] + p[2]
-                if tot > 0.0:
-                    for j in range(3):
-                        p[j] /= tot
-                else:
-                    p[1] = 1.0
-        a = -1
-        acc = 0.0
-        for j in range(4):
-            acc += p[j]
-            if u[c] < acc:
-                a = j
-                break
-        if a < 0:                             # rounding left u past the sum: the last possible action
-            a = 0
-            for j in range(4):
-                if p[j] > 0.0:
-                    a = j
-        out[c] = _pedal_next(phi[c], (1 if gas else 5) + a, dg, db, phi_min, phi_max)
-    return out
-
-
-@nb.njit(cache=True)
-def _steer(zeta, in_c, in_s, net_scaled, net_c, net_s, w, out_c, out_s, q_c, q_s):
-    """The linear Ck model's delta of every car, and the pedal model's normalised input ``Z``.
-
-    The steering is the model's first output written out row by row (input scaling,
-    ``w[0] + sum_a x_a w[a + 1]`` in the order of the inputs, output scaling), so a car's delta does not
-    depend on which other cars share the batch (BLAS's matrix product rounds a row differently for
-    different batch sizes).
-    """
-    n, d = zeta.shape
-    delta = np.empty(n)
-    Z = np.empty((n, d))
-    for c in range(n):
-        acc = w[0]
-        for a in range(d):
-            x = (zeta[c, a] - in_c[a]) / in_s[a]
-            if net_scaled:
-                x = (x - net_c[a]) / net_s[a]
-            acc += x * w[a + 1]
-            Z[c, a] = (zeta[c, a] - q_c[a]) / q_s[a]
-        delta[c] = acc * out_s + out_c
-    return delta, Z
-
-
-@nb.njit(cache=True)
-def _over_active(P, phi_k):
-    """Each row of ``P`` (n, 8) in place: zero off the active pedal, normalised over its four actions;
-    a pedal none of whose actions has probability is held (A1 or A5)."""
-    for c in range(P.shape[0]):
-        off = 0 if phi_k[c] >= 0.0 else 4
-        tot = 0.0
-        for j in range(8):
-            if j < off or j >= off + 4:
-                P[c, j] = 0.0
-            else:
-                tot += P[c, j]
-        if tot <= 0.0:
-            P[c, off] = 1.0
-        else:
-            for j in range(4):
-                P[c, off + j] /= tot
-
-
-@nb.njit(cache=True)
-def _table_probs(Z, phi_k, Q, table, hint, order, D):
-    """Eq 5-19 for every car: the posterior row of its nearest code, over the active pedal; and the codes.
-    ``hint``: a guess of each car's code (its code at the previous step), where the search starts;
-    ``order``, ``D``: the codebook's neighbour lists (:func:`~hcs_lib.validation.vq.code_neighbours`)."""
-    codes, _ = _assign_near(Z, Q, hint, order, D)
-    P = np.empty((Z.shape[0], 8))
-    for c in range(Z.shape[0]):
-        for j in range(8):
-            P[c, j] = table[codes[c], j]
-    _over_active(P, phi_k)
-    return P, codes
-
-
-@nb.njit(cache=True)
-def _mlp_probs(Z, phi_k, Ws, bs, ratio, width):
-    """The classifier's action probabilities for every car, row by row: tanh layers ``h W^T + b``, the
-    softmax over the active pedal's four logits, reweighted by ``ratio`` (a modified prior over the
-    data's) and normalised over the active pedal."""
-    n = Z.shape[0]
-    P = np.zeros((n, 8))
-    h = np.empty(width)
-    g = np.empty(width)
-    n_layers = len(Ws)
-    for c in range(n):
-        m = Z.shape[1]
-        for a in range(m):
-            h[a] = Z[c, a]
-        for layer in range(n_layers):
-            W = Ws[layer]
-            b = bs[layer]
-            for j in range(W.shape[0]):
-                acc = 0.0
-                for a in range(m):
-                    acc += h[a] * W[j, a]
-                acc += b[j]
-                g[j] = np.tanh(acc) if layer < n_layers - 1 else acc
-            m = W.shape[0]
-            for j in range(m):
-                h[j] = g[j]
-        off = 0 if phi_k[c] >= 0.0 else 4
-        top = h[off]
-        for j in range(1, 4):
-            top = max(top, h[off + j])
-        tot = 0.0
-        for j in range(4):
-            P[c, off + j] = np.exp(h[off + j] - top)
-            tot += P[c, off + j]
-        for j in range(4):
-            P[c, off + j] = P[c, off + j] / tot * ratio[off + j]
-    _over_active(P, phi_k)
-    return P
-
-
-@nb.njit(cache=True)
-def _switched_force(Z, phi_k, phi, gas_coef, brake_coef, phi_min, phi_max, brake_min):
-    """Fig. 5-13, in place on ``phi``: where the drawn action does not switch pedals, the active pedal's
-    continuous model ``sum_a Z_a c_a + c_d`` sets the force (clipped to its pedal's range), row by row."""
-    d = Z.shape[1]
-    for c in range(Z.shape[0]):
-        gas = phi_k[c] >= 0.0
-        if (phi[c] >= 0.0) != gas:
-            continue                       # a switch: -dphi_b or +dphi_g, as drawn
-        coef = gas_coef if gas else brake_coef
-        acc = 0.0
-        for a in range(d):
-            acc += Z[c, a] * coef[a]
-        acc += coef[d]
-        phi[c] = min(max(acc, 0.0), phi_max) if gas else min(max(acc, phi_min), -brake_min)
-
-
-#: The pedal models of the compiled step (:func:`_hybrid_step`).
-_VQ, _MLP, _SWITCHED = 0, 1, 2
-_KIND = {"vq": _VQ, "mlp": _MLP, "switched": _SWITCHED}
-
-
-@nb.njit(cache=True)
-def _hybrid_step(zeta, steer, pedal, rules, hint, u, fired):
-    """One step of the hybrid controller (linear Ck steering) for every car in one compiled call.
-
-    ``steer``: the arrays of :func:`_steer`; ``pedal``: (kind, Q, table, order, D, Ws, bs, ratio, width,
-    gas_coef, brake_coef) as :meth:`HybridModel._pedal_arrays` gives them; ``rules``: (i_phi, i_v, v_min, dphi_g,
-    dphi_b, phi_min, phi_max, brake_min).  :func:`_steer`, then the pedal's action probabilities
-    (:func:`_table_probs` or :func:`_mlp_probs`), the draw of :func:`_act_kernel` with rule 5-27 and, for
-    Fig. 5-13's pedal, :func:`_switched_force`.  Returns u(k+1) (n, 2) and the codes (``hint`` for the
-    classifier's pedal, which has none).
-    """
-    in_c, in_s, net_scaled, net_c, net_s, w, out_c, out_s, q_c, q_s = steer
-    kind, Q, table, order, D, Ws, bs, ratio, width, gas_coef, brake_coef = pedal
-    i_phi, i_v, v_min, dg, db, phi_min, phi_max, brake_min = rules
-    delta, Z = _steer(zeta, in_c, in_s, net_scaled, net_c, net_s, w, out_c, out_s, q_c, q_s)
-    n = zeta.shape[0]
-    phi_k = np.empty(n)
-    v = np.empty(n)
-    for c in range(n):
-        phi_k[c] = zeta[c, i_phi]
-        v[c] = zeta[c, i_v]
-    if kind == _MLP:
-        P = _mlp_probs(Z, phi_k, Ws, bs, ratio, width)
-        codes = hint.copy()
-    else:
-        P, codes = _table_probs(Z, phi_k, Q, table, hint, order, D)
-    phi = _act_kernel(P, phi_k, v, v_min, u, dg, db, phi_min, phi_max, fired)
-    if kind == _SWITCHED:
-        _switched_force(Z, phi_k, phi, gas_coef, brake_coef, phi_min, phi_max, brake_min)
-    out = np.empty((n, 2))
-    for c in range(n):
-        out[c, 0] = delta[c]
-        out[c, 1] = phi[c]
-    return out, codes
-
-
-@nb.njit(cache=True)
-def _drive_steps(k0, k1, sim, steer, pedal, rules, codes, vmin_count, rng):
-    """Steps ``k0 .. k1 - 1`` of :func:`~hcs_lib.plant.control.drive` with the hybrid controller driving
-    every car, in compiled code: the same kernels in the same order as the drive's Python loop
-    (``_observe``, :func:`_hybrid_step` on the cars still driving with their uniform draws from ``rng``,
-    the clip to eqs 2-18/2-19, ``_advance``), so the drive is the same bit for bit.
-
-    ``sim``: the drive's arrays (:meth:`~hcs_lib.plant.control.Controller.compiled_steps`).  Returns
-    (the last step taken, the cars still driving after it or ``_advance``'s blow-up code, whether a
-    control came out non-finite at that step).
-    """
-    tabs, lens, ds, ridx, s_end, states, u, s_arr, d_arr, p, dt, active, stop, k_end, lo, hi, counts, horizon, \
-        n_in = sim
-    N = states.shape[0]
-    n_now = 0
-    for k in range(k0, k1):
-        n = 0
-        for c in range(N):
-            if active[c]:
-                n += 1
-        cars = np.empty(n, dtype=np.int64)
-        hint = np.empty(n, dtype=np.int64)
-        i = 0
-        for c in range(N):
-            if active[c]:
-                cars[i] = c
-                hint[i] = codes[c]
-                i += 1
-        zeta = np.empty((n, n_in))
-        _observe(tabs, lens, ds, ridx, states, u, s_arr, k, cars, counts, horizon, zeta)
-        draws = rng.random(n)
-        fired = np.zeros(n, dtype=np.int64)
-        out, new = _hybrid_step(zeta, steer, pedal, rules, hint, draws, fired)
-        for i in range(n):
-            codes[cars[i]] = new[i]
-            vmin_count[cars[i]] += fired[i]
-        if not _store_controls(u, cars, k, out, lo, hi):
-            return k, n, True
-        n_now = _advance(tabs, lens, ds, ridx, s_end, states, u, s_arr, d_arr, k, p, dt, active, stop, k_end)
-        if n_now <= 0:
-            return k, n_now, False
-    return k1 - 1, n_now, False
+#: The pedal models of the compiled step (:func:`~hcs_lib.learning._kernels.hybrid_step`), by name.
+_KIND = {"vq": PEDAL_VQ, "mlp": PEDAL_MLP, "switched": PEDAL_SWITCHED}
 
 
 class HybridModel(Estimator, Controller):
@@ -666,9 +428,9 @@ class HybridModel(Estimator, Controller):
         stored them for a drive (default: derived now); ``hint``: each row's code at the previous step
         (the nearest-code search starts there; the result is the same)."""
         kind, Q, table, order, D, Ws, bs, ratio, width, _, _ = self._pedal_arrays() if args is None else args
-        if kind == _MLP:
-            return _mlp_probs(Z, phi, Ws, bs, ratio, width), None
-        return _table_probs(Z, phi, Q, table, np.zeros(len(Z), dtype=np.int64) if hint is None else hint, order, D)
+        if kind == PEDAL_MLP:
+            return mlp_probs(Z, phi, Ws, bs, ratio, width), None
+        return table_probs(Z, phi, Q, table, np.zeros(len(Z), dtype=np.int64) if hint is None else hint, order, D)
 
     def _pedal_arrays(self):
         """The pedal's arrays for the compiled kernels: (kind, codebook, eq 5-19's table, the codebook's
@@ -677,7 +439,7 @@ class HybridModel(Estimator, Controller):
         f = np.float64
         kind = _KIND[self.pedal]
         n_in = self.space.n_in
-        if kind == _MLP:
+        if kind == PEDAL_MLP:
             Q, table = np.zeros((1, n_in)), np.zeros((1, N_ACTIONS))
             order, D = np.zeros((1, 1), dtype=np.int64), np.zeros((1, 1))
             Ws = tuple(np.ascontiguousarray(W, dtype=f) for W, _ in self.classifier_.weights_)
@@ -690,7 +452,7 @@ class HybridModel(Estimator, Controller):
                 self._neighbours = code_neighbours(Q)
             order, D = self._neighbours
             Ws, bs, ratio, width = (np.zeros((1, 1)),), (np.zeros(1),), np.zeros(N_ACTIONS), 1
-        if kind == _SWITCHED:
+        if kind == PEDAL_SWITCHED:
             gas, brake = (np.ascontiguousarray(c, dtype=f) for c in self.pedal_models_)
         else:
             gas = brake = np.zeros(1)
@@ -705,7 +467,7 @@ class HybridModel(Estimator, Controller):
         """The LBG code S_l (eq 5-17) of each raw input vector."""
         check_fitted(self, "codebook_", "fit(runs, roads)")
         Z = self.norm_.transform(np.atleast_2d(np.asarray(zeta, dtype=np.float64)))
-        return _assign_many(np.ascontiguousarray(Z), self.codebook_)[0]
+        return assign_many(np.ascontiguousarray(Z), self.codebook_)[0]
 
     def reset(self, roads) -> None:
         check_fitted(self, "priors_", "fit(runs, roads)")
@@ -716,8 +478,8 @@ class HybridModel(Estimator, Controller):
         self._codes = np.zeros(len(roads), dtype=np.int64)     # each car's last code: where its next search starts
 
     def _compiled_step(self):
-        """The arrays :func:`_steer` needs, when the steering is a linear cascade (no hidden unit installed,
-        as :func:`linear_ck`); None otherwise (the steering model's own ``act``)."""
+        """The arrays :func:`~hcs_lib.learning._kernels.linear_steer` needs, when the steering is a linear cascade
+        (no hidden unit installed, as :func:`linear_ck`); None otherwise (the steering model's own ``act``)."""
         st = self.steering_
         net = getattr(st, "network_", None)
         if not isinstance(net, CascadeNetwork) or net.best_stage_ != 0:
@@ -740,13 +502,13 @@ class HybridModel(Estimator, Controller):
         return pedal
 
     def compiled_steps(self):
-        """The whole drive in compiled code (:func:`_drive_steps`) when the steering is a linear cascade;
-        None otherwise (the drive then calls :meth:`act` step by step, with the same result)."""
+        """The whole drive in compiled code (:func:`~hcs_lib.learning._kernels.drive_steps`) when the steering is a
+        linear cascade; None otherwise (the drive then calls :meth:`act` step by step, with the same result)."""
         fast = getattr(self, "_fast", None)
         if fast is None:
             return None
         pedal, rules, codes, fired, rng = self._current_pedal(), self._rules(), self._codes, self.vmin_count_, self._rng
-        return lambda k0, k1, sim: _drive_steps(k0, k1, sim, fast, pedal, rules, codes, fired, rng)
+        return lambda k0, k1, sim: drive_steps(k0, k1, sim, fast, pedal, rules, codes, fired, rng)
 
     def act(self, zeta, k, world=None):
         """u(k+1) for each car: delta from the Ck model, phi(k+1) by the drawn pedal action.
@@ -766,7 +528,7 @@ class HybridModel(Estimator, Controller):
         fast = getattr(self, "_fast", None)
         pedal = self._current_pedal()
         if fast is not None:          # linear Ck steering: the whole step in one compiled call
-            out, codes = _hybrid_step(zeta, fast, pedal, self._rules(), self._codes[cars], u, fired)
+            out, codes = hybrid_step(zeta, fast, pedal, self._rules(), self._codes[cars], u, fired)
             self._codes[cars] = codes
             self.vmin_count_[cars] += fired
             return out
@@ -776,11 +538,11 @@ class HybridModel(Estimator, Controller):
         P, codes = self._probs(Z, phi_k, pedal, self._codes[cars])
         if codes is not None:
             self._codes[cars] = codes
-        phi = _act_kernel(P, phi_k, np.ascontiguousarray(zeta[:, self._i_v]), self.v_min_, u, self.dphi_g_,
+        phi = act_kernel(P, phi_k, np.ascontiguousarray(zeta[:, self._i_v]), self.v_min_, u, self.dphi_g_,
                           self.dphi_b_, _PHI_MIN, _PHI_MAX, fired)
         self.vmin_count_[cars] += fired
         if self.pedal == "switched":       # no switch: the active pedal's continuous model sets the force
-            _switched_force(Z, phi_k, phi, self.pedal_models_[0], self.pedal_models_[1], _PHI_MIN, _PHI_MAX,
+            switched_force(Z, phi_k, phi, self.pedal_models_[0], self.pedal_models_[1], _PHI_MIN, _PHI_MAX,
                             _BRAKE_MIN)
         return np.column_stack([delta, phi])
 

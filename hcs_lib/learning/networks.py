@@ -63,6 +63,7 @@ from .._estimator import (
     check_xy,
     rms,
 )
+from . import _kernels
 from . import ndekf as K
 from .quickprop import EXPLODE, DivergenceError, DivergenceWarning, QuickpropState, quickprop_step
 
@@ -308,7 +309,7 @@ class CascadeNetwork(Regressor):
         Z[:, 1:1 + X.shape[1]] = X
         for i, u in enumerate(self.hidden_[:n]):
             net = Z[:, :1 + X.shape[1] + i] @ u["w"]     # 1-D and contiguous: the kernel takes it as it is
-            Z[:, 1 + X.shape[1] + i] = K._value_flat(K.ACTIVATIONS[u["kind"]], float(u["freq"]), net)
+            Z[:, 1 + X.shape[1] + i] = _kernels.value_flat(K.ACTIVATIONS[u["kind"]], float(u["freq"]), net)
         return Z
 
     @property
@@ -431,7 +432,7 @@ class CascadeNetwork(Regressor):
             for e in range(E):   # one epoch per call, to record the training error after each
                 perm = _perms(rng, 1, Z.shape[0])
                 try:
-                    P = K.output_epochs(Z, Y, W, perm, self.eta_q, self.eta_p)
+                    P = _kernels.output_epochs(Z, Y, W, perm, self.eta_q, self.eta_p)
                 except _SINGULAR as err:
                     raise DivergenceError(f"ndekf training diverged in {where}, epoch {e + 1}: the A-matrix of "
                                           f"eq 3-5 is singular ({err}); {_scale_hint('ndekf')}") from err
@@ -486,7 +487,7 @@ class CascadeNetwork(Regressor):
             Wout = np.ascontiguousarray(Wout)
             perms = _perms(rng, E, N)
             try:
-                sse = K.candidate_epochs(Z, Y, Wc, kinds, freqs, Wout, perms, self.eta_q, self.eta_p)
+                sse = _kernels.candidate_epochs(Z, Y, Wc, kinds, freqs, Wout, perms, self.eta_q, self.eta_p)
             except _SINGULAR as err:
                 raise DivergenceError(f"ndekf training diverged in {where}: the A-matrix of eq 3-5 is singular "
                                       f"({err}); {_scale_hint('ndekf')}") from err
@@ -508,7 +509,7 @@ class CascadeNetwork(Regressor):
         eps = 1.0 / (N * nz)
         best_S, since, n_ep = np.full(self.n_candidates, -np.inf), 0, 0
         for _ in range(self.qp_max_epochs):
-            V, D = K.act_columns(kinds, freqs, Z @ Wc.T)
+            V, D = _kernels.act_columns(kinds, freqs, Z @ Wc.T)
             C = (V - V.mean(axis=0)).T @ Rc           # (n_c, n_o)
             S = np.abs(C).sum(axis=1)
             # a candidate whose weights (or its S) went non-finite has diverged: it counts as -inf
@@ -662,7 +663,7 @@ class FixedNetwork(Regressor):
             if self.trainer == "ndekf":
                 perm = _perms(rng, 1, N)
                 try:
-                    K.fixed_epochs(X, Y, Ws[0], Ws[1], Ws[2], K.ACTIVATIONS[self.activation], self.freq,
+                    _kernels.fixed_epochs(X, Y, Ws[0], Ws[1], Ws[2], K.ACTIVATIONS[self.activation], self.freq,
                                    perm, self.eta_q, self.eta_p)
                 except _SINGULAR as err:
                     raise DivergenceError(f"ndekf training diverged at epoch {e + 1}: the A-matrix of eq 3-5 is "

@@ -12,8 +12,9 @@ t = 5000..5499 test window are comparable only statistically (NDEI = RMS / std).
 """
 from __future__ import annotations
 
-import numba as nb
 import numpy as np
+
+from ._kernels import mackey_glass_rk4
 
 __all__ = ["problem_a", "problem_b", "problem_c", "problem_d", "problem_e", "mackey_glass", "PROBLEMS",
            "f_b", "f_c"]
@@ -73,32 +74,13 @@ def problem_c(seed: int = 0):
     return {"train": make(2500), "val": make(2500), "test": make(5000)}
 
 
-@nb.njit(cache=True)
-def _mg(t_end, dt, tau, a, b, x0):
-    n_tau = int(round(tau / dt))
-    n = int(round(t_end / dt))
-    x = np.empty(n + n_tau + 1)
-    x[: n_tau + 1] = x0
-    for k in range(n_tau, n_tau + n):
-        xd0 = x[k - n_tau]
-        xd1 = x[k - n_tau + 1]
-        xdm = 0.5 * (xd0 + xd1)
-        f = lambda xx, xd: a * xd / (1.0 + xd**10) - b * xx  # noqa: E731
-        k1 = f(x[k], xd0)
-        k2 = f(x[k] + 0.5 * dt * k1, xdm)
-        k3 = f(x[k] + 0.5 * dt * k2, xdm)
-        k4 = f(x[k] + dt * k3, xd1)
-        x[k + 1] = x[k] + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return x[n_tau:]
-
-
 def mackey_glass(t_end: float = 5600.0, dt: float = 0.01, tau: float = 17.0, a: float = 0.2, b: float = 0.1,
                  x0: float = 1.2) -> np.ndarray:
     """x(t) at t = 0, 1, ..., t_end (eq 3-33); see the module docstring for the integrator."""
     step = int(round(1 / dt))
     if abs(step * dt - 1) > 1e-12:
         raise ValueError("dt must divide 1")
-    return _mg(float(t_end), float(dt), float(tau), float(a), float(b), float(x0))[::step]
+    return mackey_glass_rk4(float(t_end), float(dt), float(tau), float(a), float(b), float(x0))[::step]
 
 
 _MG = {}

@@ -8,10 +8,10 @@ zero takes a plain gradient step.  ``slope`` is dE/dw of the error being
 """
 from __future__ import annotations
 
-import numba as nb
 import numpy as np
 
 from .._estimator import check_int, check_real
+from ._kernels import quickprop_kernel
 
 __all__ = ["QuickpropState", "quickprop_step", "minimize", "DivergenceError", "DivergenceWarning", "EXPLODE"]
 
@@ -45,37 +45,12 @@ class QuickpropState:
         self.prev_slope = np.zeros(shape)
 
 
-@nb.njit(cache=True, error_model="numpy")
-def _quickprop_kernel(w, slope, prev_step, prev_slope, epsilon, mu, decay):
-    """The step of :func:`quickprop_step`, weight by weight, in place (w, prev_step, prev_slope)."""
-    shrink = mu / (1.0 + mu)
-    wf, gf, df, pf = w.ravel(), slope.ravel(), prev_step.ravel(), prev_slope.ravel()
-    big = np.finfo(np.float64).max
-    for i in range(wf.size):
-        s = gf[i] + decay * wf[i]
-        d = df[i]
-        p = pf[i]
-        neg, pos, zero = d < 0, d > 0, d == 0
-        step = 0.0
-        # linear term while the slope still points the same way (or after a zero step)
-        step = step - (epsilon * s if ((neg and s > 0) or (pos and s < 0) or zero) else 0.0)
-        quad = d * s / (p - s)
-        cap_neg = neg and s >= shrink * p
-        cap_pos = pos and s <= shrink * p
-        step = step + (mu * d if (cap_neg or cap_pos) else 0.0)
-        q = 0.0 if np.isnan(quad) else (big if quad == np.inf else (-big if quad == -np.inf else quad))
-        step = step + (q if ((neg and not cap_neg) or (pos and not cap_pos)) else 0.0)
-        wf[i] = wf[i] + step
-        df[i] = step
-        pf[i] = s
-
-
 def quickprop_step(w, slope, state: QuickpropState, epsilon: float, mu: float = 1.75, decay: float = 0.0):
     """One quickprop update of the weight array ``w`` in place; returns the step taken.
 
     Parameters follow cascor: ``epsilon`` the gradient-step size, ``mu`` the
     maximum growth factor (shrink factor mu / (1 + mu)), ``decay`` a weight decay
-    added to the slope.  Compiled weight by weight (:func:`_quickprop_kernel`): the step
+    added to the slope.  Compiled weight by weight (:func:`~hcs_lib.learning._kernels.quickprop_kernel`): the step
     is the sum, in this order, of the linear term, the capped step and the parabola's step
     (NaN counting as 0, infinities as the largest float), each 0 where it does not apply.
     """
@@ -86,7 +61,7 @@ def quickprop_step(w, slope, state: QuickpropState, epsilon: float, mu: float = 
         raise ValueError(f"the quickprop state has shape {state.prev_step.shape}, the weights {w.shape}")
     state.prev_step = np.ascontiguousarray(state.prev_step, dtype=np.float64)
     state.prev_slope = np.ascontiguousarray(state.prev_slope, dtype=np.float64)
-    _quickprop_kernel(w, slope, state.prev_step, state.prev_slope, float(epsilon), float(mu), float(decay))
+    quickprop_kernel(w, slope, state.prev_step, state.prev_slope, float(epsilon), float(mu), float(decay))
     return state.prev_step.copy()
 
 

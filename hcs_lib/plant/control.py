@@ -23,15 +23,15 @@ s-curve experiment of Figs 4-11..4-15 as one such batch.
 """
 from __future__ import annotations
 
-import numba as nb
 import numpy as np
 
 from .._estimator import check_int, check_real
 from . import subjects as _subjects
+from ._kernels import advance, decide, decide_init, observe, store_controls
 from .input_space import InputSpace
-from .roads import HORIZON, Road, project_point, s_curve, view_into
+from .roads import HORIZON, Road, s_curve
 from .runs import MPH_TO_MPS, Run
-from .sim import DT, VehicleParams, check_finite_states, rk4_step
+from .sim import DT, VehicleParams, check_finite_states
 
 __all__ = ["Controller", "PolicyController", "ReplayController", "SubjectController", "drive", "drive_policy",
            "stability_profile", "steps_to_drive"]
@@ -69,7 +69,7 @@ class Controller:
 
         ``sim`` is the drive's arrays ``(tabs, lens, ds, road_index, s_end, states, u, s, d_xi, params, dt,
         active, stop_offroad, k_end, lo, hi, counts, horizon, n_in)``, updated in place as the loop would;
-        ``steps`` returns (the last step taken, the cars still driving after it, or ``_advance``'s
+        ``steps`` returns (the last step taken, the cars still driving after it, or ``_kernels.advance``'s
         ``-1 - car`` for a blow-up, and whether that step's controls came out non-finite)."""
         return None
 
@@ -197,79 +197,17 @@ class SubjectController(Controller):
         self.mem = np.zeros((n, 4))
         self.buf = np.zeros((n, int(round(self.sp.tau / DT)) + 1))
         self.phi0 = 0.0 if self.fixed_phi is None else float(self.fixed_phi)
-        _subjects.decide_init(self.sp.as_array(), self.vp.as_array(), DT, self.noise, self.phi0, self.mem)
+        decide_init(self.sp.as_array(), self.vp.as_array(), DT, self.noise, self.phi0, self.mem)
 
     def initial_controls(self):
         return self.mem[:, :2].copy()
 
     def act(self, zeta, k, world):
         out = np.empty((len(world["cars"]), 2))
-        _subjects.decide(world["tables"], world["lengths"], world["ds"], world["road_index"], world["state"],
-                          world["s"], world["cars"], k, self.sp.as_array(), self.vp.as_array(), DT, self.noise,
-                          self.unif, self.mem, self.buf, self.fixed_phi is not None, self.phi0, out)
+        decide(world["tables"], world["lengths"], world["ds"], world["road_index"], world["state"],
+               world["s"], world["cars"], k, self.sp.as_array(), self.vp.as_array(), DT, self.noise,
+               self.unif, self.mem, self.buf, self.fixed_phi is not None, self.phi0, out)
         return out
-
-
-# ------------------------------------------------------------------ kernels
-@nb.njit(cache=True)
-def _observe(tabs, lens, ds, ridx, states, u, s_arr, k, cars, counts, horizon, out):
-    """zeta(k) (eq 2-26) of each car in ``cars`` into the rows of ``out``."""
-    n_r = max(counts[5], counts[6])
-    z = np.empty(2 * max(n_r, 1))
-    for row in range(cars.shape[0]):
-        c = cars[row]
-        j = 0
-        for v in range(5):
-            for lag in range(counts[v] - 1, -1, -1):
-                t = k - lag
-                if t < 0:
-                    t = 0   # before the start: the initial value
-                out[row, j] = states[c, t, v] if v < 3 else u[c, t, v - 3]
-                j += 1
-        if n_r > 0:
-            r = ridx[c]
-            st = states[c, k]
-            view_into(tabs[r, :lens[r]], ds[r], s_arr[c, k], st[3], st[4], st[5], n_r, horizon, z)
-            if counts[5] > 0:
-                for i in range(n_r):
-                    out[row, j] = z[i]
-                    j += 1
-            if counts[6] > 0:
-                for i in range(n_r):
-                    out[row, j] = z[n_r + i]
-                    j += 1
-
-
-@nb.njit(cache=True)
-def _advance(tabs, lens, ds, ridx, s_end, states, u, s_arr, d_arr, k, p, dt, active, stop_off, k_end):
-    """One RK4 step under u(k) for every active car, its projection, and the end-of-run test.
-
-    Returns the number of cars still active, or ``-1 - c`` as soon as car ``c``'s new state
-    is not finite (the simulator blew up).
-    """
-    k1 = np.empty(6)
-    k2 = np.empty(6)
-    k3 = np.empty(6)
-    k4 = np.empty(6)
-    tmp = np.empty(6)
-    n_active = 0
-    for c in range(states.shape[0]):
-        if not active[c]:
-            continue
-        rk4_step(states[c, k], u[c, k, 0], u[c, k, 1], p, dt, k1, k2, k3, k4, tmp, states[c, k + 1])
-        for i in range(6):
-            if not np.isfinite(states[c, k + 1, i]):
-                return -1 - c
-        r = ridx[c]
-        s, d = project_point(tabs[r, :lens[r]], ds[r], states[c, k + 1, 3], states[c, k + 1, 4], s_arr[c, k], 30.0)
-        s_arr[c, k + 1] = s
-        d_arr[c, k + 1] = d
-        if (stop_off > 0.0 and abs(d) > stop_off) or s >= s_end[r]:
-            active[c] = False
-            k_end[c] = k + 1
-        else:
-            n_active += 1
-    return n_active
 
 
 # ------------------------------------------------------------------ driving
@@ -319,22 +257,8 @@ def _grown(a, n):
     return out
 
 
-@nb.njit(cache=True)
-def _store_controls(u, cars, k, new, lo, hi):
-    """u(k + 1) of ``cars`` = ``new`` (n, 2) clipped to [lo, hi] (eqs 2-18/2-19), as ``np.clip`` does it;
-    False, with nothing stored, if a control is not finite."""
-    for i in range(new.shape[0]):
-        for j in range(2):
-            if not np.isfinite(new[i, j]):
-                return False
-    for i in range(new.shape[0]):
-        for j in range(2):
-            u[cars[i], k + 1, j] = min(max(new[i, j], lo[j]), hi[j])
-    return True
-
-
 def _raise_if_blown_up(n_now, states, k):
-    """ValueError if ``_advance`` reported a car whose state went non-finite at step ``k`` (``n_now < 0``)."""
+    """ValueError if ``_kernels.advance`` reported a car whose state went non-finite at step ``k`` (``n_now < 0``)."""
     if n_now < 0:
         c = -1 - n_now
         check_finite_states(states[c:c + 1, :k + 2], DT, what="the closed-loop drive", cars=[c])
@@ -492,7 +416,7 @@ def drive(controllers, roads, n_steps: int, v0=15.0, fixed_phi: float | None = N
                 cap = min(2 * cap, n_steps)
                 states, u, s_arr, d_arr = (_grown(a, cap + 1) for a in (states, u, s_arr, d_arr))
             for ctrl, cars, counts, buf in cur:
-                _observe(tabs, lens, ds, ridx, states, u, s_arr, k, cars, counts, HORIZON, buf)
+                observe(tabs, lens, ds, ridx, states, u, s_arr, k, cars, counts, HORIZON, buf)
                 if ctrl.sees_world:
                     world = {"cars": cars if len(ctrls) == 1 else np.zeros(1, dtype=np.int64), "state": states[cars, k],
                              "s": s_arr[cars, k], "tables": tabs, "lengths": lens, "ds": ds, "road_index": ridx[cars]}
@@ -504,9 +428,9 @@ def drive(controllers, roads, n_steps: int, v0=15.0, fixed_phi: float | None = N
                     new = out
                 else:
                     new = np.column_stack([out[:, 0], np.full(len(cars), float(fixed_phi))])
-                if not _store_controls(u, cars, k, new, lo, hi):
+                if not store_controls(u, cars, k, new, lo, hi):
                     raise ValueError(f"the controller returned a non-finite control at step {k}")
-            n_now = _advance(tabs, lens, ds, ridx, s_end, states, u, s_arr, d_arr, k, p, DT, active, stop, k_end)
+            n_now = advance(tabs, lens, ds, ridx, s_end, states, u, s_arr, d_arr, k, p, DT, active, stop, k_end)
             _raise_if_blown_up(n_now, states, k)
             if n_now == 0:
                 break

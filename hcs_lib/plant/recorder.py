@@ -41,10 +41,11 @@ from pathlib import Path
 
 import numpy as np
 
+from ._kernels import pedal_next as _pedal_next
+from ._kernels import rk4_step as _rk4_step
 from .roads import Road, make_road, s_curve
 from .runs import COLUMNS, Run
-from .sim import DT, VehicleParams, _pedal_next
-from .sim import rk4_step as _rk4_step
+from .sim import DT, VehicleParams
 
 __all__ = ["MouseState", "pedal_action", "steering_from_x", "x_from_steering", "Recorder", "FollowScript",
            "RECORDER_VERSION", "main"]

@@ -25,10 +25,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import numba as nb
 import numpy as np
 
 from .._estimator import check_int, check_real
+from ._kernels import HORIZON, positions, project_global, project_point, track_trajectory, view_into, views
+from ._kernels import nearest_index as nearest_index
+from ._kernels import point_at as point_at
+from ._kernels import to_body as to_body
 
 __all__ = [
     "Road",
@@ -47,8 +50,7 @@ __all__ = [
 
 #: Road width (m) and the car's half-width is 1 m (section 2.2.2).
 ROAD_WIDTH = 10.0
-#: Visible horizon (m).
-HORIZON = 100.0
+# HORIZON, the visible horizon (m), is the compiled kernels' own (``_kernels.HORIZON``), re-exported here.
 #: Off road when |d_xi| exceeds this (m): the car's centre past the road edge.
 OFFROAD_DXI = 5.0
 #: Length of roads #1..#5 (m) when none is given: the thesis's 20 km.  (The book's experiments
@@ -313,7 +315,7 @@ class Road:
             raise ValueError("x and y contain NaN or infinite values")
         window = check_real("window", window, low=0.0, low_open=True)
         start = 0.0 if s0 is None else _scalar("s0", s0)
-        return _track(self.table, self.ds, x, y, start, window, s0 is None)
+        return track_trajectory(self.table, self.ds, x, y, start, window, s0 is None)
 
     def view(self, state, n_r, s_hint=None, horizon=HORIZON):
         """Body-relative view ``z = (r_x(1..n_r), r_y(1..n_r))`` of eq 2-24.
@@ -333,287 +335,6 @@ class Road:
         out = np.empty(2 * n_r)
         view_into(self.table, self.ds, s, st[3], st[4], st[5], n_r, horizon, out)
         return out
-
-
-# ------------------------------------------------------------------ kernels
-# Every kernel below reads the table only at indices it has clamped to [0, n - 1] (arc
-# lengths are compared as floats before any conversion to int, so NaN, infinite or huge
-# arguments cannot index out of bounds) and gives finite answers for finite inputs.
-@nb.njit(cache=True)
-def point_at(tab, ds, s):
-    """Exact median point at arc length s (within the arc of the grid cell; straight beyond the ends)."""
-    n = tab.shape[0]
-    out = np.empty(2)
-    if n == 0:
-        out[0] = np.nan
-        out[1] = np.nan
-        return out
-    q = s / ds
-    if q > 0.0:   # False for NaN
-        i = n - 1 if q >= n - 1 else int(q)
-    else:
-        i = 0
-    u = s - i * ds
-    x0 = tab[i, 0]
-    y0 = tab[i, 1]
-    p0 = tab[i, 2]
-    k = tab[i, 3]
-    if abs(k) < 1e-12 or i == n - 1 and u > 0 or s < 0.0:
-        out[0] = x0 + u * np.sin(p0)
-        out[1] = y0 + u * np.cos(p0)
-    else:
-        pp = p0 + k * u
-        out[0] = x0 + (np.cos(p0) - np.cos(pp)) / k
-        out[1] = y0 + (np.sin(pp) - np.sin(p0)) / k
-    return out
-
-
-@nb.njit(cache=True)
-def positions(tab, ds, s):
-    """:func:`point_at` for each arc length of the 1-D array ``s``: an (n, 2) array."""
-    out = np.empty((s.shape[0], 2))
-    for i in range(s.shape[0]):
-        out[i] = point_at(tab, ds, s[i])
-    return out
-
-
-@nb.njit(cache=True, inline="always")
-def _d2(tab, i, x, y):
-    dx = x - tab[i, 0]
-    dy = y - tab[i, 1]
-    return dx * dx + dy * dy
-
-
-@nb.njit(cache=True)
-def _nearest_between(tab, ds, x, y, i0, i1):
-    """Index of the grid point in ``i0 .. i1`` nearest ``(x, y)``, and its squared distance (-1, inf if none).
-
-    Exact: the range is scanned in blocks of 32 points, and a block is read only if its
-    middle point, less the half block's arc length, could still beat the best so far
-    (consecutive grid points are ``ds`` of arc, so never more than ``ds`` apart).
-    Among equally near points the first.
-    """
-    B = 32
-    m = i1 - i0 + 1
-    if m <= 0:
-        return -1, np.inf
-    nblk = (m + B - 1) // B
-    rep = np.empty(nblk)
-    ub = np.inf
-    for b in range(nblk):
-        c = i0 + b * B + B // 2
-        if c > i1:
-            c = i1
-        rep[b] = _d2(tab, c, x, y)
-        if rep[b] < ub:
-            ub = rep[b]
-    h = (B // 2 + 1) * ds
-    ib = -1
-    best = np.inf
-    for b in range(nblk):
-        lo = np.sqrt(rep[b]) - h
-        if lo > 0.0 and lo * lo > ub:
-            continue
-        for i in range(i0 + b * B, min(i0 + (b + 1) * B, i1 + 1)):
-            d2 = _d2(tab, i, x, y)
-            if d2 < best:
-                best = d2
-                ib = i
-                if d2 < ub:
-                    ub = d2
-    return ib, best
-
-
-@nb.njit(cache=True)
-def nearest_index(tab, ds, x, y):
-    """Index of the grid point nearest ``(x, y)`` over the whole table (-1 if none: empty table or NaN point).
-
-    Exact (:func:`_nearest_between` over the whole table); among equally near points the first.
-    """
-    n = tab.shape[0]
-    if n == 0 or not (np.isfinite(x) and np.isfinite(y)):
-        return -1
-    ib, best = _nearest_between(tab, ds, x, y, 0, n - 1)
-    if ib < 0:   # squared distances overflow (a point ~1e154 m away): compare unsquared ones
-        for i in range(n):
-            d = np.hypot(x - tab[i, 0], y - tab[i, 1])
-            if d < best:
-                best = d
-                ib = i
-    return ib
-
-
-@nb.njit(cache=True)
-def _refine_exact(tab, ds, x, y, ib):
-    """Nearest point of the two arc cells around grid point ``ib``: the exact foot on each, clamped to it."""
-    n = tab.shape[0]
-    best = np.inf
-    s_best = ib * ds
-    j_best = ib if ib < n - 1 else ib - 1
-    if n == 1:
-        j_best = 0
-    for j in range(ib - 1, ib + 1):
-        if j < 0 or j > n - 2:
-            continue
-        x0 = tab[j, 0]
-        y0 = tab[j, 1]
-        p0 = tab[j, 2]
-        k = tab[j, 3]
-        if abs(k) < 1e-12:
-            u = (x - x0) * np.sin(p0) + (y - y0) * np.cos(p0)
-        else:
-            r = 1.0 / k
-            ax = x - (x0 + r * np.cos(p0))   # from the centre of curvature
-            ay = y - (y0 - r * np.sin(p0))
-            sg = 1.0 if r > 0 else -1.0
-            dpsi = np.arctan2(sg * ay, -sg * ax) - p0
-            dpsi = dpsi - 2.0 * np.pi * np.floor((dpsi + np.pi) / (2.0 * np.pi))
-            u = dpsi / k
-        if not (u > 0.0):
-            u = 0.0
-        elif u > ds:
-            u = ds
-        pt = point_at(tab, ds, j * ds + u)
-        d2 = (x - pt[0]) ** 2 + (y - pt[1]) ** 2
-        if d2 < best:
-            best = d2
-            s_best = j * ds + u
-            j_best = j
-    if s_best > (n - 1) * ds:
-        s_best = (n - 1) * ds
-    pt = point_at(tab, ds, s_best)
-    ps = tab[j_best, 2] + tab[j_best, 3] * (s_best - j_best * ds)
-    return s_best, (x - pt[0]) * np.cos(ps) - (y - pt[1]) * np.sin(ps)
-
-
-@nb.njit(cache=True)
-def _refine(tab, ds, x, y, ib):
-    """Arc length and lateral offset of ``(x, y)`` near grid point ``ib`` (0 <= ib < n)."""
-    n = tab.shape[0]
-    s_max = (n - 1) * ds
-    # Refine: along the tangent at the nearest grid point, within one cell each way.
-    p = tab[ib, 2]
-    dx = x - tab[ib, 0]
-    dy = y - tab[ib, 1]
-    u = dx * np.sin(p) + dy * np.cos(p)
-    if u > ds:
-        u = ds
-    elif u < -ds:
-        u = -ds
-    s = ib * ds + u
-    if s < 0.0:
-        s = 0.0
-    elif s > s_max:
-        s = s_max
-    k = tab[ib, 3]
-    du1 = 0.0
-    du = 0.0
-    for _ in range(2):  # Newton refinement along the local tangent (exact on straights)
-        pt = point_at(tab, ds, s)
-        ps = p + k * (s - ib * ds)
-        du1 = du
-        du = (x - pt[0]) * np.sin(ps) + (y - pt[1]) * np.cos(ps)
-        s = s + du
-        if s < 0.0:
-            s = 0.0
-        elif s > s_max:
-            s = s_max
-    pt = point_at(tab, ds, s)
-    ps = p + k * (s - ib * ds)
-    d = (x - pt[0]) * np.cos(ps) - (y - pt[1]) * np.sin(ps)
-    # The tangent iteration contracts by kappa * (distance from the road) per step: for a car
-    # near the road it has converged.  Far from a curve (50 m and more) it converges slowly or
-    # diverges, and at the road's ends it stalls: then project exactly onto the arcs of the two
-    # cells around the grid point instead.
-    if abs(s - ib * ds) <= 2.0 * ds and np.isfinite(d) and abs(du) <= max(1e-9, 0.5 * abs(du1)):
-        return s, d
-    return _refine_exact(tab, ds, x, y, ib)
-
-
-@nb.njit(cache=True)
-def project_global(tab, ds, x, y):
-    """Projection ``(s, d_xi)`` of ``(x, y)`` onto the nearest point of the whole road ((nan, nan) if NaN)."""
-    ib = nearest_index(tab, ds, x, y)
-    if ib < 0:
-        return np.nan, np.nan
-    return _refine(tab, ds, x, y, ib)
-
-
-@nb.njit(cache=True)
-def project_point(tab, ds, x, y, s_hint, window):
-    """Projection ``(s, d_xi)`` of ``(x, y)`` onto the road near ``s_hint`` (see :meth:`Road.project`).
-
-    The grid points within ``s_hint +- window`` are searched; the whole road is
-    (:func:`project_global`) when none of them is within ``window`` of the point, when the
-    nearest is not a local minimum of the distance along the road (it lies on the
-    window's edge, the road going on nearer beyond it), or when the window holds no grid
-    point.  Any arguments are safe: non-finite ones give (nan, nan) or the global answer.
-    """
-    n = tab.shape[0]
-    if n == 0 or not (np.isfinite(x) and np.isfinite(y)):
-        return np.nan, np.nan
-    a = (s_hint - window) / ds
-    if a > 0.0:   # False for NaN
-        i0 = n - 1 if a >= n - 1 else int(a)
-    else:
-        i0 = 0
-    b = (s_hint + window) / ds
-    if b >= n - 1:
-        i1 = n - 1
-    elif b > -1.0:
-        i1 = int(b) + 1
-    else:   # the window lies before the road's start (or is NaN)
-        i1 = -1
-    ib, best = _nearest_between(tab, ds, x, y, i0, i1)
-    ok = ib >= 0 and best <= window * window
-    if ok and ib == i0 and ib > 0 and _d2(tab, ib - 1, x, y) < best:
-        ok = False
-    if ok and ib == i1 and ib < n - 1 and _d2(tab, ib + 1, x, y) < best:
-        ok = False
-    if not ok:
-        ib = nearest_index(tab, ds, x, y)
-        if ib < 0:
-            return np.nan, np.nan
-    return _refine(tab, ds, x, y, ib)
-
-
-@nb.njit(cache=True)
-def _track(tab, ds, x, y, s0, window, global_start):
-    n = x.shape[0]
-    if y.shape[0] != n:
-        raise ValueError("x and y must have the same length")
-    s_out = np.empty(n)
-    d_out = np.empty(n)
-    s = s0
-    for t in range(n):
-        if t == 0 and global_start:
-            s, d = project_global(tab, ds, x[t], y[t])
-        else:
-            s, d = project_point(tab, ds, x[t], y[t], s, window)
-        s_out[t] = s
-        d_out[t] = d
-    return s_out, d_out
-
-
-@nb.njit(cache=True)
-def to_body(px, py, x, y, th):
-    """World point -> body coordinates (r_x right, r_y forward) of a car at (x, y, th)."""
-    dx = px - x
-    dy = py - y
-    c = np.cos(th)
-    sn = np.sin(th)
-    return dx * c - dy * sn, dx * sn + dy * c
-
-
-@nb.njit(cache=True)
-def view_into(tab, ds, s, x, y, th, n_r, horizon, out):
-    if out.shape[0] < 2 * n_r:
-        raise ValueError("view_into: out must hold 2 * n_r values")
-    for i in range(n_r):
-        pt = point_at(tab, ds, s + horizon * (i + 1) / n_r)
-        rx, ry = to_body(pt[0], pt[1], x, y, th)
-        out[i] = rx
-        out[n_r + i] = ry
 
 
 # ------------------------------------------------------------------ the roads
@@ -669,17 +390,6 @@ def s_curve(radius: float, sweep_deg: float = 90.0, lead_in: float = 100.0, lead
     return Road(segs, name=f"s-curve r={radius:g} m")
 
 
-@nb.njit(cache=True)
-def _views(tab, ds, s, x, y, th, n_r, horizon):
-    n = s.shape[0]
-    if x.shape[0] != n or y.shape[0] != n or th.shape[0] != n:
-        raise ValueError("x, y, theta and s must have the same length")
-    out = np.empty((n, 2 * n_r))
-    for t in range(n):
-        view_into(tab, ds, s[t], x[t], y[t], th[t], n_r, horizon, out[t])
-    return out
-
-
 def road_views(road: Road, x, y, theta, s, n_r: int, horizon: float = HORIZON) -> np.ndarray:
     """The view ``z`` of eq 2-24 for every sample of a trajectory.
 
@@ -695,4 +405,4 @@ def road_views(road: Road, x, y, theta, s, n_r: int, horizon: float = HORIZON) -
         raise ValueError("x, y, theta and s must be finite")
     n_r = check_int("n_r", n_r, low=1)
     horizon = check_real("horizon", horizon, low=0.0, low_open=True)
-    return _views(road.table, road.ds, arrs[3], arrs[0], arrs[1], arrs[2], n_r, horizon)
+    return views(road.table, road.ds, arrs[3], arrs[0], arrs[1], arrs[2], n_r, horizon)

@@ -23,10 +23,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields
 
-import numba as nb
 import numpy as np
 
 from .._estimator import check_real
+from ._kernels import N_PARAMS as N_PARAMS
+from ._kernels import VEHICLE_FIELDS, deriv, integrate_batch, pedal_next
+from ._kernels import VP_INDEX as VP_INDEX
+from ._kernels import rk4_step as rk4_step
 
 __all__ = [
     "VehicleParams",
@@ -115,114 +118,11 @@ class VehicleParams:
 
 _DEFAULT = VehicleParams()
 
-#: Position of each field of :class:`VehicleParams` in :meth:`VehicleParams.as_array`: the
-#: compiled kernels read the packed constants by these names, never by a bare number.
-VP_INDEX = {f.name: i for i, f in enumerate(fields(VehicleParams))}
-_CF, _CR, _CD, _MU, _M, _I = (VP_INDEX[n] for n in ("c_f", "c_r", "c_D", "mu", "m", "I"))
-_LF, _LR, _H, _G, _KB = (VP_INDEX[n] for n in ("l_f", "l_r", "h", "g", "k_b"))
-_VEPS, _VFADE = VP_INDEX["v_eps"], VP_INDEX["v_fade"]
-
-
-@nb.njit(cache=True, inline="always")
-def _tyre_force(alpha, c, fz, phi_k, mu):
-    """Lateral tyre force: odd-symmetric Fiala brush law (eq 2-5, read as sgn(alpha))."""
-    mfz = mu * fz
-    if mfz <= 1e-9:
-        return 0.0
-    a = c * alpha / mfz
-    if a > 3.0:
-        a = 3.0
-    elif a < -3.0:
-        a = -3.0
-    lat = mfz * (a - abs(a) * a / 3.0 + a * a * a / 27.0)
-    r = phi_k / mfz
-    e = 1.0 - r * r
-    if e <= 0.0:
-        return 0.0
-    return lat * np.sqrt(e)
-
-
-@nb.njit(cache=True)
-def _deriv(s, delta, phi, p, out):
-    """Right-hand side of eqs 2-1..2-4 for one car, written into ``out``."""
-    v_xi = s[0]
-    v_eta = s[1]
-    om = s[2]
-    th = s[5]
-    m = p[_M]
-    lf = p[_LF]
-    lr = p[_LR]
-    # Brake fade near standstill (deviation 3): braking cannot reverse the car.
-    phi_f = phi
-    if phi_f < 0.0:
-        if v_eta <= 0.0:
-            phi_f = 0.0
-        elif v_eta < p[_VFADE]:
-            phi_f = phi_f * v_eta / p[_VFADE]
-    phi_r = p[_KB] * phi_f if phi_f < 0.0 else 0.0   # eq 2-16
-    L = lf + lr
-    fz_f = (m * p[_G] * lr - (phi_f + phi_r) * p[_H]) / L   # eq 2-9
-    fz_r = (m * p[_G] * lf + (phi_f + phi_r) * p[_H]) / L   # eq 2-10
-    vb = abs(v_eta)
-    if vb < p[_VEPS]:
-        vb = p[_VEPS]
-    alpha_f = delta - (lf * om + v_xi) / vb   # eq 2-7
-    alpha_r = (lr * om - v_xi) / vb           # eq 2-8
-    f_f = _tyre_force(alpha_f, p[_CF], fz_f, phi_f, p[_MU])
-    f_r = _tyre_force(alpha_r, p[_CR], fz_r, phi_r, p[_MU])
-    cd = p[_CD]
-    out[2] = (lf * phi_f * delta + lf * f_f - lr * f_r) / p[_I]                                  # eq 2-1
-    out[0] = (phi_f * delta + f_f + f_r) / m - v_eta * om - np.sign(v_xi) * cd * v_xi * v_xi    # eq 2-2
-    out[1] = (phi_f + phi_r - f_f * delta) / m + v_xi * om - np.sign(v_eta) * cd * v_eta * v_eta  # eq 2-3
-    c = np.cos(th)
-    sn = np.sin(th)
-    out[3] = c * v_xi + sn * v_eta      # eq 2-4
-    out[4] = -sn * v_xi + c * v_eta
-    out[5] = om
-
-
-#: Number of packed vehicle constants the kernels read.
-N_PARAMS = len(fields(VehicleParams))
-
-
-@nb.njit(cache=True)
-def rk4_step(s, delta, phi, p, dt, k1, k2, k3, k4, tmp, out):
-    """One classical RK4 step with the controls held over the step."""
-    if (s.shape[0] < 6 or out.shape[0] < 6 or tmp.shape[0] < 6 or k1.shape[0] < 6 or k2.shape[0] < 6
-            or k3.shape[0] < 6 or k4.shape[0] < 6 or p.shape[0] < N_PARAMS):
-        raise ValueError("rk4_step: states and work arrays need 6 values, p the packed VehicleParams")
-    _deriv(s, delta, phi, p, k1)
-    for i in range(6):
-        tmp[i] = s[i] + 0.5 * dt * k1[i]
-    _deriv(tmp, delta, phi, p, k2)
-    for i in range(6):
-        tmp[i] = s[i] + 0.5 * dt * k2[i]
-    _deriv(tmp, delta, phi, p, k3)
-    for i in range(6):
-        tmp[i] = s[i] + dt * k3[i]
-    _deriv(tmp, delta, phi, p, k4)
-    for i in range(6):
-        out[i] = s[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-
-
-@nb.njit(cache=True)
-def integrate_batch(controls, state0, p, dt):
-    n, T, m = controls.shape
-    if m < 2 or state0.shape[0] != n or state0.shape[1] < 6 or p.shape[0] < N_PARAMS:
-        raise ValueError("integrate_batch: controls (N, T, 2), state0 (N, 6) and the packed VehicleParams")
-    out = np.empty((n, T + 1, 6))
-    k1 = np.empty(6)
-    k2 = np.empty(6)
-    k3 = np.empty(6)
-    k4 = np.empty(6)
-    tmp = np.empty(6)
-    for c in range(n):
-        for i in range(6):
-            out[c, 0, i] = state0[c, i]
-        for t in range(T):
-            rk4_step(out[c, t], controls[c, t, 0], controls[c, t, 1], p, dt,
-                      k1, k2, k3, k4, tmp, out[c, t + 1])
-    return out
+# The compiled kernels (``_kernels``) read the packed constants by position: ``VP_INDEX`` (the position of
+# each field in :meth:`VehicleParams.as_array`) and ``N_PARAMS`` are theirs, re-exported here.
+if tuple(f.name for f in fields(VehicleParams)) != VEHICLE_FIELDS:
+    raise ImportError("VehicleParams' fields are not _kernels.VEHICLE_FIELDS: the compiled kernels would read "
+                      "the packed constants at the wrong positions")
 
 
 def _params(params) -> VehicleParams:
@@ -313,35 +213,11 @@ def derivatives(state, control, params: VehicleParams | None = None) -> np.ndarr
     if not (np.all(np.isfinite(s)) and np.all(np.isfinite(u))):
         raise ValueError("state and control must be finite")
     out = np.empty(6)
-    _deriv(s, u[0], u[1], p.as_array(), out)
+    deriv(s, u[0], u[1], p.as_array(), out)
     return out
 
 
 # --------------------------------------------------------------------------- pedal
-@nb.njit(cache=True, inline="always")
-def _pedal_next(phi, action, dg, db, phi_min, phi_max):
-    """phi(k+1) for action 1..8 from phi(k) (eqs 5-6..5-13); -inf if inadmissible."""
-    if phi >= 0.0:
-        if action == 1:
-            return phi
-        if action == 2:
-            return min(phi + dg, phi_max)
-        if action == 3:
-            return max(phi - dg, 0.0)
-        if action == 4:
-            return -db
-    else:
-        if action == 5:
-            return phi
-        if action == 6:
-            return max(phi - db, phi_min)
-        if action == 7:
-            return min(phi + db, 0.0)
-        if action == 8:
-            return dg
-    return -np.inf
-
-
 def _check_increments(dphi_g, dphi_b, params):
     p = _params(params)
     for name, v, lim in (("dphi_g", dphi_g, p.phi_max), ("dphi_b", dphi_b, -p.phi_min)):
@@ -371,7 +247,7 @@ def pedal_step(phi, action, dphi_g, dphi_b, params: VehicleParams | None = None)
     out = np.empty(phi_b.shape)
     flat_p, flat_a, flat_o = phi_b.ravel(), act_b.ravel(), out.ravel()
     for i in range(flat_p.size):
-        flat_o[i] = _pedal_next(flat_p[i], int(flat_a[i]), dphi_g, dphi_b, p.phi_min, p.phi_max)
+        flat_o[i] = pedal_next(flat_p[i], int(flat_a[i]), dphi_g, dphi_b, p.phi_min, p.phi_max)
     return out.reshape(phi_b.shape) if out.ndim else float(out)
 
 
@@ -401,7 +277,7 @@ def label_actions(phi, dphi_g, dphi_b, params: VehicleParams | None = None, atol
     for k in range(f.size - 1):
         base = 1 if f[k] >= 0 else 5
         for j in range(4):
-            err[j] = abs(_pedal_next(f[k], base + j, dphi_g, dphi_b, p.phi_min, p.phi_max) - f[k + 1])
+            err[j] = abs(pedal_next(f[k], base + j, dphi_g, dphi_b, p.phi_min, p.phi_max) - f[k + 1])
         j = int(np.argmin(err))        # the closest action; among exact ties the first (hold, press, ease)
         labels[k] = base + j
         if err[j] > atol:

@@ -33,16 +33,14 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, fields, replace
 
-import numba as nb
 import numpy as np
 
-from .roads import HORIZON, Road, point_at, project_global, project_point, to_body
+from ._kernels import SUBJECT_FIELDS, subject_run
+from ._kernels import decide as decide
+from ._kernels import decide_init as decide_init
+from .roads import Road
 from .runs import Run
-from .sim import DT, VP_INDEX, VehicleParams, rk4_step
-
-# The packed vehicle constants (VehicleParams.as_array()) the kernels read, by name.
-_M, _CD, _G, _MU = (VP_INDEX[n] for n in ("m", "c_D", "g", "mu"))
-_DMAX, _PMIN, _PMAX = (VP_INDEX[n] for n in ("delta_max", "phi_min", "phi_max"))
+from .sim import DT, VehicleParams
 
 __all__ = ["SubjectParams", "SUBJECTS", "CALIBRATION_TOLERANCE", "SUBJECT_NAMES", "SUBJECTS_VERSION", "drive_subject",
            "run_seed"]
@@ -114,35 +112,10 @@ class SubjectParams:
         return asdict(self)
 
 
-_NAMES = [f.name for f in fields(SubjectParams)]
-_IX = {n: i for i, n in enumerate(_NAMES)}
-
-# Positions of the parameters in SubjectParams.as_array(), frozen into the compiled kernels.
-_P_A0 = _IX["a0"]
-_P_A_SLOPE = _IX["a_slope"]
-_P_V_DES = _IX["v_des"]
-_P_B_PLAN = _IX["b_plan"]
-_P_KAPPA_UNSEEN = _IX["kappa_unseen"]
-_P_SIG_V = _IX["sig_v"]
-_P_T_V = _IX["T_v"]
-_P_K_V = _IX["k_v"]
-_P_DPHI_G = _IX["dphi_g"]
-_P_DPHI_B = _IX["dphi_b"]
-_P_SWITCH_THR = _IX["switch_thr"]
-_P_SWITCH_SCALE = _IX["switch_scale"]
-_P_SWITCH_RATE = _IX["switch_rate"]
-_P_PEDAL_TEMP = _IX["pedal_temp"]
-_P_HOLD_BONUS = _IX["hold_bonus"]
-_P_TRACTION = _IX["traction"]
-_P_K_FAR = _IX["k_far"]
-_P_K_NEAR = _IX["k_near"]
-_P_T_FAR = _IX["t_far"]
-_P_D_NEAR = _IX["d_near"]
-_P_CORNER_CUT = _IX["corner_cut"]
-_P_TAU = _IX["tau"]
-_P_T_NM = _IX["T_nm"]
-_P_SIG_STEER = _IX["sig_steer"]
-_P_T_STEER = _IX["T_steer"]
+# The compiled kernels (``_kernels``) read the packed parameters by position (``SUBJECT_FIELDS``).
+if tuple(f.name for f in fields(SubjectParams)) != SUBJECT_FIELDS:
+    raise ImportError("SubjectParams' fields are not _kernels.SUBJECT_FIELDS: the compiled kernels would read "
+                      "the packed parameters at the wrong positions")
 
 _BASE = SubjectParams()
 
@@ -194,268 +167,6 @@ def run_seed(subject: str, road: int, trial: int = 0) -> int:
     """The deterministic seed of subject ``subject``'s ``trial``-th run over road ``road``."""
     i = SUBJECT_NAMES.index(subject) + 1
     return int(np.random.SeedSequence([i, int(road), int(trial), 19980501]).generate_state(1)[0])
-
-
-# ------------------------------------------------------------------ the kernel
-@nb.njit(cache=True)
-def _curve_speed(kap, a0, a_slope):
-    """Speed v solving v^2 |kappa| = a0 - a_slope v (inf on a straight)."""
-    k = abs(kap)
-    if k < 1e-9:
-        return 1e9
-    return (-a_slope + np.sqrt(a_slope * a_slope + 4.0 * k * a0)) / (2.0 * k)
-
-
-@nb.njit(cache=True)
-def _aim_angle(tab, ds, s, x, y, th, cut):
-    """Visual angle (rad, > 0 right) to the driver's line at arc length s."""
-    pt = point_at(tab, ds, s)
-    n = tab.shape[0]
-    i = int(s / ds)
-    if i > n - 1:
-        i = n - 1
-    if i < 0:
-        i = 0
-    k = tab[i, 3]
-    if cut > 0.0:
-        g = k * 100.0
-        if g > 1.0:
-            g = 1.0
-        elif g < -1.0:
-            g = -1.0
-        ps = tab[i, 2] + k * (s - i * ds)
-        pt[0] += cut * g * np.cos(ps)
-        pt[1] -= cut * g * np.sin(ps)
-    rx, ry = to_body(pt[0], pt[1], x, y, th)
-    return np.arctan2(rx, ry)
-
-
-@nb.njit(cache=True)
-def _pedal_choice(phi, want, sp, u_switch, u_pick, dt, pmin, pmax, cand, w):
-    """One pedal decision: switch pedal (a hazard), else hold / press / ease by softmax (eqs 2-20/2-21)."""
-    dg = sp[_P_DPHI_G]
-    db = sp[_P_DPHI_B]
-    gas = phi >= 0.0
-    push = -want if gas else want
-    need = (push - sp[_P_SWITCH_THR]) / sp[_P_SWITCH_SCALE]
-    hz = sp[_P_SWITCH_RATE] / (1.0 + np.exp(-need))
-    if u_switch < 1.0 - np.exp(-hz * dt):
-        phi_next = -db if gas else dg
-    else:
-        if gas:
-            cand[0] = phi
-            cand[1] = min(phi + dg, pmax)
-            cand[2] = max(phi - dg, 0.0)
-        else:
-            cand[0] = phi
-            cand[1] = max(phi - db, pmin)
-            cand[2] = min(phi + db, 0.0)
-        tot = 0.0
-        for j in range(3):
-            w[j] = -abs(cand[j] - want) / sp[_P_PEDAL_TEMP]
-        w[0] += sp[_P_HOLD_BONUS]
-        mx = max(w[0], max(w[1], w[2]))
-        for j in range(3):
-            w[j] = np.exp(w[j] - mx)
-            tot += w[j]
-        r = u_pick * tot
-        if r < w[0]:
-            phi_next = cand[0]
-        elif r < w[0] + w[1]:
-            phi_next = cand[1]
-        else:
-            phi_next = cand[2]
-    return phi_next
-
-
-@nb.njit(cache=True)
-def _percept(tab, ds, sp, st, s):
-    """The steering percept k_far theta_far + k_near theta_near (two-point control) at state ``st``."""
-    v = st[1]
-    dfar = v * sp[_P_T_FAR]
-    if dfar < 15.0:
-        dfar = 15.0
-    elif dfar > HORIZON:
-        dfar = HORIZON
-    cut = sp[_P_CORNER_CUT]
-    th_far = _aim_angle(tab, ds, s + dfar, st[3], st[4], st[5], cut)
-    th_near = _aim_angle(tab, ds, s + sp[_P_D_NEAR], st[3], st[4], st[5], cut)
-    return sp[_P_K_FAR] * th_far + sp[_P_K_NEAR] * th_near
-
-
-@nb.njit(cache=True)
-def _wanted_force(tab, ds, sp, vp, st, s, ou_v):
-    """The force the driver wants: braking envelope over the curvature ahead, traction budget."""
-    m = vp[_M]
-    cD = vp[_CD]
-    g = vp[_G]
-    mu = vp[_MU]
-    pmin = vp[_PMIN]
-    pmax = vp[_PMAX]
-    v = st[1]
-    a0 = sp[_P_A0]
-    asl = sp[_P_A_SLOPE]
-    bp = sp[_P_B_PLAN]
-    vt = sp[_P_V_DES]
-    for j in range(21):
-        dd = 5.0 * j
-        i_s = int((s + dd) / ds)
-        if i_s > tab.shape[0] - 1:
-            i_s = tab.shape[0] - 1
-        vc = _curve_speed(tab[i_s, 3], a0, asl)
-        env = np.sqrt(vc * vc + 2.0 * bp * dd)
-        if env < vt:
-            vt = env
-    vc = _curve_speed(sp[_P_KAPPA_UNSEEN], a0, asl)
-    env = np.sqrt(vc * vc + 2.0 * bp * HORIZON)
-    if env < vt:
-        vt = env
-    vt = vt * (1.0 + ou_v)
-    want = m * sp[_P_K_V] * (vt - v) + m * cD * v * v
-    alat = v * st[2]
-    lim = (sp[_P_TRACTION] * mu * g) ** 2 - alat * alat
-    budget = m * np.sqrt(lim) if lim > 0.0 else 0.0
-    if want > budget:
-        want = budget
-    if want > pmax:
-        want = pmax
-    elif want < pmin:
-        want = pmin
-    return want
-
-
-@nb.njit(cache=True, inline="always")
-def _steer(delta, target, ou_s, lag, dmax):
-    """First-order neuromuscular lag toward the delayed percept plus noise, clipped to eq 2-18."""
-    delta = delta + lag * (target + ou_s - delta)
-    if delta > dmax:
-        delta = dmax
-    elif delta < -dmax:
-        delta = -dmax
-    return delta
-
-
-@nb.njit(cache=True)
-def _filters(sp, dt):
-    """Per-step coefficients: OU decay and gain of the speed and steering noise, and the lag."""
-    av = np.exp(-dt / sp[_P_T_V])
-    ast = np.exp(-dt / sp[_P_T_STEER])
-    return av, np.sqrt(1.0 - av * av), ast, np.sqrt(1.0 - ast * ast), dt / sp[_P_T_NM]
-
-
-@nb.njit(cache=True)
-def decide(tabs, lens, ds, ridx, states, s_arr, cars, k, sp, vp, dt, noise, unif, mem, buf, hold_phi, phi0, out):
-    """One step of :func:`_drive`'s decisions for a batch of cars, in the controller convention.
-
-    At step k each car c (row r of ``states``/``s_arr``, the cars' states and arc lengths at k)
-    answers u(k+1): phi(k+1) from the pedal decision on state k, and delta(k+1) from the
-    percept n_tau samples back (kept in ``buf[c]``).  ``mem[c]`` = (delta, phi, ou_v, ou_s).
-    The arithmetic is :func:`_drive`'s, so the batch reproduces it exactly.
-    """
-    dmax = vp[_DMAX]
-    pmin = vp[_PMIN]
-    pmax = vp[_PMAX]
-    n_tau = buf.shape[1] - 1
-    av, bv, ast, bst, lag = _filters(sp, dt)
-    cand = np.empty(3)
-    w = np.empty(3)
-    for r in range(cars.shape[0]):
-        c = cars[r]
-        q = ridx[r]
-        tab = tabs[q, :lens[q]]
-        st = states[r]
-        s = s_arr[r]
-        ou_v = av * mem[c, 2] + bv * sp[_P_SIG_V] * noise[c, k, 1]
-        want = _wanted_force(tab, ds[q], sp, vp, st, s, ou_v)
-        if hold_phi:
-            phi_next = phi0
-        else:
-            phi_next = _pedal_choice(mem[c, 1], want, sp, unif[c, k, 0], unif[c, k, 1], dt, pmin, pmax, cand, w)
-        for j in range(n_tau):
-            buf[c, j] = buf[c, j + 1]
-        buf[c, n_tau] = _percept(tab, ds[q], sp, st, s)
-        kn = min(k + 1, noise.shape[1] - 1)
-        ou_s = ast * mem[c, 3] + bst * sp[_P_SIG_STEER] * noise[c, kn, 0]
-        delta = _steer(mem[c, 0], buf[c, 1], ou_s, lag, dmax)
-        mem[c, 0] = delta
-        mem[c, 1] = phi_next
-        mem[c, 2] = ou_v
-        mem[c, 3] = ou_s
-        out[r, 0] = delta
-        out[r, 1] = phi_next
-
-
-@nb.njit(cache=True)
-def decide_init(sp, vp, dt, noise, phi0, mem):
-    """delta(0) and the noise states before the first step, as at t = 0 of :func:`_drive`."""
-    av, bv, ast, bst, lag = _filters(sp, dt)
-    for c in range(mem.shape[0]):
-        ou_s = ast * 0.0 + bst * sp[_P_SIG_STEER] * noise[c, 0, 0]
-        mem[c, 0] = _steer(0.0, 0.0, ou_s, lag, vp[_DMAX])
-        mem[c, 1] = phi0
-        mem[c, 2] = 0.0
-        mem[c, 3] = ou_s
-
-
-@nb.njit(cache=True)
-def _drive(tab, ds, s_end, sp, vp, dt, state0, phi0, noise, unif, max_steps, hold_phi):
-    """Closed-loop run of one virtual subject; returns arrays up to the step it finished."""
-    dmax = vp[_DMAX]
-    pmin = vp[_PMIN]
-    pmax = vp[_PMAX]
-    n_tau = int(round(sp[_P_TAU] / dt))
-    buf = np.zeros(n_tau + 1)
-    states = np.empty((max_steps + 1, 6))
-    deltas = np.empty(max_steps + 1)
-    phis = np.empty(max_steps + 1)
-    ss = np.empty(max_steps + 1)
-    dxi = np.empty(max_steps + 1)
-    k1 = np.empty(6)
-    k2 = np.empty(6)
-    k3 = np.empty(6)
-    k4 = np.empty(6)
-    tmp = np.empty(6)
-    for i in range(6):
-        states[0, i] = state0[i]
-    s, d = project_global(tab, ds, state0[3], state0[4])   # where the car starts on the road
-    delta = 0.0
-    phi = phi0
-    ou_v = 0.0
-    ou_s = 0.0
-    av, bv, ast, bst, lag = _filters(sp, dt)
-    cand = np.empty(3)
-    w = np.empty(3)
-    t = 0
-    while t < max_steps:
-        st = states[t]
-        ss[t] = s
-        dxi[t] = d
-        # ---- steering: two-point control on the delayed percept
-        for j in range(n_tau):
-            buf[j] = buf[j + 1]
-        buf[n_tau] = _percept(tab, ds, sp, st, s)
-        ou_s = ast * ou_s + bst * sp[_P_SIG_STEER] * noise[t, 0]
-        delta = _steer(delta, buf[0], ou_s, lag, dmax)
-        # ---- speed choice and pedal action (eqs 2-20/2-21), unless the pedal is held fixed
-        ou_v = av * ou_v + bv * sp[_P_SIG_V] * noise[t, 1]
-        want = _wanted_force(tab, ds, sp, vp, st, s, ou_v)
-        if hold_phi:
-            phi_next = phi0
-        else:
-            phi_next = _pedal_choice(phi, want, sp, unif[t, 0], unif[t, 1], dt, pmin, pmax, cand, w)
-        deltas[t] = delta
-        phis[t] = phi
-        rk4_step(st, delta, phi, vp, dt, k1, k2, k3, k4, tmp, states[t + 1])
-        phi = phi_next
-        s, d = project_point(tab, ds, states[t + 1, 3], states[t + 1, 4], s, 30.0)
-        t += 1
-        if s >= s_end:
-            break
-    ss[t] = s
-    dxi[t] = d
-    deltas[t] = delta
-    phis[t] = phi
-    return states[: t + 1], deltas[: t + 1], phis[: t + 1], ss[: t + 1], dxi[: t + 1], t
 
 
 def noise_streams(seed: int, max_steps: int):
@@ -528,7 +239,7 @@ def drive_subject(subject, road: Road, seed: int, params: VehicleParams | None =
     max_steps = int(np.ceil(max_time / DT))
     noise, unif = noise_streams(seed, max_steps)
     state0 = np.array([0.0, v0, 0.0, road.x[0], road.y[0], road.psi[0]])
-    states, deltas, phis, s, dxi, t = _drive(road.table, road.ds, road.drive_length, sp.as_array(),
+    states, deltas, phis, s, dxi, t = subject_run(road.table, road.ds, road.drive_length, sp.as_array(),
                                              vp.as_array(), DT, state0,
                                              0.0 if fixed_phi is None else float(fixed_phi), noise, unif,
                                              max_steps, fixed_phi is not None)

@@ -6,8 +6,8 @@
 - ``transmat_``     A, shape (n_states, n_states), rows sum to one
 - ``emissionprob_`` B transposed: shape (n_states, n_symbols), row j is b_j(.)
 
-The mathematics lives in a few compiled kernels: the scaled forward pass
-(eqs B-5..B-10), the scaled backward pass (B-11..B-14) and one fused E-step that
+The mathematics lives in a few compiled kernels (:mod:`hcs_lib.validation._kernels`): the scaled
+forward pass (eqs B-5..B-10), the scaled backward pass (B-11..B-14) and one fused E-step that
 accumulates the re-estimation sums of the *corrected* multi-sequence equations
 B-16/B-17 (each sequence's expected counts normalised by its own likelihood).
 The printed form that Appendix B shows to be wrong (Rabiner's eqs 110/111, thesis
@@ -16,10 +16,10 @@ failure; it is never the default.
 """
 from __future__ import annotations
 
-import numba as nb
 import numpy as np
 
 from .._estimator import Estimator, check_choice, check_fitted, check_int, check_real
+from ._kernels import estep, loglik_all, semicontinuous_loglik
 
 __all__ = ["DiscreteHMM", "check_sequences", "ZeroProbabilityError", "relative_change", "stop_iteration"]
 
@@ -90,224 +90,6 @@ def stop_iteration(history, tol: float = 1e-6, n_stall: int = 5, criterion: str 
         if stall >= n_stall:
             return k + 1
     return None
-
-
-# ------------------------------------------------------------------ kernels
-@nb.njit(cache=True, nogil=True)
-def _forward(pi, A, BT, obs, alpha, c):
-    """Scaled forward pass (B-5..B-9); returns log P(O|lambda), or -inf if P = 0.
-
-    ``BT`` is the emission matrix transposed, (L, n): one contiguous row per symbol.
-    """
-    T = obs.shape[0]
-    n = pi.shape[0]
-    s = 0.0
-    o = obs[0]
-    for i in range(n):
-        alpha[0, i] = pi[i] * BT[o, i]
-        s += alpha[0, i]
-    if s <= 0.0:
-        return -np.inf
-    c[0] = 1.0 / s
-    for i in range(n):
-        alpha[0, i] *= c[0]
-    for t in range(1, T):
-        o = obs[t]
-        s = 0.0
-        for j in range(n):
-            acc = 0.0
-            for i in range(n):
-                acc += alpha[t - 1, i] * A[i, j]
-            acc *= BT[o, j]
-            alpha[t, j] = acc
-            s += acc
-        if s <= 0.0:
-            return -np.inf
-        c[t] = 1.0 / s
-        for j in range(n):
-            alpha[t, j] *= c[t]
-    ll = 0.0
-    for t in range(T):
-        ll -= np.log(c[t])       # B-10: P = 1 / prod c_t
-    return ll
-
-
-@nb.njit(cache=True, nogil=True)
-def _backward(A, BT, obs, c, beta):
-    """Scaled backward pass (B-11..B-14) with the forward pass's c_t."""
-    T = obs.shape[0]
-    n = A.shape[0]
-    for i in range(n):
-        beta[T - 1, i] = c[T - 1]
-    tmp = np.empty(n)
-    for t in range(T - 2, -1, -1):
-        o = obs[t + 1]
-        for j in range(n):
-            tmp[j] = BT[o, j] * beta[t + 1, j]
-        for i in range(n):
-            acc = 0.0
-            for j in range(n):
-                acc += A[i, j] * tmp[j]
-            beta[t, i] = acc * c[t]
-
-
-@nb.njit(cache=True, nogil=True)
-def _check_shapes(pi, A, B, obs, lengths):
-    """Bounds checks of the kernels' inputs: every index they use lies inside its array."""
-    n = pi.shape[0]
-    if n == 0 or A.shape[0] != n or A.shape[1] != n or B.shape[0] != n or B.shape[1] == 0:
-        raise ValueError("HMM kernel: pi (n,), A (n, n) and B (n, L) shapes disagree")
-    if lengths.shape[0] == 0:
-        raise ValueError("HMM kernel: no sequences")
-    total = 0
-    for k in range(lengths.shape[0]):
-        if lengths[k] < 1:
-            raise ValueError("HMM kernel: every sequence needs at least one symbol")
-        total += lengths[k]
-    if total != obs.shape[0]:
-        raise ValueError("HMM kernel: the sequence lengths do not add up to the number of symbols")
-    L = B.shape[1]
-    for t in range(obs.shape[0]):
-        if obs[t] < 0 or obs[t] >= L:
-            raise ValueError("HMM kernel: a symbol lies outside 0..L-1")
-
-
-@nb.njit(cache=True, nogil=True)
-def _loglik_all(pi, A, B, obs, lengths):
-    _check_shapes(pi, A, B, obs, lengths)
-    n = pi.shape[0]
-    out = np.empty(lengths.shape[0])
-    BT = np.ascontiguousarray(B.T)
-    tmax = lengths.max()
-    alpha = np.empty((tmax, n))
-    c = np.empty(tmax)
-    start = 0
-    for k in range(lengths.shape[0]):
-        T = lengths[k]
-        out[k] = _forward(pi, A, BT, obs[start:start + T], alpha, c)
-        start += T
-    return out
-
-
-@nb.njit(cache=True, nogil=True)
-def _estep(pi, A, B, obs, lengths, mode):
-    """E-step over all sequences; returns per-sequence log-likelihoods and the re-estimation sums.
-
-    corrected (B-16/B-17): xi_t(i,j) = ah_t(i) a_ij b_j(o_t+1) bh_t+1(j), gamma_t(i) = ah_t(i) bh_t(i) / c_t,
-    A denominators over t < T_k, B sums over all t <= T_k, each sequence with weight 1.
-    mode 1, printed (Rabiner eqs 110/111 as quoted in B-18/B-20): the same scaled numerators weighted by
-    1/P_k, denominators ah_t(i) bh_t(i) without the 1/c_t, and the B sums stopping at T_k - 1.
-    mode 2, the printed 1/P_k weighting alone, everything else corrected.
-    """
-    _check_shapes(pi, A, B, obs, lengths)
-    weighted = mode >= 1
-    printed = mode == 1
-    n = pi.shape[0]
-    L = B.shape[1]
-    K = lengths.shape[0]
-    BT = np.ascontiguousarray(B.T)
-    tmax = lengths.max()
-    alpha = np.empty((tmax, n))
-    beta = np.empty((tmax, n))
-    c = np.empty(tmax)
-    lls = np.empty(K)
-    acc_pi = np.zeros(n)
-    num_A = np.zeros((n, n))
-    den_A = np.zeros(n)
-    num_BT = np.zeros((L, n))      # accumulated transposed: one contiguous row per symbol
-    den_B = np.zeros(n)
-    weights = np.ones(K)
-    if weighted:
-        # per-sequence log-likelihoods first, for the printed form's 1/P_k weights
-        # (up to a common factor, which cancels between numerator and denominator)
-        start = 0
-        for k in range(K):
-            T = lengths[k]
-            lls[k] = _forward(pi, A, BT, obs[start:start + T], alpha, c)
-            start += T
-        if not np.all(np.isfinite(lls)):
-            return lls, acc_pi, num_A, den_A, num_BT.T, den_B
-        lmin = lls.min()
-        for k in range(K):
-            weights[k] = np.exp(lmin - lls[k])
-    tmp = np.empty(n)
-    start = 0
-    for k in range(K):
-        T = lengths[k]
-        o = obs[start:start + T]
-        w = weights[k]
-        lls[k] = _forward(pi, A, BT, o, alpha, c)
-        if not np.isfinite(lls[k]):
-            return lls, acc_pi, num_A, den_A, num_BT.T, den_B
-        _backward(A, BT, o, c, beta)
-        for i in range(n):
-            acc_pi[i] += w * alpha[0, i] * beta[0, i] / c[0]
-        for t in range(T - 1):
-            o1 = o[t + 1]
-            for j in range(n):
-                tmp[j] = BT[o1, j] * beta[t + 1, j]
-            for i in range(n):
-                ai = alpha[t, i]
-                for j in range(n):
-                    num_A[i, j] += w * ai * A[i, j] * tmp[j]
-        t_end = T - 1 if printed else T
-        for t in range(T):
-            ot = o[t]
-            for i in range(n):
-                g = alpha[t, i] * beta[t, i]
-                if not printed:
-                    g /= c[t]
-                if t < T - 1:
-                    den_A[i] += w * g
-                if t < t_end:
-                    num_BT[ot, i] += w * g
-                    den_B[i] += w * g
-        start += T
-    return lls, acc_pi, num_A, den_A, num_BT.T, den_B
-
-
-@nb.njit(cache=True, nogil=True)
-def _semicontinuous_loglik(pi, A, B, V, Q, sigma2):
-    """Scaled forward pass with b~_j(v) = sum_l exp(-|q_l - v|^2 / sigma2) b_j(l) (eqs 6-80..6-83)."""
-    T = V.shape[0]
-    n = pi.shape[0]
-    L = Q.shape[0]
-    if (A.shape[0] != n or A.shape[1] != n or B.shape[0] != n or B.shape[1] != L
-            or Q.shape[1] != V.shape[1] or T == 0):
-        raise ValueError("HMM kernel: pi, A, B, the codebook and the vectors disagree in shape")
-    bt = np.empty(n)
-    p = np.empty(L)
-    alpha = np.empty(n)
-    new = np.empty(n)
-    ll = 0.0
-    for t in range(T):
-        for l in range(L):
-            d = 0.0
-            for m in range(V.shape[1]):
-                e = Q[l, m] - V[t, m]
-                d += e * e
-            p[l] = np.exp(-d / sigma2)
-        for j in range(n):
-            acc = 0.0
-            for l in range(L):
-                acc += p[l] * B[j, l]
-            bt[j] = acc
-        s = 0.0
-        for j in range(n):
-            if t == 0:
-                new[j] = pi[j] * bt[j]
-            else:
-                acc = 0.0
-                for i in range(n):
-                    acc += alpha[i] * A[i, j]
-                new[j] = acc * bt[j]
-            s += new[j]
-        if s <= 0.0:
-            return -np.inf
-        for j in range(n):
-            alpha[j] = new[j] / s
-        ll += np.log(s)
-    return ll
 
 
 # ------------------------------------------------------------------ the estimator
@@ -462,7 +244,7 @@ class DiscreteHMM(Estimator):
         stall = 0
         prev = None
         for _ in range(self.max_iter):
-            lls, acc_pi, num_A, den_A, num_B, den_B = _estep(
+            lls, acc_pi, num_A, den_A, num_B, den_B = estep(
                 self.startprob_, self.transmat_, self.emissionprob_, obs, lengths, mode)
             if not np.all(np.isfinite(lls)):
                 k = int(np.flatnonzero(~np.isfinite(lls))[0])
@@ -507,7 +289,7 @@ class DiscreteHMM(Estimator):
         """
         pi, A, B = self._probabilities()
         obs, lengths = check_sequences(sequences, self.n_symbols)
-        lls = _loglik_all(pi, A, B, obs, lengths)
+        lls = loglik_all(pi, A, B, obs, lengths)
         if not np.all(np.isfinite(lls)):
             k = int(np.flatnonzero(~np.isfinite(lls))[0])
             raise ZeroProbabilityError(
@@ -543,7 +325,7 @@ class DiscreteHMM(Estimator):
                 raise ValueError(f"vectors[{k}] must have shape (T, {Q.shape[1]}) with T > 0, got {V.shape}")
             if not np.all(np.isfinite(V)):
                 raise ValueError(f"vectors[{k}] contains NaN or infinite values")
-            ll = _semicontinuous_loglik(pi, A, B, np.ascontiguousarray(V), np.ascontiguousarray(Q), sigma2)
+            ll = semicontinuous_loglik(pi, A, B, np.ascontiguousarray(V), np.ascontiguousarray(Q), sigma2)
             if not np.isfinite(ll):
                 raise ZeroProbabilityError(f"vectors[{k}] has probability zero: increase sigma2")
             out.append(ll)

@@ -13,10 +13,10 @@ space and scaled back; data of ordinary magnitude take the unscaled path unchang
 """
 from __future__ import annotations
 
-import numba as nb
 import numpy as np
 
 from .._estimator import Estimator, check_fitted, check_int, check_real
+from ._kernels import assign_many, assign_near, centroid_sums, code_distances
 
 __all__ = ["LBGQuantizer", "distortion"]
 
@@ -27,181 +27,14 @@ __all__ = ["LBGQuantizer", "distortion"]
 _SAFE_LOW, _SAFE_HIGH = 2.0 ** -400, 2.0 ** 500
 
 
-@nb.njit(cache=True)
-def _assign(V, Q):
-    """Nearest codeword (squared Euclidean distance) of every row of V, and that distance."""
-    n, K = V.shape
-    L = Q.shape[0]
-    if Q.shape[1] != K:
-        raise ValueError("_assign: V and Q must have the same number of columns")
-    if L == 0:
-        raise ValueError("_assign: the codebook Q is empty")
-    idx = np.empty(n, dtype=np.int64)
-    dist = np.empty(n)
-    for t in range(n):
-        best = np.inf
-        bi = 0
-        for l in range(L):
-            d = 0.0
-            for m in range(K):
-                e = Q[l, m] - V[t, m]
-                d += e * e
-                if d >= best:
-                    break
-            if d < best:
-                best = d
-                bi = l
-        idx[t] = bi
-        dist[t] = best
-    return idx, dist
-
-
-#: Relative margin of the triangle-inequality test of :func:`_assign_near`, far above the rounding of its sums.
-_NEAR_SLACK = 1e-9
-
-
-@nb.njit(cache=True)
-def _code_distances(Q):
-    """Euclidean distance between every two codewords, (L, L), each sum over the features in their order."""
-    L, K = Q.shape
-    D = np.zeros((L, L))
-    for a in range(L):
-        for b in range(a + 1, L):
-            d = 0.0
-            for m in range(K):
-                e = Q[a, m] - Q[b, m]
-                d += e * e
-            D[a, b] = D[b, a] = np.sqrt(d)
-    return D
-
-
 def code_neighbours(Q):
-    """What :func:`_assign_near` needs of a codebook ``Q`` (L, K): the codewords in order of their distance
-    from each codeword, ``order`` (L, L), and those distances, ``D`` (L, L)."""
+    """What :func:`~hcs_lib.validation._kernels.assign_near` needs of a codebook ``Q`` (L, K): the codewords in
+    order of their distance from each codeword, ``order`` (L, L), and those distances, ``D`` (L, L)."""
     Q = np.ascontiguousarray(Q, dtype=np.float64)
     if Q.ndim != 2 or Q.shape[0] == 0 or not np.all(np.isfinite(Q)):
         raise ValueError(f"Q must be a non-empty finite (L, K) codebook, got shape {Q.shape}")
-    D = _code_distances(Q)
+    D = code_distances(Q)
     return np.ascontiguousarray(np.argsort(D, axis=1)), D
-
-
-@nb.njit(cache=True)
-def _assign_near(V, Q, hint, order, D):
-    """What :func:`_assign` returns (bit for bit), each row's search starting from a guess and stopping
-    early by the triangle inequality (Orchard's search).
-
-    Row t's distance r to codeword h = ``hint[t]`` (e.g. the row's code one step earlier, in a closed
-    loop) starts the search; the other codewords are tried in order of their distance D[h, l] from
-    codeword h (``order``, ``D``: :func:`code_neighbours`), and the search stops at the first with
-    D[h, l] > (r + b) (1 + ``_NEAR_SLACK``), b the best distance so far: it and all after it are farther
-    from the row than b (|v - q_l| >= D[h, l] - r), by far more than any rounding of the sums.  Every
-    distance that decides is :func:`_assign`'s own sum, and a tie goes to the lowest index, as there.
-    A hint outside 0..L-1 counts as 0.
-    """
-    n, K = V.shape
-    L = Q.shape[0]
-    if Q.shape[1] != K:
-        raise ValueError("_assign_near: V and Q must have the same number of columns")
-    if hint.shape[0] != n or order.shape != (L, L) or D.shape != (L, L):
-        raise ValueError("_assign_near: hint must have the shape (len(V),), order and D (L, L)")
-    if L == 0:
-        raise ValueError("_assign_near: the codebook Q is empty")
-    idx = np.empty(n, dtype=np.int64)
-    dist = np.empty(n)
-    for t in range(n):
-        h = hint[t] if 0 <= hint[t] < L else 0
-        best = 0.0
-        for m in range(K):
-            e = Q[h, m] - V[t, m]
-            best += e * e
-        bi = h
-        r = np.sqrt(best)
-        for j in range(L):
-            l = order[h, j]
-            if l == h:
-                continue
-            if D[h, l] > (r + np.sqrt(best)) * (1.0 + _NEAR_SLACK):
-                break
-            d = 0.0
-            for m in range(K):
-                e = Q[l, m] - V[t, m]
-                d += e * e
-                if d > best:
-                    break
-            if d < best or (d == best and l < bi):
-                best = d
-                bi = l
-        idx[t] = bi
-        dist[t] = best
-    return idx, dist
-
-
-@nb.njit(cache=True)
-def _refine(V, Q, G, qn, slack, idx, dist):
-    """Row t's nearest codeword among those whose rounded distance ``qn - 2 G[t]`` lies within
-    ``slack * (|v_t|^2 + max qn)`` of the row's smallest, by :func:`_assign`'s own sum (bit-identical)."""
-    n, K = V.shape
-    L = Q.shape[0]
-    qmax = 0.0
-    for l in range(L):
-        qmax = max(qmax, qn[l])
-    for t in range(n):
-        lo = np.inf
-        for l in range(L):
-            lo = min(lo, qn[l] - 2.0 * G[t, l])
-        vn = 0.0
-        for m in range(K):
-            vn += V[t, m] * V[t, m]
-        bound = lo + slack * (vn + qmax)
-        best = np.inf
-        for l in range(L):
-            if qn[l] - 2.0 * G[t, l] <= bound:
-                d = 0.0
-                for m in range(K):
-                    e = Q[l, m] - V[t, m]
-                    d += e * e
-                if d < best:
-                    best = d
-                    idx[t] = l
-                    dist[t] = d
-
-
-#: Below this many vector-codeword pairs :func:`_assign` alone is as fast.
-_BRUTE_PAIRS = 1 << 16
-_BLOCK = 2048
-
-
-def _assign_many(V, Q):
-    """What :func:`_assign` returns (the same indices and distances, bit for bit), fast for many vectors.
-
-    A matrix product gives every squared distance up to rounding, ``|q|^2 - 2 v.q`` (plus the row's
-    constant ``|v|^2``); each vector's candidates are the codewords within a bound of that rounding
-    (``16 (K + 2) eps (|v|^2 + max |q|^2)``, well above the error of either sum) of its smallest, and
-    among them the winner is chosen by :func:`_assign`'s exact sum, lowest index first on a tie.  A
-    codeword outside the bound is farther than the winner in exact arithmetic and in both roundings,
-    so the choice is :func:`_assign`'s.
-    """
-    n, K = V.shape
-    if n * Q.shape[0] < _BRUTE_PAIRS:
-        return _assign(V, Q)
-    qn = np.einsum("ij,ij->i", Q, Q)
-    slack = 16.0 * (K + 2) * np.finfo(np.float64).eps
-    idx = np.empty(n, dtype=np.int64)
-    dist = np.empty(n)
-    for a in range(0, n, _BLOCK):
-        Vb = V[a:a + _BLOCK]
-        _refine(Vb, Q, Vb @ Q.T, qn, slack, idx[a:a + _BLOCK], dist[a:a + _BLOCK])
-    return idx, dist
-
-
-@nb.njit(cache=True)
-def _centroid_sums(V, idx, L):
-    """Sum of the rows of V in each cell, added in row order (what ``np.add.at`` computes, faster)."""
-    s = np.zeros((L, V.shape[1]))
-    for t in range(V.shape[0]):
-        for m in range(V.shape[1]):
-            s[idx[t], m] += V[t, m]
-    return s
 
 
 def _check_data(V, name="data", n_features=None):
@@ -227,8 +60,8 @@ def _nearest(V, Q):
     """(index, squared distance) of the nearest codeword, safe from overflow and underflow."""
     s = _scale(V, Q)
     if s == 1.0:
-        return _assign_many(V, Q)
-    idx, dist = _assign_many(V / s, Q / s)
+        return assign_many(V, Q)
+    idx, dist = assign_many(V / s, Q / s)
     return idx, _units(dist, s)
 
 
@@ -313,7 +146,7 @@ class LBGQuantizer(Estimator):
             V = V / s
             lo, hi = V.min(axis=0), V.max(axis=0)
         Q = V.mean(axis=0, keepdims=True)
-        idx, dist = _assign_many(V, Q)
+        idx, dist = assign_many(V, Q)
         self.history_ = [(1, _units(float(dist.sum()), s))]
         rng = None if self.random_state is None else np.random.default_rng(self.random_state)
         while Q.shape[0] < self.n_codewords:
@@ -333,17 +166,18 @@ class LBGQuantizer(Estimator):
     def _lloyd(self, V, Q, tol, s, idx):
         """Lloyd iterations on the codebook ``Q``; ``idx``: each vector's code before them (after a split,
         codeword l's cell is the one of its first half), where each nearest-code search starts
-        (:func:`_assign_near`: the same codes as :func:`_assign`, fast when few vectors change cells)."""
+        (:func:`~hcs_lib.validation._kernels.assign_near`: the same codes as the plain search,
+        :func:`~hcs_lib.validation._kernels.assign`, fast when few vectors change cells)."""
         prev = None
         for _ in range(self.max_iter):
-            idx, dist = _assign_near(V, Q, idx, *code_neighbours(Q))
+            idx, dist = assign_near(V, Q, idx, *code_neighbours(Q))
             D = float(dist.sum())
             self.history_.append((Q.shape[0], _units(D, s)))
             if prev is not None and (prev - D) <= tol * max(D, 1e-300):
                 break
             prev = D
             counts = np.bincount(idx, minlength=Q.shape[0])
-            sums = _centroid_sums(V, idx, Q.shape[0])
+            sums = centroid_sums(V, idx, Q.shape[0])
             empty = counts == 0
             Q = np.where(empty[:, None], Q, sums / np.maximum(counts, 1)[:, None])
             if empty.any():

@@ -1,0 +1,425 @@
+"""The compiled kernels of :mod:`hcs_lib.validation`: every ``@nb.njit`` function of the subpackage lives here.
+
+- the LBG vector quantiser's searches (used by :mod:`.vq`, and by the hybrid controller's compiled step):
+  the plain nearest-codeword search, the search from a hint that stops by the triangle inequality, the
+  matrix-product search with exact refinement (:func:`assign_many`, Python around two kernels), the
+  codebook's distances and the cells' sums;
+- the discrete HMM's scaled forward and backward passes, the fused E-step and the log-likelihoods
+  (used by :mod:`.hmm`);
+- dynamic time warping (used by :mod:`.dtw`).
+
+The modules named above import their kernels from here; this module imports nothing from them.
+"""
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+#: Relative margin of the triangle-inequality test of :func:`assign_near`, far above the rounding of its sums.
+_NEAR_SLACK = 1e-9
+#: Below this many vector-codeword pairs :func:`assign` alone is as fast as :func:`assign_many`'s matrix product.
+_BRUTE_PAIRS = 1 << 16
+_BLOCK = 2048
+
+
+# ------------------------------------------------------------------ the LBG vector quantiser (vq.py)
+@nb.njit(cache=True)
+def assign(V, Q):
+    """Nearest codeword (squared Euclidean distance) of every row of V, and that distance."""
+    n, K = V.shape
+    L = Q.shape[0]
+    if Q.shape[1] != K:
+        raise ValueError("assign: V and Q must have the same number of columns")
+    if L == 0:
+        raise ValueError("assign: the codebook Q is empty")
+    idx = np.empty(n, dtype=np.int64)
+    dist = np.empty(n)
+    for t in range(n):
+        best = np.inf
+        bi = 0
+        for l in range(L):
+            d = 0.0
+            for m in range(K):
+                e = Q[l, m] - V[t, m]
+                d += e * e
+                if d >= best:
+                    break
+            if d < best:
+                best = d
+                bi = l
+        idx[t] = bi
+        dist[t] = best
+    return idx, dist
+
+
+@nb.njit(cache=True)
+def code_distances(Q):
+    """Euclidean distance between every two codewords, (L, L), each sum over the features in their order."""
+    L, K = Q.shape
+    D = np.zeros((L, L))
+    for a in range(L):
+        for b in range(a + 1, L):
+            d = 0.0
+            for m in range(K):
+                e = Q[a, m] - Q[b, m]
+                d += e * e
+            D[a, b] = D[b, a] = np.sqrt(d)
+    return D
+
+
+@nb.njit(cache=True)
+def assign_near(V, Q, hint, order, D):
+    """What :func:`assign` returns (bit for bit), each row's search starting from a guess and stopping
+    early by the triangle inequality (Orchard's search).
+
+    Row t's distance r to codeword h = ``hint[t]`` (e.g. the row's code one step earlier, in a closed
+    loop) starts the search; the other codewords are tried in order of their distance D[h, l] from
+    codeword h (``order``, ``D``: :func:`code_neighbours`), and the search stops at the first with
+    D[h, l] > (r + b) (1 + ``_NEAR_SLACK``), b the best distance so far: it and all after it are farther
+    from the row than b (|v - q_l| >= D[h, l] - r), by far more than any rounding of the sums.  Every
+    distance that decides is :func:`assign`'s own sum, and a tie goes to the lowest index, as there.
+    A hint outside 0..L-1 counts as 0.
+    """
+    n, K = V.shape
+    L = Q.shape[0]
+    if Q.shape[1] != K:
+        raise ValueError("assign_near: V and Q must have the same number of columns")
+    if hint.shape[0] != n or order.shape != (L, L) or D.shape != (L, L):
+        raise ValueError("assign_near: hint must have the shape (len(V),), order and D (L, L)")
+    if L == 0:
+        raise ValueError("assign_near: the codebook Q is empty")
+    idx = np.empty(n, dtype=np.int64)
+    dist = np.empty(n)
+    for t in range(n):
+        h = hint[t] if 0 <= hint[t] < L else 0
+        best = 0.0
+        for m in range(K):
+            e = Q[h, m] - V[t, m]
+            best += e * e
+        bi = h
+        r = np.sqrt(best)
+        for j in range(L):
+            l = order[h, j]
+            if l == h:
+                continue
+            if D[h, l] > (r + np.sqrt(best)) * (1.0 + _NEAR_SLACK):
+                break
+            d = 0.0
+            for m in range(K):
+                e = Q[l, m] - V[t, m]
+                d += e * e
+                if d > best:
+                    break
+            if d < best or (d == best and l < bi):
+                best = d
+                bi = l
+        idx[t] = bi
+        dist[t] = best
+    return idx, dist
+
+
+@nb.njit(cache=True)
+def refine(V, Q, G, qn, slack, idx, dist):
+    """Row t's nearest codeword among those whose rounded distance ``qn - 2 G[t]`` lies within
+    ``slack * (|v_t|^2 + max qn)`` of the row's smallest, by :func:`assign`'s own sum (bit-identical)."""
+    n, K = V.shape
+    L = Q.shape[0]
+    qmax = 0.0
+    for l in range(L):
+        qmax = max(qmax, qn[l])
+    for t in range(n):
+        lo = np.inf
+        for l in range(L):
+            lo = min(lo, qn[l] - 2.0 * G[t, l])
+        vn = 0.0
+        for m in range(K):
+            vn += V[t, m] * V[t, m]
+        bound = lo + slack * (vn + qmax)
+        best = np.inf
+        for l in range(L):
+            if qn[l] - 2.0 * G[t, l] <= bound:
+                d = 0.0
+                for m in range(K):
+                    e = Q[l, m] - V[t, m]
+                    d += e * e
+                if d < best:
+                    best = d
+                    idx[t] = l
+                    dist[t] = d
+
+
+def assign_many(V, Q):
+    """What :func:`assign` returns (the same indices and distances, bit for bit), fast for many vectors.
+
+    A matrix product gives every squared distance up to rounding, ``|q|^2 - 2 v.q`` (plus the row's
+    constant ``|v|^2``); each vector's candidates are the codewords within a bound of that rounding
+    (``16 (K + 2) eps (|v|^2 + max |q|^2)``, well above the error of either sum) of its smallest, and
+    among them the winner is chosen by :func:`assign`'s exact sum, lowest index first on a tie.  A
+    codeword outside the bound is farther than the winner in exact arithmetic and in both roundings,
+    so the choice is :func:`assign`'s.
+    """
+    n, K = V.shape
+    if n * Q.shape[0] < _BRUTE_PAIRS:
+        return assign(V, Q)
+    qn = np.einsum("ij,ij->i", Q, Q)
+    slack = 16.0 * (K + 2) * np.finfo(np.float64).eps
+    idx = np.empty(n, dtype=np.int64)
+    dist = np.empty(n)
+    for a in range(0, n, _BLOCK):
+        Vb = V[a:a + _BLOCK]
+        refine(Vb, Q, Vb @ Q.T, qn, slack, idx[a:a + _BLOCK], dist[a:a + _BLOCK])
+    return idx, dist
+
+
+@nb.njit(cache=True)
+def centroid_sums(V, idx, L):
+    """Sum of the rows of V in each cell, added in row order (what ``np.add.at`` computes, faster)."""
+    s = np.zeros((L, V.shape[1]))
+    for t in range(V.shape[0]):
+        for m in range(V.shape[1]):
+            s[idx[t], m] += V[t, m]
+    return s
+
+
+# ------------------------------------------------------------------ discrete HMMs (hmm.py)
+@nb.njit(cache=True, nogil=True)
+def forward(pi, A, BT, obs, alpha, c):
+    """Scaled forward pass (B-5..B-9); returns log P(O|lambda), or -inf if P = 0.
+
+    ``BT`` is the emission matrix transposed, (L, n): one contiguous row per symbol.
+    """
+    T = obs.shape[0]
+    n = pi.shape[0]
+    s = 0.0
+    o = obs[0]
+    for i in range(n):
+        alpha[0, i] = pi[i] * BT[o, i]
+        s += alpha[0, i]
+    if s <= 0.0:
+        return -np.inf
+    c[0] = 1.0 / s
+    for i in range(n):
+        alpha[0, i] *= c[0]
+    for t in range(1, T):
+        o = obs[t]
+        s = 0.0
+        for j in range(n):
+            acc = 0.0
+            for i in range(n):
+                acc += alpha[t - 1, i] * A[i, j]
+            acc *= BT[o, j]
+            alpha[t, j] = acc
+            s += acc
+        if s <= 0.0:
+            return -np.inf
+        c[t] = 1.0 / s
+        for j in range(n):
+            alpha[t, j] *= c[t]
+    ll = 0.0
+    for t in range(T):
+        ll -= np.log(c[t])       # B-10: P = 1 / prod c_t
+    return ll
+
+
+@nb.njit(cache=True, nogil=True)
+def backward(A, BT, obs, c, beta):
+    """Scaled backward pass (B-11..B-14) with the forward pass's c_t."""
+    T = obs.shape[0]
+    n = A.shape[0]
+    for i in range(n):
+        beta[T - 1, i] = c[T - 1]
+    tmp = np.empty(n)
+    for t in range(T - 2, -1, -1):
+        o = obs[t + 1]
+        for j in range(n):
+            tmp[j] = BT[o, j] * beta[t + 1, j]
+        for i in range(n):
+            acc = 0.0
+            for j in range(n):
+                acc += A[i, j] * tmp[j]
+            beta[t, i] = acc * c[t]
+
+
+@nb.njit(cache=True, nogil=True)
+def check_shapes(pi, A, B, obs, lengths):
+    """Bounds checks of the kernels' inputs: every index they use lies inside its array."""
+    n = pi.shape[0]
+    if n == 0 or A.shape[0] != n or A.shape[1] != n or B.shape[0] != n or B.shape[1] == 0:
+        raise ValueError("HMM kernel: pi (n,), A (n, n) and B (n, L) shapes disagree")
+    if lengths.shape[0] == 0:
+        raise ValueError("HMM kernel: no sequences")
+    total = 0
+    for k in range(lengths.shape[0]):
+        if lengths[k] < 1:
+            raise ValueError("HMM kernel: every sequence needs at least one symbol")
+        total += lengths[k]
+    if total != obs.shape[0]:
+        raise ValueError("HMM kernel: the sequence lengths do not add up to the number of symbols")
+    L = B.shape[1]
+    for t in range(obs.shape[0]):
+        if obs[t] < 0 or obs[t] >= L:
+            raise ValueError("HMM kernel: a symbol lies outside 0..L-1")
+
+
+@nb.njit(cache=True, nogil=True)
+def loglik_all(pi, A, B, obs, lengths):
+    check_shapes(pi, A, B, obs, lengths)
+    n = pi.shape[0]
+    out = np.empty(lengths.shape[0])
+    BT = np.ascontiguousarray(B.T)
+    tmax = lengths.max()
+    alpha = np.empty((tmax, n))
+    c = np.empty(tmax)
+    start = 0
+    for k in range(lengths.shape[0]):
+        T = lengths[k]
+        out[k] = forward(pi, A, BT, obs[start:start + T], alpha, c)
+        start += T
+    return out
+
+
+@nb.njit(cache=True, nogil=True)
+def estep(pi, A, B, obs, lengths, mode):
+    """E-step over all sequences; returns per-sequence log-likelihoods and the re-estimation sums.
+
+    corrected (B-16/B-17): xi_t(i,j) = ah_t(i) a_ij b_j(o_t+1) bh_t+1(j), gamma_t(i) = ah_t(i) bh_t(i) / c_t,
+    A denominators over t < T_k, B sums over all t <= T_k, each sequence with weight 1.
+    mode 1, printed (Rabiner eqs 110/111 as quoted in B-18/B-20): the same scaled numerators weighted by
+    1/P_k, denominators ah_t(i) bh_t(i) without the 1/c_t, and the B sums stopping at T_k - 1.
+    mode 2, the printed 1/P_k weighting alone, everything else corrected.
+    """
+    check_shapes(pi, A, B, obs, lengths)
+    weighted = mode >= 1
+    printed = mode == 1
+    n = pi.shape[0]
+    L = B.shape[1]
+    K = lengths.shape[0]
+    BT = np.ascontiguousarray(B.T)
+    tmax = lengths.max()
+    alpha = np.empty((tmax, n))
+    beta = np.empty((tmax, n))
+    c = np.empty(tmax)
+    lls = np.empty(K)
+    acc_pi = np.zeros(n)
+    num_A = np.zeros((n, n))
+    den_A = np.zeros(n)
+    num_BT = np.zeros((L, n))      # accumulated transposed: one contiguous row per symbol
+    den_B = np.zeros(n)
+    weights = np.ones(K)
+    if weighted:
+        # per-sequence log-likelihoods first, for the printed form's 1/P_k weights
+        # (up to a common factor, which cancels between numerator and denominator)
+        start = 0
+        for k in range(K):
+            T = lengths[k]
+            lls[k] = forward(pi, A, BT, obs[start:start + T], alpha, c)
+            start += T
+        if not np.all(np.isfinite(lls)):
+            return lls, acc_pi, num_A, den_A, num_BT.T, den_B
+        lmin = lls.min()
+        for k in range(K):
+            weights[k] = np.exp(lmin - lls[k])
+    tmp = np.empty(n)
+    start = 0
+    for k in range(K):
+        T = lengths[k]
+        o = obs[start:start + T]
+        w = weights[k]
+        lls[k] = forward(pi, A, BT, o, alpha, c)
+        if not np.isfinite(lls[k]):
+            return lls, acc_pi, num_A, den_A, num_BT.T, den_B
+        backward(A, BT, o, c, beta)
+        for i in range(n):
+            acc_pi[i] += w * alpha[0, i] * beta[0, i] / c[0]
+        for t in range(T - 1):
+            o1 = o[t + 1]
+            for j in range(n):
+                tmp[j] = BT[o1, j] * beta[t + 1, j]
+            for i in range(n):
+                ai = alpha[t, i]
+                for j in range(n):
+                    num_A[i, j] += w * ai * A[i, j] * tmp[j]
+        t_end = T - 1 if printed else T
+        for t in range(T):
+            ot = o[t]
+            for i in range(n):
+                g = alpha[t, i] * beta[t, i]
+                if not printed:
+                    g /= c[t]
+                if t < T - 1:
+                    den_A[i] += w * g
+                if t < t_end:
+                    num_BT[ot, i] += w * g
+                    den_B[i] += w * g
+        start += T
+    return lls, acc_pi, num_A, den_A, num_BT.T, den_B
+
+
+@nb.njit(cache=True, nogil=True)
+def semicontinuous_loglik(pi, A, B, V, Q, sigma2):
+    """Scaled forward pass with b~_j(v) = sum_l exp(-|q_l - v|^2 / sigma2) b_j(l) (eqs 6-80..6-83)."""
+    T = V.shape[0]
+    n = pi.shape[0]
+    L = Q.shape[0]
+    if (A.shape[0] != n or A.shape[1] != n or B.shape[0] != n or B.shape[1] != L
+            or Q.shape[1] != V.shape[1] or T == 0):
+        raise ValueError("HMM kernel: pi, A, B, the codebook and the vectors disagree in shape")
+    bt = np.empty(n)
+    p = np.empty(L)
+    alpha = np.empty(n)
+    new = np.empty(n)
+    ll = 0.0
+    for t in range(T):
+        for l in range(L):
+            d = 0.0
+            for m in range(V.shape[1]):
+                e = Q[l, m] - V[t, m]
+                d += e * e
+            p[l] = np.exp(-d / sigma2)
+        for j in range(n):
+            acc = 0.0
+            for l in range(L):
+                acc += p[l] * B[j, l]
+            bt[j] = acc
+        s = 0.0
+        for j in range(n):
+            if t == 0:
+                new[j] = pi[j] * bt[j]
+            else:
+                acc = 0.0
+                for i in range(n):
+                    acc += alpha[i] * A[i, j]
+                new[j] = acc * bt[j]
+            s += new[j]
+        if s <= 0.0:
+            return -np.inf
+        for j in range(n):
+            alpha[j] = new[j] / s
+        ll += np.log(s)
+    return ll
+
+
+# ------------------------------------------------------------------ dynamic time warping (dtw.py)
+@nb.njit(cache=True, nogil=True)
+def dtw_cost(a, b):
+    """Dynamic-time-warping distance of (n, D) ``a`` and (m, D) ``b``: Euclidean local cost, unconstrained path."""
+    n, m = a.shape[0], b.shape[0]
+    prev = np.full(m + 1, np.inf)
+    cur = np.empty(m + 1)
+    prev[0] = 0.0
+    for i in range(1, n + 1):
+        cur[0] = np.inf
+        for j in range(1, m + 1):
+            d = 0.0
+            for c in range(a.shape[1]):
+                e = a[i - 1, c] - b[j - 1, c]
+                d += e * e
+            best = prev[j - 1]
+            if prev[j] < best:
+                best = prev[j]
+            if cur[j - 1] < best:
+                best = cur[j - 1]
+            cur[j] = np.sqrt(d) + best
+        for j in range(m + 1):
+            prev[j] = cur[j]
+    return prev[m]
