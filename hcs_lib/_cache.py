@@ -50,7 +50,7 @@ from threadpoolctl import threadpool_limits
 from . import _config
 
 __all__ = ["library_hash", "code_hash", "perturbation", "module_closure", "cached", "cache_path", "cache_dir",
-           "read_meta", "on_miss", "top_level_paths"]
+           "read_meta", "read_entry", "on_miss", "top_level_paths"]
 
 _CHECK = "__checksum__"
 _META = "__meta__"   # JSON of kind, parameters and deps: what the file holds, for readers and checks
@@ -249,7 +249,9 @@ def cache_dir() -> Path:
     return Path(_config.CACHE_DIR)
 
 
-def _read(path: Path) -> dict | None:
+def read_entry(path: Path) -> dict | None:
+    """The arrays of the cache file ``path``, or None (with a warning) if it is damaged or fails its checksum
+    (used by :mod:`hcs_lib._executor` to read back what a worker found in its own cache)."""
     try:
         with np.load(path, allow_pickle=False) as z:
             arrays = {k: z[k] for k in z.files}
@@ -360,7 +362,7 @@ def cached(kind: str, params: dict, compute, deps: str | None = None):
     if seen is not None and seen[1] == depth:
         seen[0].append(path.name)
     if path.exists():
-        got = _read(path)
+        got = read_entry(path)
         if got is not None:
             return got
         path.unlink(missing_ok=True)

@@ -106,7 +106,7 @@ def _remote_call(fn, job, expected):
                              f"{expected!r}: install the same hcs_lib on the workers and give them the same HCS_QUICK")
     for name in seen.names:
         if name not in box:                                # it was in the worker's own cache
-            got = _cache._read(_cache.cache_dir() / name)
+            got = _cache.read_entry(_cache.cache_dir() / name)
             if got is None:
                 raise RuntimeError(f"the worker's cached {name} could not be read back")
             box[name] = got

@@ -26,7 +26,8 @@ from .._cache import cached
 from .._config import QUICK, quick_or_full
 from .._executor import run_jobs
 from ..learning.hcs_model import HCSModel
-from ..learning.networks import CascadeNetwork, _scaled
+from ..learning.networks import CascadeNetwork
+from ..learning.networks import scaled_inputs as _scaled
 from ..learning.spsa import spsa_minimize
 from ..plant import subjects as _subjects
 from ..plant.control import Controller, SubjectController, drive, steps_to_drive

@@ -19,7 +19,7 @@ from .._estimator import Estimator, check_fitted, check_real
 from ..plant.control import Controller, drive_policy, stability_profile
 from ..plant.input_space import InputSpace, Normalizer, input_vectors, offroad_keep_mask
 from ..plant.roads import OFFROAD_DXI, Road
-from .networks import CascadeNetwork, _scaled
+from .networks import CascadeNetwork, scaled_inputs
 
 __all__ = ["HCSModel"]
 
@@ -131,7 +131,7 @@ class HCSModel(Estimator, Controller):
         net = getattr(self, "network_", None)
         if type(net) is not CascadeNetwork:
             return self.predict(zeta)
-        X = _scaled(net, (zeta - self.in_norm_.center_) / self.in_norm_.scale_)
+        X = scaled_inputs(net, (zeta - self.in_norm_.center_) / self.in_norm_.scale_)
         Z = net._hidden_values(X, net.best_stage_)      # [1, x, h_1 .. h_stage], as predict
         return (Z @ net.stages_[net.best_stage_].T) * self.out_norm_.scale_ + self.out_norm_.center_
 

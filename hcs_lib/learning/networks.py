@@ -183,7 +183,7 @@ def _fit_input_scale(X):
     return (hi + lo) / 2.0, np.where(span > 0, span / 2.0, 1.0)
 
 
-def _scaled(net, X):
+def scaled_inputs(net, X):
     """X as the network sees it: mapped onto [-1, 1] when it was fitted with ``scale_inputs``."""
     center = getattr(net, "input_center_", None)
     return X if center is None else (X - center) / net.input_scale_
@@ -326,7 +326,7 @@ class CascadeNetwork(Regressor):
         X, _ = check_xy(X, None)
         if X.shape[1] != self.n_inputs_:
             raise ValueError(f"X must have {self.n_inputs_} features, got {X.shape[1]}")
-        X = _scaled(self, X)
+        X = scaled_inputs(self, X)
         stage = self.best_stage_ if stage is None else check_int("stage", stage, low=0)
         if not 0 <= stage < len(self.stages_):
             raise ValueError(f"stage must be in 0..{len(self.stages_) - 1}")
@@ -351,8 +351,8 @@ class CascadeNetwork(Regressor):
         self.input_center_ = self.input_scale_ = None
         if self.scale_inputs:
             self.input_center_, self.input_scale_ = _fit_input_scale(X)
-            X = _scaled(self, X)
-            X_val = None if X_val is None else _scaled(self, X_val)
+            X = scaled_inputs(self, X)
+            X_val = None if X_val is None else scaled_inputs(self, X_val)
         rng = np.random.default_rng(self.random_state)
         self.n_inputs_, self.n_outputs_ = X.shape[1], Y.shape[1]
         self._ref = _rms0(Y)
@@ -632,7 +632,7 @@ class FixedNetwork(Regressor):
         X, _ = check_xy(X, None)
         if X.shape[1] != self.weights_[0].shape[1] - 1:
             raise ValueError(f"X must have {self.weights_[0].shape[1] - 1} features, got {X.shape[1]}")
-        out = self._output(_scaled(self, X), self.weights_)
+        out = self._output(scaled_inputs(self, X), self.weights_)
         return out[:, 0] if self._y1d else out
 
     def fit(self, X, y, X_val=None, y_val=None):
@@ -645,8 +645,8 @@ class FixedNetwork(Regressor):
         self.input_center_ = self.input_scale_ = None
         if self.scale_inputs:
             self.input_center_, self.input_scale_ = _fit_input_scale(X)
-            X = _scaled(self, X)
-            X_val = None if X_val is None else _scaled(self, X_val)
+            X = scaled_inputs(self, X)
+            X_val = None if X_val is None else scaled_inputs(self, X_val)
         rng = np.random.default_rng(self.random_state)
         n_in, n_o, h = X.shape[1], Y.shape[1], self.n_hidden
         Ws = [rng.uniform(-1, 1, size=(h, n_in + 1)), rng.uniform(-1, 1, size=(h, h + 1)) / np.sqrt(h),
