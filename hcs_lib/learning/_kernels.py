@@ -18,7 +18,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from ..plant._kernels import advance, observe, pedal_next, store_controls
+from ..plant._kernels import advance_drive, observe_drive, pedal_next, store_controls
 from ..validation._kernels import assign_near
 
 #: The pedal models of the compiled hybrid step (:func:`hybrid_step`): the codes' table, the classifier,
@@ -731,16 +731,16 @@ def hybrid_step(zeta, steer, pedal, rules, hint, u, fired):
 def drive_steps(k0, k1, sim, steer, pedal, rules, codes, vmin_count, rng):
     """Steps ``k0 .. k1 - 1`` of :func:`~hcs_lib.plant.control.drive` with the hybrid controller driving
     every car, in compiled code: the same kernels in the same order as the drive's Python loop
-    (``observe``, :func:`hybrid_step` on the cars still driving with their uniform draws from ``rng``,
-    the clip to eqs 2-18/2-19, ``advance``), so the drive is the same bit for bit.
+    (``observe_drive``, :func:`hybrid_step` on the cars still driving with their uniform draws from ``rng``,
+    the clip to eqs 2-18/2-19, ``advance_drive``), so the drive is the same bit for bit.
 
-    ``sim``: the drive's arrays (:meth:`~hcs_lib.plant.control.Controller.compiled_steps`).  Returns
-    (the last step taken, the cars still driving after it or ``advance``'s blow-up code, whether a
-    control came out non-finite at that step).
+    ``sim``: the drive's arrays, a :class:`~hcs_lib.plant._kernels.DriveState`
+    (:meth:`~hcs_lib.plant.control.Controller.compiled_steps`), updated in place.  Returns (the last step
+    taken, the cars still driving after it or ``advance``'s blow-up code, whether a control came out
+    non-finite at that step).
     """
-    tabs, lens, ds, ridx, s_end, states, u, s_arr, d_arr, p, dt, active, stop, k_end, lo, hi, counts, horizon, \
-        n_in = sim
-    N = states.shape[0]
+    active = sim.active
+    N = sim.states.shape[0]
     n_now = 0
     for k in range(k0, k1):
         n = 0
@@ -755,17 +755,17 @@ def drive_steps(k0, k1, sim, steer, pedal, rules, codes, vmin_count, rng):
                 cars[i] = c
                 hint[i] = codes[c]
                 i += 1
-        zeta = np.empty((n, n_in))
-        observe(tabs, lens, ds, ridx, states, u, s_arr, k, cars, counts, horizon, zeta)
+        zeta = np.empty((n, sim.n_in))
+        observe_drive(sim, k, cars, sim.counts, zeta)
         draws = rng.random(n)
         fired = np.zeros(n, dtype=np.int64)
         out, new = hybrid_step(zeta, steer, pedal, rules, hint, draws, fired)
         for i in range(n):
             codes[cars[i]] = new[i]
             vmin_count[cars[i]] += fired[i]
-        if not store_controls(u, cars, k, out, lo, hi):
+        if not store_controls(sim.u, cars, k, out, sim.lo, sim.hi):
             return k, n, True
-        n_now = advance(tabs, lens, ds, ridx, s_end, states, u, s_arr, d_arr, k, p, dt, active, stop, k_end)
+        n_now = advance_drive(sim, k)
         if n_now <= 0:
             return k, n_now, False
     return k1 - 1, n_now, False

@@ -17,6 +17,8 @@ those dataclasses are checked against when they are imported.
 """
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numba as nb
 import numpy as np
 
@@ -821,3 +823,46 @@ def store_controls(u, cars, k, new, lo, hi):
         for j in range(2):
             u[cars[i], k + 1, j] = min(max(new[i, j], lo[j]), hi[j])
     return True
+
+
+class DriveState(NamedTuple):
+    """The arrays of a closed-loop drive (:func:`~hcs_lib.plant.control.drive`), one structure for the compiled
+    kernels (numba takes a NamedTuple of arrays and numbers as it is), updated in place by the drive's loop or
+    by a controller's compiled loop (:meth:`~hcs_lib.plant.control.Controller.compiled_steps`).
+
+    N cars, R distinct roads, T + 1 steps of history (grown as the drive goes on: the drive then hands on
+    a new DriveState holding the grown arrays)."""
+
+    tabs: np.ndarray          #: (R, n_max, 4) the roads' tables, zero-padded to the longest
+    lens: np.ndarray          #: (R,) int64, the rows of each table
+    ds: np.ndarray            #: (R,) the tables' arc-length steps
+    road_index: np.ndarray    #: (N,) int64, each car's road
+    s_end: np.ndarray         #: (R,) each road's drive length: a car stops there
+    states: np.ndarray        #: (N, T + 1, 6) the cars' states
+    u: np.ndarray             #: (N, T + 1, 2) the controls u(k) acting from k to k + 1
+    s: np.ndarray             #: (N, T + 1) each car's arc length on its road
+    d_xi: np.ndarray          #: (N, T + 1) its lateral offset
+    params: np.ndarray        #: the packed VehicleParams
+    dt: float                 #: the step (s)
+    active: np.ndarray        #: (N,) bool, the cars still driving
+    stop_offroad: float       #: a car stops once |d_xi| exceeds this (-1: never)
+    k_end: np.ndarray         #: (N,) int64, the step at which each car stopped (n_steps while it drives)
+    lo: np.ndarray            #: (2,) the lower limits of (delta, phi) (eqs 2-18/2-19)
+    hi: np.ndarray            #: (2,) their upper limits
+    counts: np.ndarray        #: the input space's counts, of the controller when one drives every car
+    horizon: float            #: the road view's horizon (m)
+    n_in: int                 #: the input vector's length, of that controller
+
+
+@nb.njit(cache=True)
+def observe_drive(sim, k, cars, counts, out):
+    """:func:`observe` on the arrays of the drive ``sim`` (a :class:`DriveState`): zeta(k) of ``cars``, an input
+    space of ``counts``, into the rows of ``out``."""
+    observe(sim.tabs, sim.lens, sim.ds, sim.road_index, sim.states, sim.u, sim.s, k, cars, counts, sim.horizon, out)
+
+
+@nb.njit(cache=True)
+def advance_drive(sim, k):
+    """:func:`advance` on the arrays of the drive ``sim`` (a :class:`DriveState`): step ``k`` of every active car."""
+    return advance(sim.tabs, sim.lens, sim.ds, sim.road_index, sim.s_end, sim.states, sim.u, sim.s, sim.d_xi, k,
+                   sim.params, sim.dt, sim.active, sim.stop_offroad, sim.k_end)

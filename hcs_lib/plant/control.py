@@ -12,8 +12,9 @@ plain function, :class:`ReplayController` replays a recorded run, and
 :func:`drive` runs N cars at once — one vectorised controller for all of them or one
 controller per car, each car on its own road — with the per-car work (assembling
 zeta, the road view, the RK4 step, the projection onto the road) in compiled
-kernels, so that the Python loop does one call of each controller per step.  A controller
-that drives every car of a drive may take over the loop itself in compiled code
+kernels (:mod:`hcs_lib.plant._kernels`, on the drive's arrays as one
+:class:`~hcs_lib.plant._kernels.DriveState`), so that the Python loop does one call of each
+controller per step.  A controller that drives every car of a drive may take over the loop itself in compiled code
 (:meth:`Controller.compiled_steps`, as the hybrid controller of Chapter 5 does), with the same result.
 Controls are clipped to eqs 2-18/2-19; as in the recorded runs, u(k) acts from k to
 k+1 and the answer u(k+1) acts on the next step.  A car may start anywhere on its road
@@ -27,7 +28,7 @@ import numpy as np
 
 from .._estimator import check_int, check_real
 from . import subjects as _subjects
-from ._kernels import advance, decide, decide_init, observe, store_controls
+from ._kernels import DriveState, advance_drive, decide, decide_init, observe_drive, store_controls
 from .input_space import InputSpace
 from .roads import HORIZON, Road, s_curve
 from .runs import MPH_TO_MPS, Run
@@ -67,8 +68,9 @@ class Controller:
         drive in which this controller drives every car, in compiled code and with the same result as
         :func:`drive`'s loop; :func:`drive` asks for it after :meth:`reset` when the pedal is not held.
 
-        ``sim`` is the drive's arrays ``(tabs, lens, ds, road_index, s_end, states, u, s, d_xi, params, dt,
-        active, stop_offroad, k_end, lo, hi, counts, horizon, n_in)``, updated in place as the loop would;
+        ``sim`` is the drive's arrays, a :class:`~hcs_lib.plant._kernels.DriveState` (``tabs, lens, ds,
+        road_index, s_end, states, u, s, d_xi, params, dt, active, stop_offroad, k_end, lo, hi, counts,
+        horizon, n_in``: a NamedTuple the compiled code takes as it is), updated in place as the loop would;
         ``steps`` returns (the last step taken, the cars still driving after it, or ``_kernels.advance``'s
         ``-1 - car`` for a blow-up, and whether that step's controls came out non-finite)."""
         return None
@@ -265,6 +267,213 @@ def _raise_if_blown_up(n_now, states, k):
         raise ValueError(f"the closed-loop drive blew up at step {k}: car {c}'s state is not finite")
 
 
+def _check_cars(controllers, roads, v0, state0):
+    """The controllers and roads as lists, ``v0`` as a 1-D array, and the number of cars N of a drive."""
+    ctrls = _as_list(controllers, "controllers")
+    rlist = _as_list(roads, "roads")
+    for c in ctrls:
+        if not (hasattr(c, "act") and isinstance(getattr(c, "space", None), InputSpace)):
+            raise TypeError("each controller needs an InputSpace `space` and act(zeta, k); "
+                            "wrap a plain function in PolicyController(policy, space)")
+    for r in rlist:
+        if not isinstance(r, Road):
+            raise TypeError(f"roads must be hcs_lib.plant.roads.Road objects, got {type(r).__name__}")
+    try:
+        v0 = np.atleast_1d(np.asarray(v0, dtype=np.float64))
+    except (TypeError, ValueError):
+        raise TypeError(f"v0 must be a speed in m/s or one per car, got {v0!r}") from None
+    if v0.ndim != 1 or v0.size == 0 or not np.all(np.isfinite(v0)):
+        raise ValueError(f"v0 must be a finite speed in m/s or a 1-D array of one per car, got {v0!r}")
+    sizes = {len(x) for x in (ctrls, rlist, v0) if len(x) > 1}
+    if state0 is not None and np.ndim(state0) == 2:
+        sizes.add(len(state0))
+    if len(sizes) > 1:
+        raise ValueError(f"controllers, roads, v0 and state0 give different numbers of cars: {sorted(sizes)}")
+    return ctrls, rlist, v0, (sizes.pop() if sizes else 1)
+
+
+def _road_tables(rlist, N):
+    """One padded table per distinct road of the cars: (the distinct roads, each car's index among them, the
+    tables (R, n_max, 4), their lengths, arc-length steps and drive lengths)."""
+    uniq, ridx = [], np.empty(N, dtype=np.int64)
+    for c in range(N):
+        r = rlist[c if len(rlist) > 1 else 0]
+        for i, q in enumerate(uniq):
+            if q is r:
+                ridx[c] = i
+                break
+        else:
+            uniq.append(r)
+            ridx[c] = len(uniq) - 1
+    lens = np.array([r.table.shape[0] for r in uniq], dtype=np.int64)
+    tabs = np.zeros((len(uniq), lens.max(), 4))
+    for i, r in enumerate(uniq):
+        tabs[i, :lens[i]] = r.table
+    ds = np.array([r.ds for r in uniq])
+    s_end = np.array([r.drive_length for r in uniq])
+    return uniq, ridx, tabs, lens, ds, s_end
+
+
+def _histories(car_roads, v0, state0, u0, fixed_phi, vp, lo, hi, cap):
+    """The histories of ``cap`` steps (states, u, s, d_xi), NaN but for each car's start: its state, the
+    controls over its first step and its place on its road (the nearest point of the whole road)."""
+    N = len(car_roads)
+    states = np.full((N, cap + 1, 6), np.nan)
+    u = np.full((N, cap + 1, 2), np.nan)
+    if state0 is None:
+        for c, r in enumerate(car_roads):
+            states[c, 0] = [0.0, v0[c if len(v0) > 1 else 0], 0.0, r.x[0], r.y[0], r.psi[0]]
+    else:
+        states[:, 0] = _per_car(state0, "state0", N, 6, "(v_xi, v_eta, omega, x, y, theta)")
+    if u0 is None:
+        u[:, 0] = [0.0, 0.0 if fixed_phi is None else fixed_phi]
+    else:
+        u[:, 0] = _per_car(u0, "u0", N, 2, "(delta, phi)")
+        if np.any(u[:, 0] < lo) or np.any(u[:, 0] > hi):
+            raise ValueError(f"u0 must obey eqs 2-18/2-19: |delta| <= {vp.delta_max} rad and phi in "
+                             f"[{vp.phi_min}, {vp.phi_max}] N, got {np.asarray(u0).tolist()}")
+    s_arr = np.full((N, cap + 1), np.nan)
+    d_arr = np.full((N, cap + 1), np.nan)
+    for c, r in enumerate(car_roads):
+        s_arr[c, 0], d_arr[c, 0] = r.project(states[c, 0, 3], states[c, 0, 4])
+    return states, u, s_arr, d_arr
+
+
+def _controller_groups(ctrls, car_roads, u, u0, lo, hi):
+    """The controllers, reset for their cars, as groups (controller, its cars, the counts of its input space,
+    a buffer of its input vectors); a controller's own initial controls (clipped) in ``u`` unless ``u0``."""
+    N = len(car_roads)
+    groups = [(ctrls[0], np.arange(N))] if len(ctrls) == 1 else [(c, np.array([i])) for i, c in enumerate(ctrls)]
+    groups = [(c, cars, np.array(c.space.counts, dtype=np.int64), np.empty((len(cars), c.space.n_in)))
+              for c, cars in groups]
+    for i, c in enumerate(ctrls):
+        c.reset(car_roads if len(ctrls) == 1 else [car_roads[i]])
+    if u0 is None:
+        for ctrl, cars, _, _ in groups:
+            init = ctrl.initial_controls()
+            if init is not None:
+                init = _per_car(init, f"{type(ctrl).__name__}.initial_controls()", len(cars), 2, "(delta, phi)")
+                u[cars, 0] = np.clip(init, lo, hi)   # as every control of a controller (eqs 2-18/2-19)
+    return groups
+
+
+def _prepare(controllers, roads, n_steps, v0, fixed_phi, params, stop_offroad, state0, u0):
+    """A drive before its first step: (its :class:`~hcs_lib.plant._kernels.DriveState`, the controllers, their
+    groups, each car's road, the checked fixed_phi, the histories' length)."""
+    ctrls, rlist, v0, N = _check_cars(controllers, roads, v0, state0)
+    if params is not None and not isinstance(params, VehicleParams):
+        raise TypeError(f"params must be a VehicleParams or None, got {type(params).__name__}")
+    vp = params if params is not None else VehicleParams()
+    lo = np.array([-vp.delta_max, vp.phi_min])
+    hi = np.array([vp.delta_max, vp.phi_max])
+    if fixed_phi is not None:
+        fixed_phi = check_real("fixed_phi", fixed_phi, low=vp.phi_min, high=vp.phi_max)
+    uniq, ridx, tabs, lens, ds, s_end = _road_tables(rlist, N)
+    car_roads = [uniq[ridx[c]] for c in range(N)]
+    # the histories hold `cap` steps and double when a drive gets there: a step limit far beyond
+    # what the cars drive (steps_to_drive assumes a crawl) costs no memory
+    cap = min(n_steps, _FIRST_CAP)
+    states, u, s_arr, d_arr = _histories(car_roads, v0, state0, u0, fixed_phi, vp, lo, hi, cap)
+    groups = _controller_groups(ctrls, car_roads, u, u0, lo, hi)
+    stop = -1.0 if stop_offroad is None else check_real("stop_offroad", stop_offroad, low=0.0, low_open=True)
+    sim = DriveState(tabs, lens, ds, ridx, s_end, states, u, s_arr, d_arr, vp.as_array(), DT,
+                     np.ones(N, dtype=np.bool_), stop, np.full(N, n_steps, dtype=np.int64), lo, hi, groups[0][2],
+                     HORIZON, ctrls[0].space.n_in)
+    return sim, ctrls, groups, car_roads, fixed_phi, cap
+
+
+def _grow(sim, cap, n_steps):
+    """``sim`` with histories twice as long (at most ``n_steps`` steps), and their new length."""
+    cap = min(2 * cap, n_steps)
+    states, u, s_arr, d_arr = (_grown(a, cap + 1) for a in (sim.states, sim.u, sim.s, sim.d_xi))
+    return sim._replace(states=states, u=u, s=s_arr, d_xi=d_arr), cap
+
+
+def _compiled_loop(steps, sim, n_steps, cap):
+    """The drive's steps taken by its controller's compiled loop (:meth:`Controller.compiled_steps`), up to the
+    histories' end each call; the drive's final DriveState."""
+    k = 0
+    while k < n_steps:
+        if k + 1 > cap:
+            sim, cap = _grow(sim, cap, n_steps)
+        k, n_now, bad = steps(k, min(cap, n_steps), sim)
+        if bad:
+            raise ValueError(f"the controller returned a non-finite control at step {k}")
+        _raise_if_blown_up(n_now, sim.states, k)
+        if n_now == 0:
+            break
+        k += 1
+    return sim
+
+
+def _answer(ctrl, cars, zeta, k, sim, one_controller, fixed_phi):
+    """u(k + 1) (n, 2) of a controller's ``cars`` from their input vectors ``zeta``, the held pedal's force
+    with ``fixed_phi``."""
+    if ctrl.sees_world:
+        world = {"cars": cars if one_controller else np.zeros(1, dtype=np.int64), "state": sim.states[cars, k],
+                 "s": sim.s[cars, k], "tables": sim.tabs, "lengths": sim.lens, "ds": sim.ds,
+                 "road_index": sim.road_index[cars]}
+        raw = ctrl.act(zeta, k, world)
+    else:
+        raw = ctrl.act(zeta, k)
+    out = _controls(raw, len(cars), fixed_phi is not None, k)
+    if fixed_phi is None:
+        return out
+    return np.column_stack([out[:, 0], np.full(len(cars), float(fixed_phi))])
+
+
+def _still_driving(groups, active):
+    """The groups reduced to their cars still driving (groups left without a car dropped)."""
+    cur = []
+    for ctrl, cars, counts, _ in groups:
+        left = cars[active[cars]]
+        if len(left):
+            cur.append((ctrl, left, counts, np.empty((len(left), ctrl.space.n_in))))
+    return cur
+
+
+def _python_loop(groups, sim, n_steps, cap, one_controller, fixed_phi):
+    """The drive's steps, each controller called once a step with the input vectors of its cars still driving;
+    the drive's final DriveState."""
+    cur = groups
+    n_active = len(sim.active)
+    for k in range(n_steps):
+        if k + 1 > cap:
+            sim, cap = _grow(sim, cap, n_steps)
+        for ctrl, cars, counts, buf in cur:
+            observe_drive(sim, k, cars, counts, buf)
+            new = _answer(ctrl, cars, buf, k, sim, one_controller, fixed_phi)
+            if not store_controls(sim.u, cars, k, new, sim.lo, sim.hi):
+                raise ValueError(f"the controller returned a non-finite control at step {k}")
+        n_now = advance_drive(sim, k)
+        _raise_if_blown_up(n_now, sim.states, k)
+        if n_now == 0:
+            break
+        if n_now != n_active:   # some cars finished: drop them from their groups
+            n_active = n_now
+            cur = _still_driving(groups, sim.active)
+    return sim
+
+
+def _collect(sim, ctrls, car_roads, fixed_phi, stop_offroad):
+    """One :class:`~hcs_lib.plant.runs.Run` per car of the finished drive ``sim``, as long as the car drove."""
+    runs = []
+    for c, road in enumerate(car_roads):
+        n = int(sim.k_end[c]) + 1
+        cols = {"t": np.arange(n) * DT}
+        for i, name in enumerate(_SIGNALS):
+            cols[name] = sim.states[c, :n, i].copy()
+        cols.update(delta=sim.u[c, :n, 0].copy(), phi=sim.u[c, :n, 1].copy(), s=sim.s[c, :n].copy(),
+                    d_xi=sim.d_xi[c, :n].copy())
+        ctrl = ctrls[c if len(ctrls) > 1 else 0]
+        prov = {"source": "closed loop (hcs_lib.plant.control.drive)", "controller": type(ctrl).__name__,
+                "road": road.name, "fixed_phi": None if fixed_phi is None else float(fixed_phi),
+                "stop_offroad": None if stop_offroad is None else float(stop_offroad),
+                "finished": bool(sim.s[c, n - 1] >= sim.s_end[sim.road_index[c]])}
+        runs.append(Run(cols, {"provenance": prov}))
+    return runs
+
+
 def drive(controllers, roads, n_steps: int, v0=15.0, fixed_phi: float | None = None,
           params: VehicleParams | None = None, stop_offroad: float | None = None, state0=None, u0=None) -> list:
     """Drive N cars in closed loop, each from the start of its road, for at most ``n_steps`` steps.
@@ -301,160 +510,14 @@ def drive(controllers, roads, n_steps: int, v0=15.0, fixed_phi: float | None = N
         tells whether it reached the end of its road.
     """
     n_steps = check_int("n_steps", n_steps, low=1)
-    ctrls = _as_list(controllers, "controllers")
-    rlist = _as_list(roads, "roads")
-    for c in ctrls:
-        if not (hasattr(c, "act") and isinstance(getattr(c, "space", None), InputSpace)):
-            raise TypeError("each controller needs an InputSpace `space` and act(zeta, k); "
-                            "wrap a plain function in PolicyController(policy, space)")
-    for r in rlist:
-        if not isinstance(r, Road):
-            raise TypeError(f"roads must be hcs_lib.plant.roads.Road objects, got {type(r).__name__}")
-    try:
-        v0 = np.atleast_1d(np.asarray(v0, dtype=np.float64))
-    except (TypeError, ValueError):
-        raise TypeError(f"v0 must be a speed in m/s or one per car, got {v0!r}") from None
-    if v0.ndim != 1 or v0.size == 0 or not np.all(np.isfinite(v0)):
-        raise ValueError(f"v0 must be a finite speed in m/s or a 1-D array of one per car, got {v0!r}")
-    sizes = {len(x) for x in (ctrls, rlist, v0) if len(x) > 1}
-    if state0 is not None and np.ndim(state0) == 2:
-        sizes.add(len(state0))
-    if len(sizes) > 1:
-        raise ValueError(f"controllers, roads, v0 and state0 give different numbers of cars: {sorted(sizes)}")
-    N = sizes.pop() if sizes else 1
-    if params is not None and not isinstance(params, VehicleParams):
-        raise TypeError(f"params must be a VehicleParams or None, got {type(params).__name__}")
-    vp = params if params is not None else VehicleParams()
-    p = vp.as_array()
-    lo = np.array([-vp.delta_max, vp.phi_min])
-    hi = np.array([vp.delta_max, vp.phi_max])
-    if fixed_phi is not None:
-        fixed_phi = check_real("fixed_phi", fixed_phi, low=vp.phi_min, high=vp.phi_max)
-
-    # roads: one padded table per distinct road, an index per car
-    uniq, ridx = [], np.empty(N, dtype=np.int64)
-    for c in range(N):
-        r = rlist[c if len(rlist) > 1 else 0]
-        for i, q in enumerate(uniq):
-            if q is r:
-                ridx[c] = i
-                break
-        else:
-            uniq.append(r)
-            ridx[c] = len(uniq) - 1
-    lens = np.array([r.table.shape[0] for r in uniq], dtype=np.int64)
-    tabs = np.zeros((len(uniq), lens.max(), 4))
-    for i, r in enumerate(uniq):
-        tabs[i, :lens[i]] = r.table
-    ds = np.array([r.ds for r in uniq])
-    s_end = np.array([r.drive_length for r in uniq])
-
-    # the histories hold `cap` steps and double when a drive gets there: a step limit far beyond
-    # what the cars drive (steps_to_drive assumes a crawl) costs no memory
-    cap = min(n_steps, _FIRST_CAP)
-    states = np.full((N, cap + 1, 6), np.nan)
-    u = np.full((N, cap + 1, 2), np.nan)
-    if state0 is None:
-        for c in range(N):
-            r = uniq[ridx[c]]
-            states[c, 0] = [0.0, v0[c if len(v0) > 1 else 0], 0.0, r.x[0], r.y[0], r.psi[0]]
-    else:
-        states[:, 0] = _per_car(state0, "state0", N, 6, "(v_xi, v_eta, omega, x, y, theta)")
-    if u0 is None:
-        u[:, 0] = [0.0, 0.0 if fixed_phi is None else fixed_phi]
-    else:
-        u[:, 0] = _per_car(u0, "u0", N, 2, "(delta, phi)")
-        if np.any(u[:, 0] < lo) or np.any(u[:, 0] > hi):
-            raise ValueError(f"u0 must obey eqs 2-18/2-19: |delta| <= {vp.delta_max} rad and phi in "
-                             f"[{vp.phi_min}, {vp.phi_max}] N, got {np.asarray(u0).tolist()}")
-    s_arr = np.full((N, cap + 1), np.nan)
-    d_arr = np.full((N, cap + 1), np.nan)
-    for c in range(N):   # the car's own place on its road: the nearest point of the whole road
-        r = uniq[ridx[c]]
-        s_arr[c, 0], d_arr[c, 0] = r.project(states[c, 0, 3], states[c, 0, 4])
-
-    # groups: (controller, its cars, counts of its input space)
-    if len(ctrls) == 1:
-        groups = [(ctrls[0], np.arange(N))]
-    else:
-        groups = [(c, np.array([i])) for i, c in enumerate(ctrls)]
-    groups = [(c, cars, np.array(c.space.counts, dtype=np.int64), np.empty((len(cars), c.space.n_in)))
-              for c, cars in groups]
-    car_roads = [uniq[ridx[c]] for c in range(N)]
-    for i, c in enumerate(ctrls):
-        c.reset(car_roads if len(ctrls) == 1 else [car_roads[i]])
-    if u0 is None:
-        for ctrl, cars, _, _ in groups:
-            init = ctrl.initial_controls()
-            if init is not None:
-                init = _per_car(init, f"{type(ctrl).__name__}.initial_controls()", len(cars), 2, "(delta, phi)")
-                u[cars, 0] = np.clip(init, lo, hi)   # as every control of a controller (eqs 2-18/2-19)
-    active = np.ones(N, dtype=np.bool_)
-    k_end = np.full(N, n_steps, dtype=np.int64)
-    stop = -1.0 if stop_offroad is None else check_real("stop_offroad", stop_offroad, low=0.0, low_open=True)
-    cur = groups
-    n_active = N
+    sim, ctrls, groups, car_roads, fixed_phi, cap = _prepare(controllers, roads, n_steps, v0, fixed_phi, params,
+                                                             stop_offroad, state0, u0)
     steps = ctrls[0].compiled_steps() if len(ctrls) == 1 and fixed_phi is None else None
     if steps is not None:
-        k = 0
-        while k < n_steps:    # the controller's compiled loop, up to the histories' end
-            if k + 1 > cap:
-                cap = min(2 * cap, n_steps)
-                states, u, s_arr, d_arr = (_grown(a, cap + 1) for a in (states, u, s_arr, d_arr))
-            sim = (tabs, lens, ds, ridx, s_end, states, u, s_arr, d_arr, p, DT, active, stop, k_end, lo, hi,
-                   groups[0][2], HORIZON, ctrls[0].space.n_in)
-            k, n_now, bad = steps(k, min(cap, n_steps), sim)
-            if bad:
-                raise ValueError(f"the controller returned a non-finite control at step {k}")
-            _raise_if_blown_up(n_now, states, k)
-            if n_now == 0:
-                break
-            k += 1
+        sim = _compiled_loop(steps, sim, n_steps, cap)
     else:
-        for k in range(n_steps):
-            if k + 1 > cap:
-                cap = min(2 * cap, n_steps)
-                states, u, s_arr, d_arr = (_grown(a, cap + 1) for a in (states, u, s_arr, d_arr))
-            for ctrl, cars, counts, buf in cur:
-                observe(tabs, lens, ds, ridx, states, u, s_arr, k, cars, counts, HORIZON, buf)
-                if ctrl.sees_world:
-                    world = {"cars": cars if len(ctrls) == 1 else np.zeros(1, dtype=np.int64), "state": states[cars, k],
-                             "s": s_arr[cars, k], "tables": tabs, "lengths": lens, "ds": ds, "road_index": ridx[cars]}
-                    raw = ctrl.act(buf, k, world)
-                else:
-                    raw = ctrl.act(buf, k)
-                out = _controls(raw, len(cars), fixed_phi is not None, k)
-                if fixed_phi is None:
-                    new = out
-                else:
-                    new = np.column_stack([out[:, 0], np.full(len(cars), float(fixed_phi))])
-                if not store_controls(u, cars, k, new, lo, hi):
-                    raise ValueError(f"the controller returned a non-finite control at step {k}")
-            n_now = advance(tabs, lens, ds, ridx, s_end, states, u, s_arr, d_arr, k, p, DT, active, stop, k_end)
-            _raise_if_blown_up(n_now, states, k)
-            if n_now == 0:
-                break
-            if n_now != n_active:   # some cars finished: drop them from their groups
-                n_active = n_now
-                cur = []
-                for ctrl, cars, counts, _ in groups:
-                    left = cars[active[cars]]
-                    if len(left):
-                        cur.append((ctrl, left, counts, np.empty((len(left), ctrl.space.n_in))))
-    runs = []
-    for c in range(N):
-        n = int(k_end[c]) + 1
-        cols = {"t": np.arange(n) * DT}
-        for i, name in enumerate(_SIGNALS):
-            cols[name] = states[c, :n, i].copy()
-        cols.update(delta=u[c, :n, 0].copy(), phi=u[c, :n, 1].copy(), s=s_arr[c, :n].copy(), d_xi=d_arr[c, :n].copy())
-        ctrl = ctrls[c if len(ctrls) > 1 else 0]
-        prov = {"source": "closed loop (hcs_lib.plant.control.drive)", "controller": type(ctrl).__name__,
-                "road": car_roads[c].name, "fixed_phi": None if fixed_phi is None else float(fixed_phi),
-                "stop_offroad": None if stop_offroad is None else float(stop_offroad),
-                "finished": bool(s_arr[c, n - 1] >= s_end[ridx[c]])}
-        runs.append(Run(cols, {"provenance": prov}))
-    return runs
+        sim = _python_loop(groups, sim, n_steps, cap, len(ctrls) == 1, fixed_phi)
+    return _collect(sim, ctrls, car_roads, fixed_phi, stop_offroad)
 
 
 def steps_to_drive(road: Road, min_speed: float = 5.0) -> int:
