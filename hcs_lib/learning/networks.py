@@ -63,6 +63,7 @@ from .._estimator import (
     check_xy,
     rms,
 )
+from . import _kernels
 from . import ndekf as K
 from .quickprop import EXPLODE, DivergenceError, DivergenceWarning, QuickpropState, quickprop_step
 
@@ -182,7 +183,7 @@ def _fit_input_scale(X):
     return (hi + lo) / 2.0, np.where(span > 0, span / 2.0, 1.0)
 
 
-def _scaled(net, X):
+def scaled_inputs(net, X):
     """X as the network sees it: mapped onto [-1, 1] when it was fitted with ``scale_inputs``."""
     center = getattr(net, "input_center_", None)
     return X if center is None else (X - center) / net.input_scale_
@@ -308,7 +309,7 @@ class CascadeNetwork(Regressor):
         Z[:, 1:1 + X.shape[1]] = X
         for i, u in enumerate(self.hidden_[:n]):
             net = Z[:, :1 + X.shape[1] + i] @ u["w"]     # 1-D and contiguous: the kernel takes it as it is
-            Z[:, 1 + X.shape[1] + i] = K._value_flat(K.ACTIVATIONS[u["kind"]], float(u["freq"]), net)
+            Z[:, 1 + X.shape[1] + i] = _kernels.value_flat(K.ACTIVATIONS[u["kind"]], float(u["freq"]), net)
         return Z
 
     @property
@@ -325,7 +326,7 @@ class CascadeNetwork(Regressor):
         X, _ = check_xy(X, None)
         if X.shape[1] != self.n_inputs_:
             raise ValueError(f"X must have {self.n_inputs_} features, got {X.shape[1]}")
-        X = _scaled(self, X)
+        X = scaled_inputs(self, X)
         stage = self.best_stage_ if stage is None else check_int("stage", stage, low=0)
         if not 0 <= stage < len(self.stages_):
             raise ValueError(f"stage must be in 0..{len(self.stages_) - 1}")
@@ -350,8 +351,8 @@ class CascadeNetwork(Regressor):
         self.input_center_ = self.input_scale_ = None
         if self.scale_inputs:
             self.input_center_, self.input_scale_ = _fit_input_scale(X)
-            X = _scaled(self, X)
-            X_val = None if X_val is None else _scaled(self, X_val)
+            X = scaled_inputs(self, X)
+            X_val = None if X_val is None else scaled_inputs(self, X_val)
         rng = np.random.default_rng(self.random_state)
         self.n_inputs_, self.n_outputs_ = X.shape[1], Y.shape[1]
         self._ref = _rms0(Y)
@@ -431,7 +432,7 @@ class CascadeNetwork(Regressor):
             for e in range(E):   # one epoch per call, to record the training error after each
                 perm = _perms(rng, 1, Z.shape[0])
                 try:
-                    P = K.output_epochs(Z, Y, W, perm, self.eta_q, self.eta_p)
+                    P = _kernels.output_epochs(Z, Y, W, perm, self.eta_q, self.eta_p)
                 except _SINGULAR as err:
                     raise DivergenceError(f"ndekf training diverged in {where}, epoch {e + 1}: the A-matrix of "
                                           f"eq 3-5 is singular ({err}); {_scale_hint('ndekf')}") from err
@@ -486,7 +487,7 @@ class CascadeNetwork(Regressor):
             Wout = np.ascontiguousarray(Wout)
             perms = _perms(rng, E, N)
             try:
-                sse = K.candidate_epochs(Z, Y, Wc, kinds, freqs, Wout, perms, self.eta_q, self.eta_p)
+                sse = _kernels.candidate_epochs(Z, Y, Wc, kinds, freqs, Wout, perms, self.eta_q, self.eta_p)
             except _SINGULAR as err:
                 raise DivergenceError(f"ndekf training diverged in {where}: the A-matrix of eq 3-5 is singular "
                                       f"({err}); {_scale_hint('ndekf')}") from err
@@ -508,7 +509,7 @@ class CascadeNetwork(Regressor):
         eps = 1.0 / (N * nz)
         best_S, since, n_ep = np.full(self.n_candidates, -np.inf), 0, 0
         for _ in range(self.qp_max_epochs):
-            V, D = K.act_columns(kinds, freqs, Z @ Wc.T)
+            V, D = _kernels.act_columns(kinds, freqs, Z @ Wc.T)
             C = (V - V.mean(axis=0)).T @ Rc           # (n_c, n_o)
             S = np.abs(C).sum(axis=1)
             # a candidate whose weights (or its S) went non-finite has diverged: it counts as -inf
@@ -631,7 +632,7 @@ class FixedNetwork(Regressor):
         X, _ = check_xy(X, None)
         if X.shape[1] != self.weights_[0].shape[1] - 1:
             raise ValueError(f"X must have {self.weights_[0].shape[1] - 1} features, got {X.shape[1]}")
-        out = self._output(_scaled(self, X), self.weights_)
+        out = self._output(scaled_inputs(self, X), self.weights_)
         return out[:, 0] if self._y1d else out
 
     def fit(self, X, y, X_val=None, y_val=None):
@@ -644,8 +645,8 @@ class FixedNetwork(Regressor):
         self.input_center_ = self.input_scale_ = None
         if self.scale_inputs:
             self.input_center_, self.input_scale_ = _fit_input_scale(X)
-            X = _scaled(self, X)
-            X_val = None if X_val is None else _scaled(self, X_val)
+            X = scaled_inputs(self, X)
+            X_val = None if X_val is None else scaled_inputs(self, X_val)
         rng = np.random.default_rng(self.random_state)
         n_in, n_o, h = X.shape[1], Y.shape[1], self.n_hidden
         Ws = [rng.uniform(-1, 1, size=(h, n_in + 1)), rng.uniform(-1, 1, size=(h, h + 1)) / np.sqrt(h),
@@ -662,7 +663,7 @@ class FixedNetwork(Regressor):
             if self.trainer == "ndekf":
                 perm = _perms(rng, 1, N)
                 try:
-                    K.fixed_epochs(X, Y, Ws[0], Ws[1], Ws[2], K.ACTIVATIONS[self.activation], self.freq,
+                    _kernels.fixed_epochs(X, Y, Ws[0], Ws[1], Ws[2], K.ACTIVATIONS[self.activation], self.freq,
                                    perm, self.eta_q, self.eta_p)
                 except _SINGULAR as err:
                     raise DivergenceError(f"ndekf training diverged at epoch {e + 1}: the A-matrix of eq 3-5 is "
