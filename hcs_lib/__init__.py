@@ -9,6 +9,8 @@
   - :mod:`~hcs_lib.plant.runs`         runs X^(i,j): the file format and the Table A-1 statistics
   - :mod:`~hcs_lib.plant.control`      the controller interface: any driver in the loop, N cars a call
   - :mod:`~hcs_lib.plant.recorder`     drive the simulator yourself (section 2.2.1, Fig. 2-1) and record a run
+  - :mod:`~hcs_lib.plant._kernels`     the plant's compiled kernels (integration, road geometry, the
+    subjects' decisions, the closed-loop step; the drive's state travels as one ``DriveState``)
 
 - :mod:`hcs_lib.learning`     learning human control strategies (Chapters 3, 4, 5 and section 9.2)
 
@@ -21,6 +23,8 @@
   - :mod:`~hcs_lib.learning.hybrid`     Chapter 5's hybrid controller: Ck steering, an HMM/VQ stochastic
     pedal, and the switched architecture of Fig. 5-13
   - :mod:`~hcs_lib.learning.spsa`       model optimisation by SPSA (section 9.2)
+  - :mod:`~hcs_lib.learning._kernels`   the learning part's compiled kernels (NDEKF, quickprop, the
+    benchmark functions, the hybrid controller's loop)
 
 - :mod:`hcs_lib.validation`   validating models by stochastic similarity (Chapter 6, Appendix B)
 
@@ -29,6 +33,8 @@
   - :mod:`~hcs_lib.validation.spectral`    normalisation, framing, Fourier and Walsh power spectra
   - :mod:`~hcs_lib.validation.similarity`  the similarity measure sigma and its rivals
   - :mod:`~hcs_lib.validation.monitor`     sigma as an online monitor of a control strategy (section 9.2)
+  - :mod:`~hcs_lib.validation.dtw`         dynamic time warping, Chapter 7's modern rival of sigma
+  - :mod:`~hcs_lib.validation._kernels`    the validation part's compiled kernels (HMM recursions, LBG, DTW)
 
 - :mod:`hcs_lib.experiments`  one driver per chapter; the only layer that reads the quick-mode flag
 

@@ -5,13 +5,9 @@ import pathlib
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent / "hcs_lib"
 
-#: Private names that modules of hcs_lib.experiments still take from each other, (importing module, name):
-#: to be made public by the experiments' own refactor (the protocol commit), then this set emptied.
-ALLOWED = {
-    ("hcs_lib.experiments.ch08", "hcs_lib.experiments.ch07._check_columns"),
-    ("hcs_lib.experiments.compare", "hcs_lib.experiments.ch07._check_columns"),
-    ("hcs_lib.experiments.ch09", "hcs_lib.experiments.ch04._check_subject"),
-}
+#: Private names a module may still take from another, (importing module, name): none (the experiments'
+#: modules share their settings through hcs_lib.experiments.protocol).
+ALLOWED: set = set()
 
 
 def _modules():
