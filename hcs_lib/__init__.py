@@ -58,13 +58,12 @@
     :mod:`~hcs_lib.experiments.verdicts.appB`) and Chapter 9's board of them all
     (:mod:`~hcs_lib.experiments.verdicts.scoreboard`)
 
-- at the top: :mod:`~hcs_lib.thesis` (the thesis's printed numbers), :mod:`~hcs_lib.datasets`
-  (real data shipped with the book), :mod:`~hcs_lib.plotting`, and the plumbing
-  :mod:`~hcs_lib._cache` (cached results, keyed by the code), :mod:`~hcs_lib._config`,
-  :mod:`~hcs_lib._executor` (independent jobs on local processes or a Dask cluster),
-  :mod:`~hcs_lib._timings` (the measured build times each page states) and
-  :mod:`~hcs_lib._estimator` (the one estimator contract: scikit-learn's, plus storage as plain
-  arrays).
+- at the top: :mod:`~hcs_lib.base` (the one estimator contract every model follows:
+  scikit-learn's, plus storage as plain arrays), :mod:`~hcs_lib.thesis` (the thesis's printed
+  numbers), :mod:`~hcs_lib.datasets` (real data shipped with the book), :mod:`~hcs_lib.plotting`,
+  and the plumbing :mod:`~hcs_lib._cache` (cached results, keyed by the code),
+  :mod:`~hcs_lib._config`, :mod:`~hcs_lib._executor` (independent jobs on local processes or a
+  Dask cluster) and :mod:`~hcs_lib._timings` (the measured build times each page states).
 
 The ``__init__`` of ``plant``, ``learning`` and ``validation`` only documents the part:
 import the module you need (``from hcs_lib.plant import roads``).  ``hcs_lib.experiments``

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 from sklearn.base import clone
 
-from hcs_lib._estimator import Estimator, NotFittedError, from_arrays
+from hcs_lib.base import Estimator, NotFittedError, from_arrays
 from hcs_lib.learning.hcs_model import HCSModel
 from hcs_lib.learning.mlp import MLPRegressor
 from hcs_lib.learning.networks import CascadeNetwork, FixedNetwork

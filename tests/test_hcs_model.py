@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from hcs_lib._estimator import NotFittedError
+from hcs_lib.base import NotFittedError
 from hcs_lib.learning import networks
 from hcs_lib.learning.hcs_model import HCSModel
 from hcs_lib.plant import control, input_space, roads, sim, subjects

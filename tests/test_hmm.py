@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from hmmlearn.hmm import CategoricalHMM
 
-from hcs_lib._estimator import NotFittedError
+from hcs_lib.base import NotFittedError
 from hcs_lib.validation.hmm import DiscreteHMM, ZeroProbabilityError
 
 

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from sklearn.base import clone
 
-from hcs_lib._estimator import NotFittedError
+from hcs_lib.base import NotFittedError
 from hcs_lib.learning import _kernels
 from hcs_lib.learning import hybrid as H
 from hcs_lib.learning.hybrid import HybridModel

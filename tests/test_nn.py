@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from hcs_lib._estimator import NotFittedError
+from hcs_lib.base import NotFittedError
 from hcs_lib.learning import ndekf as K
 from hcs_lib.learning import networks, problems
 from hcs_lib.learning.quickprop import minimize

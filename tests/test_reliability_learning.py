@@ -5,7 +5,7 @@ import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from hcs_lib._estimator import NotFittedError, check_fit_data
+from hcs_lib.base import NotFittedError, check_fit_data
 from hcs_lib.learning import _kernels, networks
 from hcs_lib.learning import ndekf as K
 from hcs_lib.learning.mlp import MLPRegressor

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from hcs_lib import _cache, _config, thesis
-from hcs_lib._estimator import NotFittedError
+from hcs_lib.base import NotFittedError
 from hcs_lib.experiments import book_road, load_run
 from hcs_lib.plant import input_space, roads, runs, subjects
 from hcs_lib.plant.sim import DT, label_actions

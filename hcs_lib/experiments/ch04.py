@@ -27,8 +27,8 @@ import numpy as np
 
 from .._cache import cached
 from .._config import quick_or_full
-from .._estimator import check_real, from_arrays
 from .._executor import run_jobs
+from ..base import check_real, from_arrays
 from ..learning.hcs_model import HCSModel
 from ..learning.mlp import MLPRegressor
 from ..learning.ndekf import output_epochs

@@ -16,8 +16,8 @@ import numpy as np
 
 from .._cache import cached
 from .._config import QUICK, quick_or_full
-from .._estimator import from_arrays
 from .._executor import run_jobs
+from ..base import from_arrays
 from ..learning.hybrid import EPS_GRID, HybridModel, linear_ck, pedal_actions
 from ..learning.mlp import MLPClassifier
 from ..plant.control import drive, steps_to_drive

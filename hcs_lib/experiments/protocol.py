@@ -76,7 +76,7 @@ def _without_times(obj):
 
 
 def model_key(model) -> str:
-    """A SHA-256 of a fitted model's stored arrays (:meth:`~hcs_lib._estimator.Estimator.to_arrays`):
+    """A SHA-256 of a fitted model's stored arrays (:meth:`~hcs_lib.base.Estimator.to_arrays`):
     the cache key of what is computed from the model alone (its drives, its stability profile), so a
     result is reused exactly when the same model comes back, and recomputed for any other."""
     h = hashlib.sha256()

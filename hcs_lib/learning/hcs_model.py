@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from sklearn.base import clone
 
-from .._estimator import Estimator, check_fitted, check_real
+from ..base import Estimator, check_fitted, check_real
 from ..plant.control import Controller, drive_policy, stability_profile
 from ..plant.input_space import InputSpace, Normalizer, input_vectors, offroad_keep_mask
 from ..plant.roads import OFFROAD_DXI, Road

@@ -33,7 +33,7 @@ from __future__ import annotations
 import numpy as np
 from sklearn.base import clone
 
-from .._estimator import Estimator, check_choice, check_fitted, check_int, check_real
+from ..base import Estimator, check_choice, check_fitted, check_int, check_real
 from ..plant.control import Controller, drive, steps_to_drive
 from ..plant.input_space import InputSpace, Normalizer
 from ..plant.roads import Road

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._estimator import (
+from ..base import (
     Estimator,
     Regressor,
     check_choice,

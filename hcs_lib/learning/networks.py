@@ -40,7 +40,7 @@ therefore watches its own error:
   ``diverged_stages_``, warned about, and never chosen as ``best_stage_``.
 
 No stage or candidate with non-finite weights or error is ever selected.  Training data of
-magnitude beyond :data:`hcs_lib._estimator.MAX_MAGNITUDE` (whose squares overflow) is
+magnitude beyond :data:`hcs_lib.base.MAX_MAGNITUDE` (whose squares overflow) is
 refused at once.  ``scale_inputs=True`` maps each input column onto [-1, 1] inside the
 network (off by default, as in the thesis).  The fixed network keeps the weights of its
 best check, so growth after it is recovered from; it raises only if even those are past
@@ -52,7 +52,7 @@ import warnings
 
 import numpy as np
 
-from .._estimator import (
+from ..base import (
     Regressor,
     check_choice,
     check_fit_data,

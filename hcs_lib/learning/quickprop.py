@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._estimator import check_int, check_real
+from ..base import check_int, check_real
 from ._kernels import quickprop_kernel
 
 __all__ = ["QuickpropState", "quickprop_step", "minimize", "DivergenceError", "DivergenceWarning", "EXPLODE"]

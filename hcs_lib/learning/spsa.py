@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._estimator import check_int, check_real
+from ..base import check_int, check_real
 
 __all__ = ["SPSAResult", "spsa_minimize"]
 

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._estimator import check_int, check_real
+from ..base import check_int, check_real
 from . import subjects as _subjects
 from ._kernels import DriveState, advance_drive, decide, decide_init, observe_drive, store_controls
 from .input_space import InputSpace

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._estimator import Estimator, check_fitted, check_int
+from ..base import Estimator, check_fitted, check_int
 from .roads import Road, road_views
 from .runs import Run
 from .sim import DT

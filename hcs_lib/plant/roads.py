@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._estimator import check_int, check_real
+from ..base import check_int, check_real
 from ._kernels import HORIZON, positions, project_global, project_point, track_trajectory, view_into, views
 from ._kernels import nearest_index as nearest_index
 from ._kernels import point_at as point_at

@@ -25,7 +25,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from .._estimator import check_real
+from ..base import check_real
 from ._kernels import N_PARAMS as N_PARAMS
 from ._kernels import VEHICLE_FIELDS, deriv, integrate_batch, pedal_next
 from ._kernels import VP_INDEX as VP_INDEX

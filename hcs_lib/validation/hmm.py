@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._estimator import Estimator, check_choice, check_fitted, check_int, check_real
+from ..base import Estimator, check_choice, check_fitted, check_int, check_real
 from ._kernels import estep, loglik_all, semicontinuous_loglik
 
 __all__ = ["DiscreteHMM", "check_sequences", "ZeroProbabilityError", "relative_change", "stop_iteration"]

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._estimator import Estimator, check_fitted, check_int, check_real
+from ..base import Estimator, check_fitted, check_int, check_real
 from .similarity import SymbolEncoder, cross_log_probabilities, fit_hmm, sigma_from_log_p
 
 __all__ = ["SimilarityMonitor", "first_alarm"]

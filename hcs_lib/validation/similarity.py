@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.special import logsumexp
 
-from .._estimator import Estimator, check_fitted, check_int, check_real
+from ..base import Estimator, check_fitted, check_int, check_real
 from .hmm import DiscreteHMM, ZeroProbabilityError, check_sequences
 from .spectral import feature_matrix, fourier_psd, normalize, scale_vector
 from .vq import LBGQuantizer

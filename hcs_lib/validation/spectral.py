@@ -13,7 +13,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from .._estimator import check_int
+from ..base import check_int
 
 __all__ = ["scale_vector", "normalize", "hamming", "fourier_psd", "walsh_matrix", "walsh_transform",
            "walsh_psd", "frames", "feature_matrix", "n_frames", "TRANSFORMS"]

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._estimator import Estimator, check_fitted, check_int, check_real
+from ..base import Estimator, check_fitted, check_int, check_real
 from ._kernels import assign_many, assign_near, centroid_sums, code_distances
 
 __all__ = ["LBGQuantizer", "distortion"]
