@@ -1,21 +1,39 @@
-"""The one estimator contract of hcs_lib (scikit-learn's).
+"""The one estimator contract of hcs_lib (scikit-learn's), public so that a new model can follow it.
 
-Every estimator of the library (HMMs, the quantiser, the networks, the MLP, HCS
-models, the Bayes rival, ...) derives from :class:`Estimator`:
+Every estimator of the library (HMMs, the quantiser, the networks, the MLPs, HCS models, the
+hybrid controller, the Bayes rival, the monitor, ...) derives from :class:`Estimator`:
 
-- ``__init__`` stores each parameter exactly as given, under its own name, and
-  does nothing else; :meth:`Estimator._check_params` validates them when ``fit``
-  runs (so :func:`sklearn.base.clone`, ``get_params`` and ``set_params`` work);
-- ``fit`` returns ``self``; what it learns ends in ``_``;
-- using an estimator before ``fit`` raises :class:`NotFittedError` (scikit-learn's:
-  both a ``ValueError`` and an ``AttributeError``) through :func:`check_fitted`;
-- ``score`` means "higher is better" everywhere: the coefficient of determination
-  R^2 for regressors (as scikit-learn's ``RegressorMixin``), the total
-  log-likelihood for a density model (as hmmlearn's); each class's docstring says
-  which.  Errors in the thesis's units have their own names (``rms``).
+- ``__init__`` stores each parameter exactly as given, under its own name, and does nothing
+  else; every parameter has a default; :meth:`Estimator._check_params` validates them when
+  ``fit`` runs (so :func:`sklearn.base.clone`, ``get_params`` and ``set_params`` work);
+- ``fit`` returns ``self``; what it learns ends in ``_``, and nothing outside the estimator
+  writes those attributes (a choice such as "keep one hidden unit" is a parameter:
+  ``CascadeNetwork(min_hidden=1)``);
+- the data forms are the thesis's: ``fit(X, y)`` for a regressor (rows of input vectors and
+  targets), ``fit(sequences)`` for a sequence model (a list of integer symbol sequences,
+  :class:`~hcs_lib.validation.hmm.DiscreteHMM`), ``fit(V)`` / ``fit(datasets)`` for the
+  quantiser and the signal encoder (vectors; a list of (T, D) signal sets), ``fit(classes)``
+  for the Bayes rival, and ``fit(runs, roads)`` for a model of human control (recorded runs
+  X^(i,j), each with the road it was driven on: :class:`~hcs_lib.learning.hcs_model.HCSModel`,
+  :class:`~hcs_lib.learning.hybrid.HybridModel`);
+- using an estimator before ``fit`` raises :class:`NotFittedError` (scikit-learn's: both a
+  ``ValueError`` and an ``AttributeError``) through :func:`check_fitted`;
+- ``score`` is one float, and "higher is better" everywhere: the coefficient of determination
+  R^2 for regressors (as scikit-learn's ``RegressorMixin``), the total log-likelihood for a
+  density model (as hmmlearn's), the mean sigma to the reference for the monitor; each class's
+  docstring says which.  Errors in the thesis's units have their own names (``rms``).
 
-The checks below are the single validation layer for parameters: they accept
-Python and NumPy numbers alike and name the parameter and what to fix.
+Where the contract departs from scikit-learn's, and why: a network's *validation data* is a
+``fit`` argument (``fit(X, y, X_val, y_val)``, as Keras's ``validation_data``), not a constructor
+parameter, because an HCS model splits its runs into training and test halves itself
+(``HCSModel(test_fraction=...)``, the split and the stopping rule are its parameters) and hands
+both halves to its network.
+
+``tests/test_contract.py`` runs scikit-learn's structural checks on every estimator and the
+contract's own (``fit`` returns self, keeps its parameters, refits the same).
+
+The checks below are the single validation layer for parameters: they accept Python and NumPy
+numbers alike and name the parameter and what to fix.
 """
 from __future__ import annotations
 

@@ -15,11 +15,12 @@ from hcs_lib.validation.vq import LBGQuantizer
 rng = np.random.default_rng(0)
 X = rng.normal(size=(120, 3))
 y = X @ [0.5, -1.0, 0.2] + 0.1 * rng.normal(size=120)
+SEQ = rng.integers(0, 4, size=50)
 
 # (estimator with non-default parameters, fit, a call that needs fitting)
 CASES = {
     "DiscreteHMM": (lambda: DiscreteHMM(np.int64(3), 4, random_state=7, max_iter=5, tol=-np.inf),
-                    lambda m: m.fit([rng.integers(0, 4, size=50)]), lambda m: m.score([np.array([0, 1, 2])])),
+                    lambda m: m.fit([SEQ]), lambda m: m.score([np.array([0, 1, 2])])),
     "LBGQuantizer": (lambda: LBGQuantizer(8, tol=0.05), lambda m: m.fit(X), lambda m: m.predict(X)),
     "CascadeNetwork": (lambda: CascadeNetwork(max_hidden=2, epochs_per_unit=4, random_state=3),
                        lambda m: m.fit(X, y), lambda m: m.predict(X)),

@@ -77,8 +77,8 @@ def test_monitor_raises_an_alarm_after_a_change_and_none_without_one():
     ref = _ar(rng, 0.9, 6000)
     calib = [_ar(rng, 0.9, 4000) for _ in range(6)]
     mon = _monitor(quantile=0.0, n_consecutive=3, random_state=0).fit(ref, calib)
-    same = mon.score(_ar(rng, 0.9, 4000))
-    changed = mon.score(np.vstack([_ar(rng, 0.9, 2000), _ar(rng, 0.2, 2000, 3.0)]))   # switch at 40 s
+    same = mon.watch(_ar(rng, 0.9, 4000))
+    changed = mon.watch(np.vstack([_ar(rng, 0.9, 2000), _ar(rng, 0.2, 2000, 3.0)]))   # switch at 40 s
     assert np.isnan(same["alarm_time"])
     assert 40.0 < changed["alarm_time"] <= 40.0 + 40.0 + 15.0      # within a window and three hops
     assert changed["sigma"][-1] < mon.threshold_ <= same["sigma"].min()
@@ -105,7 +105,7 @@ def test_monitor_rejects_bad_input():
         SimilarityMonitor("WW").fit(ref, [ref])
     mon = _monitor(threshold=0.5).fit(ref)
     with pytest.raises(ValueError, match="NaN"):
-        mon.score(np.full((2000, 2), np.nan))
+        mon.watch(np.full((2000, 2), np.nan))
 
 
 # ------------------------------------------------------------------ the optimised controller

@@ -206,3 +206,20 @@ def test_value_only_activations_are_the_values_of_act():
         f = networks.FixedNetwork(trainer="ndekf", n_hidden=5, activation=act, epochs=2, random_state=0)
         f.fit(X, X[:, 0] * X[:, 1])
         np.testing.assert_array_equal(f._output(X, f.weights_), f._forward(X, f.weights_)[0])
+
+
+def test_min_hidden_keeps_that_many_units_whatever_the_validation_error_says():
+    """Fig. 4-10's Ck+1 is CascadeNetwork(max_hidden=1, min_hidden=1): the stage with its unit, scored as such
+    (it replaced a patch that wrote best_stage_ from outside the estimator)."""
+    from hcs_lib.learning.networks import CascadeNetwork
+    rng = np.random.default_rng(1)
+    X = rng.normal(size=(200, 3))
+    y = X @ [0.4, -0.3, 0.2] + 0.5 * rng.normal(size=200)      # linear and noisy: stage 0 validates best
+    kw = dict(trainer="ndekf", n_candidates=1, max_hidden=1, epochs_per_unit=4, random_state=0)
+    free = CascadeNetwork(**kw).fit(X[:150], y[:150], X[150:], y[150:])
+    kept = CascadeNetwork(min_hidden=1, **kw).fit(X[:150], y[:150], X[150:], y[150:])
+    assert free.best_stage_ == int(np.argmin(free.history_["val_rms"])) == 0 and kept.best_stage_ == 1
+    np.testing.assert_array_equal(kept.stages_[1], free.stages_[1])          # the same training, another choice
+    np.testing.assert_array_equal(kept.predict(X), free.predict(X, stage=1))
+    with pytest.raises(ValueError, match="min_hidden"):
+        CascadeNetwork(max_hidden=1, min_hidden=2).fit(X, y)

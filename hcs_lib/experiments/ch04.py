@@ -115,14 +115,7 @@ def fit_model(subject: str, kind: str, k: int, seed: int = _SEED) -> HCSModel:
 
     def compute():
         model = HCSModel(space_k(k), _network(kind, seed), random_state=seed)
-        t0 = time.perf_counter()
         model.fit([load_run(subject, road)], [book_road(road)])
-        model.fit_seconds_ = time.perf_counter() - t0
-        if kind == "Ck+1":   # keep the unit, and score the network that has it
-            model.network_.best_stage_ = 1
-            Ztr, Ttr, Zte, Tte = model.prepare([load_run(subject, road)], [book_road(road)])
-            model.train_rms_ = rms(model._predict_norm(Ztr), Ttr)
-            model.test_rms_ = rms(model._predict_norm(Zte), Tte)
         return model.to_arrays()      # plain arrays: nothing in the cache is ever unpickled
 
     return from_arrays(cached("ch04_model", params, compute, deps=__name__))

@@ -310,7 +310,7 @@ def monitor_trials(before: str, after: str) -> dict:
                                 random_state=NAMES.index(before), **MONITOR).fit(ref, calib)
         out = {"threshold": np.array(mon.threshold_), "calibration_sigma": mon.calibration_sigma_}
         for kind, other, code in (("changed", after, 1), ("unchanged", None, 2)):
-            res = [mon.score(x) for x in switch_drives(before, other, _seeds(before, code, N_TRIALS))]
+            res = [mon.watch(x) for x in switch_drives(before, other, _seeds(before, code, N_TRIALS))]
             longest = max(res, key=lambda r: len(r["times"]))
             sig = np.full((len(res), len(longest["times"])), np.nan)
             for i, r in enumerate(res):

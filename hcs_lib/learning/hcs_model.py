@@ -12,12 +12,14 @@ and the second before each are excised; every input and output is mapped onto
 """
 from __future__ import annotations
 
+import time
+
 import numpy as np
 from sklearn.base import clone
 
 from ..base import Estimator, check_fitted, check_real
 from ..plant.control import Controller, drive_policy, stability_profile
-from ..plant.input_space import InputSpace, Normalizer, input_vectors, offroad_keep_mask
+from ..plant.input_space import DEFAULT_SPACE, InputSpace, Normalizer, input_vectors, offroad_keep_mask
 from ..plant.roads import OFFROAD_DXI, Road
 from .networks import CascadeNetwork, scaled_inputs
 
@@ -49,7 +51,8 @@ class HCSModel(Estimator, Controller):
     ``score`` is not defined: an HCS model is judged in the loop (Chapters 4 and 8), not by R^2.
     """
 
-    def __init__(self, space: InputSpace, network, test_fraction: float = 0.5, random_state=None):
+    def __init__(self, space: InputSpace = DEFAULT_SPACE, network=None, test_fraction: float = 0.5,
+                 random_state=None):
         self.space = space
         self.network = network
         self.test_fraction = test_fraction
@@ -58,7 +61,7 @@ class HCSModel(Estimator, Controller):
     def _check_params(self):
         if not isinstance(self.space, InputSpace):
             raise TypeError(f"space must be an InputSpace, got {type(self.space).__name__}")
-        if not (hasattr(self.network, "fit") and hasattr(self.network, "predict")):
+        if self.network is not None and not (hasattr(self.network, "fit") and hasattr(self.network, "predict")):
             raise TypeError("network must have fit(X, y, X_val, y_val) and predict(X)")
         check_real("test_fraction", self.test_fraction, low=0, high=1, low_open=True, high_open=True)
 
@@ -99,11 +102,14 @@ class HCSModel(Estimator, Controller):
         return Z[tr], T[tr], Z[te], T[te]
 
     def fit(self, runs, roads):
-        """Fit on one or more runs (each with the road it was driven on)."""
+        """Fit on one or more runs (each with the road it was driven on); ``fit_seconds_`` is how long it took."""
+        t0 = time.perf_counter()
         Ztr, Ttr, Zte, Tte = self.prepare(runs, roads)
-        self.network_ = clone(self.network).fit(Ztr, Ttr, Zte, Tte)
+        network = CascadeNetwork() if self.network is None else clone(self.network)
+        self.network_ = network.fit(Ztr, Ttr, Zte, Tte)
         self.train_rms_ = float(np.sqrt(np.mean((self._predict_norm(Ztr) - Ttr) ** 2)))
         self.test_rms_ = float(np.sqrt(np.mean((self._predict_norm(Zte) - Tte) ** 2)))
+        self.fit_seconds_ = time.perf_counter() - t0
         return self
 
     def _predict_norm(self, Z):

@@ -35,7 +35,7 @@ from sklearn.base import clone
 
 from ..base import Estimator, check_choice, check_fitted, check_int, check_real
 from ..plant.control import Controller, drive, steps_to_drive
-from ..plant.input_space import InputSpace, Normalizer
+from ..plant.input_space import DEFAULT_SPACE, InputSpace, Normalizer
 from ..plant.roads import Road
 from ..plant.runs import MPH_TO_MPS
 from ..plant.sim import VehicleParams
@@ -234,7 +234,7 @@ class HybridModel(Estimator, Controller):
     _transient = ("_rng", "vmin_count_", "_fast", "_pedal", "_codes", "_neighbours")
     sees_world = True     # for the car indices: the rows of zeta are the cars still driving
 
-    def __init__(self, space: InputSpace, n_codes: int = 512, eps_s=None, v_min_mph=None, steering=None,
+    def __init__(self, space: InputSpace = DEFAULT_SPACE, n_codes: int = 512, eps_s=None, v_min_mph=None, steering=None,
                  rho: float = 1e-4, dphi_g=None, dphi_b=None, eps_grid=EPS_GRID, n_check: int = 4,
                  lost: float = 20.0, pedal: str = "vq", classifier=None, random_state=None):
         self.space = space

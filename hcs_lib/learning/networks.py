@@ -231,6 +231,11 @@ class CascadeNetwork(Regressor):
     scale_inputs : bool
         Map each input column affinely onto [-1, 1] (fitted on the training inputs) before
         training and prediction.  Off by default, as in the thesis (and the book).
+    min_hidden : int
+        The fewest hidden units the stage ``predict`` uses may have (at most ``max_hidden``):
+        ``best_stage_`` is chosen among stages ``min_hidden``.. only.  0 (the default) lets the
+        validation error choose freely; Fig. 4-10's "Ck+1" keeps its one unit with
+        ``max_hidden=1, min_hidden=1``, whatever the validation error says.
 
     Raises
     ------
@@ -254,7 +259,8 @@ class CascadeNetwork(Regressor):
 
     def __init__(self, trainer: str = "ndekf", n_candidates: int = 8, max_hidden: int = 15,
                  epochs_per_unit: int = 10, eta_q: float = 1e-4, eta_p: float = 1e-2, activations=DEFAULT_POOL,
-                 random_state=None, qp_max_epochs: int = 500, patience: int = 8, scale_inputs: bool = False):
+                 random_state=None, qp_max_epochs: int = 500, patience: int = 8, scale_inputs: bool = False,
+                 min_hidden: int = 0):
         self.trainer = trainer
         self.n_candidates = n_candidates
         self.max_hidden = max_hidden
@@ -266,12 +272,16 @@ class CascadeNetwork(Regressor):
         self.qp_max_epochs = qp_max_epochs
         self.patience = patience
         self.scale_inputs = scale_inputs
+        self.min_hidden = min_hidden
 
     def _check_params(self):
         check_choice("trainer", self.trainer, ("ndekf", "quickprop"))
         for name in ("n_candidates", "epochs_per_unit", "qp_max_epochs", "patience"):
             check_int(name, getattr(self, name))
         check_int("max_hidden", self.max_hidden, low=0)
+        check_int("min_hidden", self.min_hidden, low=0)
+        if self.min_hidden > self.max_hidden:
+            raise ValueError(f"min_hidden ({self.min_hidden}) must not exceed max_hidden ({self.max_hidden})")
         check_real("eta_q", self.eta_q, low=0)
         _check_eta_p(self.eta_p)
         _check_bool("scale_inputs", self.scale_inputs)
@@ -391,8 +401,14 @@ class CascadeNetwork(Regressor):
         self.stages_ = stages
         self.history_ = hist
         self.diverged_stages_ = diverged
-        scores = np.where(np.isin(np.arange(len(scores)), diverged), np.inf, scores)
-        self.best_stage_ = int(np.argmin(scores))
+        stage = np.arange(len(scores))
+        scores = np.where(np.isin(stage, diverged) | (stage < self.min_hidden), np.inf, scores)
+        if not np.isfinite(scores).any():     # every stage of min_hidden units or more diverged, or none exists
+            self.best_stage_ = min(self.min_hidden, len(stages) - 1)
+            warnings.warn(f"{type(self).__name__}: no stage with at least min_hidden={self.min_hidden} hidden "
+                          f"units trained well; best_stage_ = {self.best_stage_}", DivergenceWarning, stacklevel=2)
+        else:
+            self.best_stage_ = int(np.argmin(scores))
         if diverged or stopped:
             what = []
             if diverged:
@@ -566,6 +582,11 @@ class FixedNetwork(Regressor):
     scale_inputs : bool
         Map each input column affinely onto [-1, 1] (fitted on the training inputs) before
         training and prediction.  Off by default, as in the thesis (and the book).
+    min_hidden : int
+        The fewest hidden units the stage ``predict`` uses may have (at most ``max_hidden``):
+        ``best_stage_`` is chosen among stages ``min_hidden``.. only.  0 (the default) lets the
+        validation error choose freely; Fig. 4-10's "Ck+1" keeps its one unit with
+        ``max_hidden=1, min_hidden=1``, whatever the validation error says.
 
     Raises
     ------

@@ -16,7 +16,7 @@ from .roads import Road, road_views
 from .runs import Run
 from .sim import DT
 
-__all__ = ["InputSpace", "input_vectors", "Normalizer", "offroad_keep_mask"]
+__all__ = ["DEFAULT_SPACE", "InputSpace", "input_vectors", "Normalizer", "offroad_keep_mask"]
 
 _HIST = ("v_xi", "v_eta", "omega", "delta", "phi")
 
@@ -137,6 +137,11 @@ def input_vectors(run, road: Road, space: InputSpace):
         X = np.concatenate(parts, axis=1)
     Y = np.stack([cols["delta"][k + 1], cols["phi"][k + 1]], axis=1)
     return X, Y, k
+
+
+#: The default input space of the book's models: {x^3, u^3, z^10} of eq 4-1 (k = 3, the shortest
+#: history after which Chapter 4's claim 3 finds the closed loop settled; n_r = 10 road-view points).
+DEFAULT_SPACE = InputSpace.short(3, 3, 10)
 
 
 class Normalizer(Estimator):

@@ -134,7 +134,7 @@ class DiscreteHMM(Estimator):
         Whether the stopping rule was met before ``max_iter``.
     """
 
-    def __init__(self, n_states: int, n_symbols: int, random_state=None, max_iter: int = 1000,
+    def __init__(self, n_states: int = 8, n_symbols: int = 128, random_state=None, max_iter: int = 1000,
                  tol: float = 1e-6, n_stall: int = 5, criterion: str = "loglik",
                  reestimation: str = "corrected"):
         self.n_states = n_states

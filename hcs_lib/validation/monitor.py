@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..base import Estimator, check_fitted, check_int, check_real
-from .similarity import SymbolEncoder, cross_log_probabilities, fit_hmm, sigma_from_log_p
+from .similarity import EQ_7_6, SymbolEncoder, cross_log_probabilities, fit_hmm, sigma_from_log_p
 
 __all__ = ["SimilarityMonitor", "first_alarm"]
 
@@ -74,7 +74,7 @@ class SimilarityMonitor(Estimator):
     calibration_sigma_ : (n,) the calibration windows' scores (empty with a fixed threshold)
     """
 
-    def __init__(self, transforms, kappa1: int = 16, kappa2: int = 8, n_symbols: int = 128, n_states: int = 8,
+    def __init__(self, transforms=EQ_7_6, kappa1: int = 16, kappa2: int = 8, n_symbols: int = 128, n_states: int = 8,
                  window_s: float = 60.0, hop_s: float = 5.0, dt: float = 0.02, quantile: float = 0.01,
                  n_consecutive: int = 2, threshold: float | None = None, rho: float = 1e-4, random_state=None):
         self.transforms = transforms
@@ -153,7 +153,7 @@ class SimilarityMonitor(Estimator):
         ends = np.arange(w, len(X) + 1, h)
         return ends * self.dt, np.array([self.sigma(X[e - w:e]) for e in ends])
 
-    def score(self, X) -> dict:
+    def watch(self, X) -> dict:
         """Watch X: ``times`` and ``sigma`` of its windows, ``low`` (below the threshold), and
         ``alarm_time``: the end of the window that completes the first run of ``n_consecutive``
         low windows (NaN for no alarm)."""
@@ -161,3 +161,9 @@ class SimilarityMonitor(Estimator):
         times, sig = self.window_scores(X)
         low = sig < self.threshold_
         return {"times": times, "sigma": sig, "low": low, "alarm_time": first_alarm(times, low, self.n_consecutive)}
+
+    def score(self, X) -> float:
+        """The mean sigma of X's windows against the reference: higher is more like the reference driver
+        (the estimator contract's ``score``; :meth:`watch` gives the windows and the alarm)."""
+        check_fitted(self, "threshold_", "fit(reference, calibration)")
+        return float(np.mean(self.window_scores(X)[1]))

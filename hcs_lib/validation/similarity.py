@@ -22,11 +22,15 @@ from .hmm import DiscreteHMM, ZeroProbabilityError, check_sequences
 from .spectral import feature_matrix, fourier_psd, normalize, scale_vector
 from .vq import LBGQuantizer
 
-__all__ = ["SymbolEncoder", "similarity", "SimilarityResult", "fit_hmm", "fit_hmms", "normalized_probability",
+__all__ = ["EQ_7_6", "SymbolEncoder", "similarity", "SimilarityResult", "fit_hmm", "fit_hmms", "normalized_probability",
            "cross_probabilities", "cross_log_probabilities", "cross_initialise", "data_seed",
            "sigma_from_p", "sigma_from_log_p", "sigma_table", "GaussianBayes", "spectral_similarity",
            "spectral_features"]
 
+
+#: The transforms of eq 7-6 for the five signals of eq 7-5 (v_xi, v_eta, omega: Hamming-Fourier;
+#: delta, phi: Walsh): the default of :class:`SymbolEncoder` and of the monitor.
+EQ_7_6 = ("HF", "HF", "HF", "W", "W")
 
 class SymbolEncoder(Estimator):
     """The signal-to-symbol conversion T_all of eq 6-70, fitted on a collection of data sets.
@@ -45,7 +49,7 @@ class SymbolEncoder(Estimator):
         Codebook size L (a power of two).
     """
 
-    def __init__(self, transforms, kappa1: int = 16, kappa2: int = 8, n_symbols: int = 128, vq_params=None):
+    def __init__(self, transforms=EQ_7_6, kappa1: int = 16, kappa2: int = 8, n_symbols: int = 128, vq_params=None):
         self.transforms = transforms
         self.kappa1 = kappa1
         self.kappa2 = kappa2
@@ -465,8 +469,17 @@ class GaussianBayes(Estimator):
         self.priors = priors
         self.reg = reg
 
-    def fit(self, classes):
+    def _check_params(self):
         check_real("reg", self.reg, low=0)
+        if self.priors is not None:
+            if isinstance(self.priors, (str, bytes)) or np.ndim(self.priors) != 1:
+                raise TypeError(f"priors must be None or a sequence of numbers, one per class, got {self.priors!r}")
+            pri = np.asarray(self.priors)
+            if pri.dtype.kind not in "iuf" or not np.all(np.isfinite(pri)) or np.any(pri <= 0):
+                raise ValueError(f"priors must be positive finite numbers, got {self.priors!r}")
+
+    def fit(self, classes):
+        self._check_params()
         if len(classes) < 2:
             raise ValueError("need at least two classes")
         self.means_, self.covs_ = [], []
