@@ -68,9 +68,9 @@ def test_H1_kernels_never_read_outside_the_model():
         DiscreteHMM(2, 3, random_state=0).init_random().floor("0.1")
 
 
-def test_V1_lbg_with_fewer_vectors_than_codewords():
+def test_V1_lbg_with_fewer_vectors_than_codes():
     V = np.random.default_rng(5).normal(size=(5, 5))
-    with pytest.raises(ValueError, match="n_codewords=32 needs at least as many data vectors, got 5"):
+    with pytest.raises(ValueError, match="n_codes=32 needs at least as many data vectors, got 5"):
         vq.LBGQuantizer(32).fit(V)
     q = vq.LBGQuantizer(4).fit(V[:4])                   # as many vectors as codewords: fine
     assert q.codebook_.shape == (4, 5) and np.all(np.isfinite(q.codebook_))

@@ -335,7 +335,7 @@ def observable_comparison(subject: str, n_codes: int = N_CODES, rho: float = 1e-
             half = len(X) // 2
             norm = Normalizer().fit(X[:half])
             Z = norm.transform(X)
-            vq = LBGQuantizer(n_codewords=int(n_codes), random_state=[seed, 5]).fit(Z[:half])
+            vq = LBGQuantizer(n_codes=int(n_codes), random_state=[seed, 5]).fit(Z[:half])
             codes = vq.predict(Z)
             # O(k) = codes k-m+1..k (eq 5-16); steps without m codes of history are left out
             idx = np.arange(m - 1, len(X))

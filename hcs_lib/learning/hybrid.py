@@ -322,7 +322,7 @@ class HybridModel(Estimator, Controller):
         norm = Normalizer().fit(X)
         Z = norm.transform(X)
         if self.pedal in ("vq", "switched"):
-            vq = LBGQuantizer(n_codewords=int(self.n_codes)).fit(Z)
+            vq = LBGQuantizer(n_codes=int(self.n_codes)).fit(Z)
             codes = vq.predict(Z)
             counts, priors, emis = action_statistics(codes, actions + 1, int(self.n_codes), self.rho)
             self.quantizer_, self.codebook_ = vq, np.ascontiguousarray(vq.codebook_)

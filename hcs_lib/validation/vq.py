@@ -86,11 +86,11 @@ def distortion(V, codebook) -> float:
 
 
 class LBGQuantizer(Estimator):
-    """LBG vector quantiser with a codebook of ``n_codewords`` = 2^m vectors.
+    """LBG vector quantiser with a codebook of ``n_codes`` = 2^m vectors.
 
     Parameters
     ----------
-    n_codewords : int
+    n_codes : int
         Codebook size L, a power of two.
     split_offset : float
         eps of the centroid split (1e-4 in the thesis).
@@ -111,18 +111,18 @@ class LBGQuantizer(Estimator):
     history_ : list of (L, distortion) after every Lloyd iteration
     """
 
-    def __init__(self, n_codewords: int = 128, split_offset: float = 1e-4, tol: float = 0.01,
+    def __init__(self, n_codes: int = 128, split_offset: float = 1e-4, tol: float = 0.01,
                  max_iter: int = 200, random_state=None):
-        self.n_codewords = n_codewords
+        self.n_codes = n_codes
         self.split_offset = split_offset
         self.tol = tol
         self.max_iter = max_iter
         self.random_state = random_state
 
     def _check_params(self):
-        L = check_int("n_codewords", self.n_codewords)
+        L = check_int("n_codes", self.n_codes)
         if L & (L - 1):
-            raise ValueError(f"n_codewords must be a power of two (1, 2, 4, ...), got {self.n_codewords!r}")
+            raise ValueError(f"n_codes must be a power of two (1, 2, 4, ...), got {self.n_codes!r}")
         check_real("split_offset", self.split_offset, low=0, high=1, low_open=True, high_open=True)
         check_real("tol", self.tol, low=0, low_open=True)
         check_int("max_iter", self.max_iter)
@@ -133,12 +133,12 @@ class LBGQuantizer(Estimator):
             raise TypeError(f"random_state must be None, a non-negative int or a sequence of them, got {r!r}")
 
     def fit(self, V):
-        """Grow the codebook on the (n, K) data ``V``; n must be at least ``n_codewords``."""
+        """Grow the codebook on the (n, K) data ``V``; n must be at least ``n_codes``."""
         self._check_params()
         V = _check_data(V)
-        if V.shape[0] < self.n_codewords:
-            raise ValueError(f"n_codewords={self.n_codewords} needs at least as many data vectors, got "
-                             f"{V.shape[0]}: lower n_codewords or give more data")
+        if V.shape[0] < self.n_codes:
+            raise ValueError(f"n_codes={self.n_codes} needs at least as many data vectors, got "
+                             f"{V.shape[0]}: lower n_codes or give more data")
         # work in a power-of-two scaled copy where the data's magnitude would make distances
         # overflow; s = 1 (no change at all) for data of ordinary magnitude
         s = _scale(V)
@@ -149,13 +149,13 @@ class LBGQuantizer(Estimator):
         idx, dist = assign_many(V, Q)
         self.history_ = [(1, _units(float(dist.sum()), s))]
         rng = None if self.random_state is None else np.random.default_rng(self.random_state)
-        while Q.shape[0] < self.n_codewords:
+        while Q.shape[0] < self.n_codes:
             if rng is None:
                 Q = np.concatenate([Q * (1 + self.split_offset), Q * (1 - self.split_offset)])
             else:
                 e = self.split_offset * rng.choice(np.array([-1.0, 1.0]), size=Q.shape)
                 Q = np.concatenate([Q * (1 + e), Q * (1 - e)])
-            last = Q.shape[0] == self.n_codewords
+            last = Q.shape[0] == self.n_codes
             Q, idx = self._lloyd(V, Q, self.tol / 10 if last else self.tol, s, idx)
         if s != 1.0:
             # centroids lie in the data's bounding box; keep rounding from leaving it before scaling back
