@@ -16,11 +16,11 @@ from hcs_lib.experiments.verdicts import (
     ch07,
     ch08,
     compare,
-    judge,
     listing,
     relation,
     spell,
     tally,
+    verdict,
 )
 
 
@@ -38,19 +38,19 @@ def flips(make):
 
 # ---------------------------------------------------------------------------- shared helpers
 
-def test_judge_and_quick_default(monkeypatch):
-    v = judge(True, "holds: {n} of {m}", "fails", n=3, m=4, quick=False)
+def test_verdict_and_quick_default(monkeypatch):
+    v = verdict(True, "holds: {n} of {m}", "fails", n=3, m=4, quick=False)
     assert (v.text, v.holds, v["n"]) == ("holds: 3 of 4", True, 3) and str(v) == v.text
-    assert judge(False, "a", "b: {n}", n=2, quick=False).text == "b: 2"
-    assert judge(None, "a", "b", undecided="open", quick=False).holds is None
+    assert verdict(False, "a", "b: {n}", n=2, quick=False).text == "b: 2"
+    assert verdict(None, "a", "b", undecided="open", quick=False).holds is None
     with pytest.raises(ValueError):
-        judge(None, "a", "b", quick=False)
+        verdict(None, "a", "b", quick=False)
     # the default follows the library's flag, read at call time
     from hcs_lib import _config
     monkeypatch.setattr(_config, "QUICK", True)
-    assert judge(True, "a", "b").text == NOT_JUDGED
+    assert verdict(True, "a", "b").text == NOT_JUDGED
     monkeypatch.setattr(_config, "QUICK", False)
-    assert judge(True, "a", "b").text == "a"
+    assert verdict(True, "a", "b").text == "a"
 
 
 def test_small_helpers():

@@ -49,7 +49,7 @@ import numpy as np
 
 from ... import _config
 
-__all__ = ["NOT_JUDGED", "OUTCOMES", "LEVEL", "Verdict", "Estimate", "is_quick", "judge", "not_judged", "relation",
+__all__ = ["NOT_JUDGED", "OUTCOMES", "LEVEL", "Verdict", "Estimate", "is_quick", "verdict", "not_judged", "relation",
            "listing", "spell", "compare", "tally", "median_interval", "rate_interval", "sign_test", "decide",
            "combine", "judge_replicates", "judge_cases", "round_to_spread", "estimate"]
 
@@ -148,7 +148,7 @@ def not_judged(**figures) -> Verdict:
     return Verdict(NOT_JUDGED, None, dict(figures))
 
 
-def judge(holds: bool | None, yes: str, no: str, *, undecided: str | None = None, quick: bool | None = None,
+def verdict(holds: bool | None, yes: str, no: str, *, undecided: str | None = None, quick: bool | None = None,
           **figures) -> Verdict:
     """The verdict ``yes`` when ``holds`` is true, ``no`` when it is false.
 

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from . import Verdict, judge
+from . import Verdict, verdict
 
 __all__ = ["baum_welch_verdict", "record_claim"]
 
@@ -22,7 +22,7 @@ def baum_welch_verdict(drops: Mapping[str, int], row_deviation: Mapping[str, flo
     printed_wrong = (drops["printed"] > 0 or drops["printed-weights"] > 0
                      or row_deviation["printed"] > tol or row_deviation["printed-weights"] > tol)
     ok = drops["corrected"] == 0 and printed_wrong
-    return judge(ok, "holds: the corrected form never lowered the likelihood in {n_iter} iterations; the printed "
+    return verdict(ok, "holds: the corrected form never lowered the likelihood in {n_iter} iterations; the printed "
                      "weighting lowered it {pw} times",
                  "does not hold: the corrected form lowered the likelihood {c} times and the printed weighting "
                  "{pw} times in {n_iter} iterations",

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..ch03 import SETUP
-from . import Verdict, compare, judge, judge_cases, listing
+from . import Verdict, compare, judge_cases, listing, verdict
 
 __all__ = ["mean_rms", "cost_bound_verdict", "ck_beats_verdict", "thesis_rms_verdict", "fk_minima_verdict",
            "covariance_verdict", "noisy_beats_verdict", "noisy_margins_verdict", "modern_baseline_verdict"]
@@ -38,7 +38,7 @@ def _label(problems) -> list:
 def cost_bound_verdict(max_ratio: float, bound: float = 100.0, quick: bool | None = None) -> Verdict:
     """Section 3.3.2: the cost ratio of a Ck pattern to a backpropagation pattern stays below ``bound``
     (the thesis: 100, for n_h > 20 and n_in < 400); ``max_ratio`` is the largest ratio over that range."""
-    return judge(max_ratio < bound, "it holds",
+    return verdict(max_ratio < bound, "it holds",
                  "it does not hold; the ratio reaches {max_ratio:.1f}", quick=quick,
                  max_ratio=float(max_ratio), bound=float(bound))
 
@@ -53,7 +53,7 @@ def ck_beats_verdict(means: dict, other: str, problems=tuple(SETUP), quick: bool
         raise ValueError(f"no problem has both Ck and {other}")
     better = [p for p in both if means[p]["Ck"] < means[p][other]]
     worse = [p for p in both if p not in better]
-    return judge(len(better) == len(both),
+    return verdict(len(better) == len(both),
                  "it holds; Ck has the lower mean test RMS on all {n} problems",
                  f"it does not survive here; Ck has the lower mean test RMS on {{n_better}} of the {{n}} problems, "
                  f"{other} on {listing(_label(worse))}",
@@ -86,7 +86,7 @@ def fk_minima_verdict(fk_rms, ck_rms, factor: float = 2.0, quick: bool | None = 
     limit = factor * float(np.median(ck))
     n_stalled = int(np.sum(fk > limit))
     times = "twice" if factor == 2 else f"{factor:g} times"
-    return judge(n_stalled > 0,
+    return verdict(n_stalled > 0,
                  f"as in the thesis, Fk stalls in {{n_stalled}} of its {{n}} trials (a test RMS above {times} Ck's "
                  "median)",
                  f"unlike the thesis's, our Fk does not stall; none of its {{n}} trials has a test RMS above {times} "
@@ -100,7 +100,7 @@ def covariance_verdict(p_ratio, quick: bool | None = None) -> Verdict:
     p = np.asarray(p_ratio, float)
     first, last = (float(p[0]), float(p[-1])) if p.size else (float("nan"), float("nan"))
     decidable = p.size >= 2 and np.isfinite(first) and np.isfinite(last)
-    return judge(last > first if decidable else None, "rising, as in the thesis", "not rising, unlike the thesis's",
+    return verdict(last > first if decidable else None, "rising, as in the thesis", "not rising, unlike the thesis's",
                  undecided="not measured", quick=quick, first=first, last=last)
 
 
@@ -111,7 +111,7 @@ def noisy_beats_verdict(means: dict, other: str, problems=tuple(SETUP), noise_le
     cases = [(p, s) for p in problems if p not in exempt for s in noise_levels]
     better = [c for c in cases if means[(c[0], "Ck", c[1])] < means[(c[0], other, c[1])]]
     where = f" outside {listing(_label(exempt))}" if exempt else ""
-    return judge(len(better) == len(cases), f"it holds; Ck has the lower mean test RMS in all {{n}} cases{where}",
+    return verdict(len(better) == len(cases), f"it holds; Ck has the lower mean test RMS in all {{n}} cases{where}",
                  f"it does not hold; Ck has the lower mean test RMS in {{n_better}} of the {{n}} cases{where}",
                  quick=quick, n_better=len(better), n=len(cases))
 
@@ -134,15 +134,15 @@ def noisy_margins_verdict(means: dict, others=("Fk", "Cq"), problems=tuple(SETUP
     figures = dict(margins=margins, sigma_lo=lo, sigma_hi=hi)
     shrink = [o for o, (a, b) in margins.items() if b < a]
     if len(levels) < 2:
-        return judge(None, "", "", undecided="one noise level cannot show it", quick=quick, **figures)
+        return verdict(None, "", "", undecided="one noise level cannot show it", quick=quick, **figures)
     how = (f"from σ = {lo:g} to σ = {hi:g} the median margin goes "
            + listing(f"from {a:.0f} % to {b:.0f} % for {o}" for o, (a, b) in margins.items()))
     if len(shrink) == len(others):
         yes = f"they shrink, as in the thesis; {how}"
-        return judge(True, yes, yes, quick=quick, **figures)
+        return verdict(True, yes, yes, quick=quick, **figures)
     grow = [o for o in others if o not in shrink]
     no = f"they do not shrink for {listing(grow)}, unlike the thesis's; {how}"
-    return judge(False, no, no, quick=quick, **figures)
+    return verdict(False, no, no, quick=quick, **figures)
 
 
 def modern_baseline_verdict(means: dict, problems=tuple(SETUP), quick: bool | None = None) -> Verdict:
@@ -151,7 +151,7 @@ def modern_baseline_verdict(means: dict, problems=tuple(SETUP), quick: bool | No
     rows = [p for p in problems if any(m in means.get(p, {}) for m in _MODERN)]
     better = [p for p in rows if min(means[p][m] for m in _MODERN if m in means[p])
               < min(means[p][m] for m in _OLD_METHODS if m in means[p])]
-    return judge(2 * len(better) > len(rows),
+    return verdict(2 * len(better) > len(rows),
                  "it beats every 1998 method on {n_better} of the {n} problems",
                  "it beats every 1998 method on only {n_better} of the {n} problems",
                  quick=quick, n_better=len(better), n=len(rows), better=better)

@@ -11,7 +11,7 @@ import numpy as np
 
 from ...plant.roads import OFFROAD_DXI
 from ..ch04 import LOST
-from . import Verdict, conjunction, judge, judge_cases, judge_replicates, spell
+from . import Verdict, conjunction, judge_cases, judge_replicates, spell, verdict
 
 __all__ = ["profile_roughness", "hidden_unit_verdict", "fig45_flat_verdict", "rms_flat_verdict",
            "smoothness_verdict", "harpo20_verdict", "eigen_verdict", "cq_noise_verdict", "claim1_verdict",
@@ -42,7 +42,7 @@ def hidden_unit_verdict(dphi_linear: float, dphi_unit: float, rms_linear: float,
     no_gain = rms_unit >= (1 - gain_tol) * rms_linear
     no = ("the unit adds pedal motion, but it also lowers the test error, unlike the thesis's" if noisier else
           "unlike the thesis's, this unit does not add high-frequency pedal motion")
-    return judge(noisier and no_gain, "as in the thesis, the unit adds pedal motion and no accuracy", no,
+    return verdict(noisier and no_gain, "as in the thesis, the unit adds pedal motion and no accuracy", no,
                  quick=quick, noisier=bool(noisier), no_gain=bool(no_gain))
 
 
@@ -55,7 +55,7 @@ def fig45_flat_verdict(spread_dxi: dict, limit: float = OFFROAD_DXI, quick: bool
     """Fig. 4-5: for k >= 3 the curves are flat.  ``spread_dxi``: per run, the range (m) of the
     max |d_xi| on road #4 across k >= 3; flat when no run's range exceeds ``limit``."""
     run, worst = _worst(spread_dxi)
-    return judge(worst <= limit,
+    return verdict(worst <= limit,
                  "ours are flat too; across k ≥ 3 no run's worst offset varies by more than {worst:.1f} m",
                  "ours are not flat; across k ≥ 3 the worst offset of {run}'s models varies by {worst:.1f} m",
                  quick=quick, run=run, worst=worst, limit=limit)
@@ -65,7 +65,7 @@ def rms_flat_verdict(rms_spread: dict, tol: float = 0.10, quick: bool | None = N
     """Section 4.2: in test error the input space matters little for k >= 3.  ``rms_spread``: per run,
     the range of the test RMS across k >= 3 over its median; little when none exceeds ``tol``."""
     run, worst = _worst(rms_spread)
-    return judge(worst <= tol,
+    return verdict(worst <= tol,
                  "little; for k ≥ 3 no run's test RMS varies by more than {pct:.0f} % across k",
                  "more than a little; for k ≥ 3 the test RMS of {run}'s models varies by {pct:.0f} % across k",
                  quick=quick, run=run, worst=worst, pct=100 * worst, tol=tol)
@@ -83,7 +83,7 @@ def smoothness_verdict(rough_linear: dict, rough_nonlinear: dict, quick: bool | 
     tail = " (median change between neighbouring cells {lin:.2f} m against {nonlin:.2f} m)"
     n = spell(len(runs))
     some = f"in {len(smoother)} of {n} runs only" if smoother else f"in none of the {n} runs"
-    return judge(len(smoother) == len(runs), f"as in the thesis, linear Ck's profile is the smoother in all "
+    return verdict(len(smoother) == len(runs), f"as in the thesis, linear Ck's profile is the smoother in all "
                  f"{spell(len(runs))} runs" + tail, f"linear Ck's profile is the smoother {some}" + tail,
                  quick=quick, **figs)
 
@@ -100,14 +100,14 @@ def harpo20_verdict(ck20: float, cq20: float, ck_base: float, tol: float = 0.05,
     cq = ("as in the thesis, the Cq model is stable in no cell" if cq_none else
           "the thesis's Cq model was stable in no cell; ours is")
     text = f"{ck}; {cq}"
-    return judge(ck_ok and cq_none, text, text, quick=quick, ck_ok=bool(ck_ok), cq_none=bool(cq_none))
+    return verdict(ck_ok and cq_none, text, text, quick=quick, ck_ok=bool(ck_ok), cq_none=bool(cq_none))
 
 
 def eigen_verdict(ratios, thesis_ratios, quick: bool | None = None) -> Verdict:
     """Eq 4-6: two directions carry almost all of the variance of the input vectors, i.e.
     |sigma_3 / sigma_1| is within the thesis's bound (``thesis_ratios[1]``)."""
     r3, bound = float(ratios[2]), float(thesis_ratios[1])
-    return judge(r3 <= bound, "like the thesis's, two directions carry almost all of the variance",
+    return verdict(r3 <= bound, "like the thesis's, two directions carry almost all of the variance",
                  "our inputs are less dominated by two directions than the thesis's, so the plane of Fig. 4-19 "
                  "shows less of them", quick=quick, ratio3=r3, bound=bound)
 
@@ -118,7 +118,7 @@ def cq_noise_verdict(dphi_cq: dict, dphi_ck: dict, quick: bool | None = None) ->
     runs = list(dphi_cq)
     noisier = [s for s in runs if dphi_cq[s] > dphi_ck[s]]
     n = spell(len(runs))
-    return judge(len(noisier) == len(runs), f"the Cq models show it in all {n} runs",
+    return verdict(len(noisier) == len(runs), f"the Cq models show it in all {n} runs",
                  f"the Cq models show it in {len(noisier)} of {n} runs only" if noisier else
                  f"the Cq models show it in none of the {n} runs",
                  quick=quick, n_noisier=len(noisier), n=len(runs), noisier=noisier)
@@ -140,14 +140,14 @@ def claim1_verdict(ck_epochs: int, cq_epochs: int, n_steadier: int, n_runs: int 
         no = f"holds for speed; for reliability in {n_steadier} of {n} runs only"
     else:
         no = "holds for speed; for reliability it does not"
-    return judge(faster and n_steadier == n_runs, "holds", no, quick=quick, faster=bool(faster),
+    return verdict(faster and n_steadier == n_runs, "holds", no, quick=quick, faster=bool(faster),
                  n_steadier=int(n_steadier), n=int(n_runs))
 
 
 def claim2_verdict(n_wider: int, n_runs: int = 4, quick: bool | None = None) -> Verdict:
     """Claim 2: Ck models are stable over a wider range than Cq's, in all ``n_runs`` runs
     (``n_wider``: runs in which Ck keeps the road in more profile cells)."""
-    return judge(n_wider == n_runs, "holds",
+    return verdict(n_wider == n_runs, "holds",
                  f"holds in {n_wider} of {spell(n_runs)} runs only" if n_wider else "does not hold",
                  quick=quick, n_wider=int(n_wider), n=int(n_runs))
 
@@ -156,14 +156,14 @@ def claim3_verdict(spread_dxi: dict, limit: float = OFFROAD_DXI, quick: bool | N
     """Claim 3: once k >= 3 the input representation matters little, judged in closed loop:
     no run's max |d_xi| on road #4 varies by more than ``limit`` across k >= 3 (as :func:`fig45_flat_verdict`)."""
     run, worst = _worst(spread_dxi)
-    return judge(worst <= limit, "holds", "does not hold in closed loop", quick=quick, run=run, worst=worst,
+    return verdict(worst <= limit, "holds", "does not hold in closed loop", quick=quick, run=run, worst=worst,
                  limit=limit)
 
 
 def claim4_verdict(n_unlike: int, n_models: int = 12, min_share: float = 0.75, quick: bool | None = None) -> Verdict:
     """Claim 4: continuous models do not look like their humans in phi: at least ``min_share`` of
     the ``n_models`` models fail the factor-of-two pedal test of section 4.8 (``n_unlike`` do)."""
-    return judge(n_unlike >= min_share * n_models, "holds", "does not hold", quick=quick,
+    return verdict(n_unlike >= min_share * n_models, "holds", "does not hold", quick=quick,
                  n_unlike=int(n_unlike), n=int(n_models))
 
 

@@ -10,7 +10,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from . import Verdict, is_quick, judge, judge_cases, listing, not_judged, rate_interval, round_to_spread, spell
+from . import Verdict, is_quick, judge_cases, listing, not_judged, rate_interval, round_to_spread, spell, verdict
 
 __all__ = ["less_stable_verdict", "modification_verdict", "vmin_verdict", "curve_time_verdict",
            "observables_verdict"]
@@ -27,7 +27,7 @@ def less_stable_verdict(hybrid_share: Mapping[str, float], ck_share: Mapping[str
     if not names:
         raise ValueError("no subject has both shares")
     less = [n for n in names if hybrid_share[n] < ck_share[n]]
-    return judge(2 * len(less) > len(names),
+    return verdict(2 * len(less) > len(names),
                  "holds: the hybrid model keeps a smaller share of the s-curve grid than the linear Ck model for "
                  "{n_less} of the {n} subjects ({which})",
                  "does not hold here: the hybrid model keeps a smaller share of the s-curve grid than the linear Ck "
@@ -47,7 +47,7 @@ def modification_verdict(finished_chosen: Mapping[str, float], finished_none: Ma
     """
     needed = [n for n in eps if eps[n] > 0]
     worse = [n for n in needed if finished_none[n] < finished_chosen[n]]
-    return judge(bool(needed) and len(worse) == len(needed),
+    return verdict(bool(needed) and len(worse) == len(needed),
                  "holds: for each of the {n_needed} subjects whose validation drives needed a modification "
                  "({needed}), fewer test drives finish without it",
                  "holds only in part: road #4 asked for a modification for {n_needed} subjects ({needed}); for "
@@ -61,7 +61,7 @@ def vmin_verdict(per_20km: float, thesis: float = 1.0, factor: float = 2.0, quic
     if not (per_20km >= 0 and np.isfinite(per_20km)):
         raise ValueError(f"per_20km must be a finite count >= 0, got {per_20km!r}")
     ok = thesis / factor <= per_20km <= thesis * factor
-    return judge(ok, "agrees: {ours:.1f} firings per 20 km against the thesis's about {thesis:g}",
+    return verdict(ok, "agrees: {ours:.1f} firings per 20 km against the thesis's about {thesis:g}",
                  "differs: {ours:.1f} firings per 20 km against the thesis's about {thesis:g}",
                  quick=quick, ours=float(per_20km), thesis=float(thesis))
 
@@ -70,9 +70,9 @@ def curve_time_verdict(diff_pct: Mapping[str, float], thesis_max: float = 2.5, q
     """Section 5.3.1: each hybrid model completes the curve within 2.5 % of its human's time."""
     vals = {n: float(v) for n, v in diff_pct.items()}
     if not vals or not all(np.isfinite(v) for v in vals.values()):
-        return judge(None, "", "", undecided="cannot be judged: a drive did not complete the curve", quick=quick)
+        return verdict(None, "", "", undecided="cannot be judged: a drive did not complete the curve", quick=quick)
     worst = max(vals, key=lambda n: abs(vals[n]))
-    return judge(abs(vals[worst]) <= thesis_max,
+    return verdict(abs(vals[worst]) <= thesis_max,
                  "holds: every model's completion time is within {thesis_max:g} % of its human's (largest: "
                  "{worst}, {big:.1f} %)",
                  "does not hold: {worst}'s model differs by {big:.1f} % from his human's time (thesis: at most "
@@ -90,7 +90,7 @@ def observables_verdict(single: Mapping[str, float], best_sequence: Mapping[str,
     if not names:
         raise ValueError("no subject has both scores")
     better = [n for n in names if single[n] > best_sequence[n]]
-    return judge(len(better) == len(names),
+    return verdict(len(better) == len(names),
                  "holds: the single-state, single-observable model predicts the held-out actions better than "
                  "every sequence model for all {n} subjects",
                  "holds for {n_better} of the {n} subjects ({which}) only",

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..ch07 import SIGNALS
-from . import Verdict, compare, judge, judge_cases, judge_replicates, listing, relation, spell
+from . import Verdict, compare, judge_cases, judge_replicates, listing, relation, spell, verdict
 
 __all__ = ["overlap_verdict", "single_signal_verdict", "time_history_verdict", "spectral_scale_verdict",
            "practice_speed_verdict", "drift_verdict", "published_range_verdict", "hmm_vs_bayes_verdict",
@@ -44,7 +44,7 @@ def overlap_verdict(stats, stat_names, quick: bool | None = None) -> Verdict:
     pairs = [(i, j) for i in range(n_drv) for j in range(i + 1, n_drv)]
     apart = [sum(lo[i, s] > hi[j, s] or lo[j, s] > hi[i, s] for i, j in pairs) for s in range(a.shape[2])]
     best = int(np.argmax(apart))
-    return judge(apart[best] < len(pairs),
+    return verdict(apart[best] < len(pairs),
                  "as in the thesis, no single one separates all {n_drivers} drivers; the most telling, {best}, "
                  "keeps apart {best_pairs} of the {n_pairs} pairs",
                  "unlike in the thesis, {best} alone separates all {n_drivers} drivers",
@@ -60,7 +60,7 @@ def single_signal_verdict(single: dict, signal: str = "d_xi", thesis_signals=SIG
     beaten = [c for c in thesis_signals if single[c] < own]
     n = len(thesis_signals)
     than = f"better than only {len(beaten)} of the {n}" if beaten else f"worse than all {n}"
-    return judge(2 * len(beaten) < n,
+    return verdict(2 * len(beaten) < n,
                  f"a poor one too; alone it classifies {{pct:.0f}} % of the runs, {than} signals the thesis used",
                  f"not a poor one; alone it classifies {{pct:.0f}} % of the runs, better than {len(beaten)} of the {n} "
                  "signals the thesis used", quick=quick, pct=own, n_beaten=len(beaten), n=n)
@@ -71,7 +71,7 @@ def time_history_verdict(wrong_single: int, wrong_frames: int, kappa: int, total
     """Fig. 7-3: time histories (frames of ``kappa`` samples) do not help the Bayes classifier:
     it misclassifies at least as many runs as with single samples."""
     tail = " with κ = {kappa} it misclassifies {wrong_frames} of {total}, against {wrong_single} with single samples"
-    return judge(wrong_frames >= wrong_single, "as in the thesis, they do not help;" + tail,
+    return verdict(wrong_frames >= wrong_single, "as in the thesis, they do not help;" + tail,
                  "unlike in the thesis, they help;" + tail, quick=quick, wrong_single=int(wrong_single),
                  wrong_frames=int(wrong_frames), kappa=kappa, total=total)
 
@@ -82,7 +82,7 @@ def spectral_scale_verdict(values, thesis_range, quick: bool | None = None) -> V
     lo, hi = float(v.min()), float(v.max())
     t_lo, t_hi = map(float, thesis_range)
     side = "above" if lo > t_hi else "below"
-    return judge(lo <= t_hi and hi >= t_lo, "between {lo:.6f} and {hi:.6f}, on the thesis's scale",
+    return verdict(lo <= t_hi and hi >= t_lo, "between {lo:.6f} and {hi:.6f}, on the thesis's scale",
                  f"between {{lo:.6f}} and {{hi:.6f}}, all {side} the thesis's range", quick=quick, lo=lo, hi=hi)
 
 
@@ -91,7 +91,7 @@ def practice_speed_verdict(first: float, fourth: float, thesis_first: float, the
     """Section 7.1.6: Groucho speeds up with practice (mean v of his fourth run above his first);
     the text also sets his fourth run beside the thesis's (within ``rel_tol`` counts as as fast)."""
     than = relation(fourth, thesis_fourth, rel_tol, ("slower than", "about as fast as", "faster than"))
-    return judge(fourth > first, f"he speeds up with practice, as the thesis's Groucho did, and his fourth run is "
+    return verdict(fourth > first, f"he speeds up with practice, as the thesis's Groucho did, and his fourth run is "
                  f"{than} the thesis's", "he does not speed up with practice, unlike the thesis's Groucho",
                  quick=quick, first=float(first), fourth=float(fourth), thesis_first=float(thesis_first),
                  thesis_fourth=float(thesis_fourth))
@@ -100,7 +100,7 @@ def practice_speed_verdict(first: float, fourth: float, thesis_first: float, the
 def drift_verdict(n_correct: int, thesis_correct: int, total: int = 6, quick: bool | None = None) -> Verdict:
     """Table 7-14 (a): sigma puts Groucho's early runs with his fourth as often as in the thesis."""
     tail = " ({n} of {total} against the thesis's {thesis_n})"
-    return judge(n_correct >= thesis_correct, "σ does as well as in the thesis or better" + tail,
+    return verdict(n_correct >= thesis_correct, "σ does as well as in the thesis or better" + tail,
                  "σ does worse than in the thesis" + tail, quick=quick, n=int(n_correct), total=total,
                  thesis_n=int(thesis_correct))
 
@@ -113,13 +113,13 @@ def published_range_verdict(accuracy: dict, low: float, high: float, quick: bool
     for n, w in where.items():
         groups.setdefault(w, []).append(n)
     text = "; ".join(f"{listing(ns)} {'is' if len(ns) == 1 else 'are'} {w}" for w, ns in groups.items())
-    return judge(all(w != "below it" for w in where.values()), text, text, quick=quick, where=where,
+    return verdict(all(w != "below it" for w in where.values()), text, text, quick=quick, where=where,
                  low=low, high=high)
 
 
 def hmm_vs_bayes_verdict(acc_hmm: float, acc_bayes: float, quick: bool | None = None) -> Verdict:
     """Section 7.4: the HMM classifier beats the Gaussian Bayes classifier (per-utterance accuracy, %)."""
-    return judge(acc_hmm > acc_bayes,
+    return verdict(acc_hmm > acc_bayes,
                  "the HMM classifier keeps its lead over the Bayes classifier ({hmm:.1f} % against {bayes:.1f} %)",
                  "the Bayes classifier does as well or better ({bayes:.1f} % against the HMM classifier's "
                  "{hmm:.1f} %)", quick=quick, hmm=float(acc_hmm), bayes=float(acc_bayes))
@@ -138,7 +138,7 @@ def preprocessing_verdict(ds_pre: float, ds_raw1: float, ds_raw16: float, quick:
     else:
         text = ("it departs from the thesis's in part; without preprocessing σ discriminates our subjects better "
                 "in one case and worse in the other" + tail)
-    return judge(max(ds_raw1, ds_raw16) <= ds_pre, text, text, quick=quick, pre=float(ds_pre), raw1=float(ds_raw1),
+    return verdict(max(ds_raw1, ds_raw16) <= ds_pre, text, text, quick=quick, pre=float(ds_pre), raw1=float(ds_raw1),
                  raw16=float(ds_raw16))
 
 
@@ -147,7 +147,7 @@ def states_verdict(n_states, ds, quick: bool | None = None) -> Verdict:
     order = np.argsort(n_states)
     ns, d = np.asarray(n_states)[order], np.asarray(ds, float)[order]
     best = int(ns[int(np.argmax(d))])
-    return judge(best != int(ns[0]), "more HMM states help it (Δσ is best at n_s = {best} of those tried)",
+    return verdict(best != int(ns[0]), "more HMM states help it (Δσ is best at n_s = {best} of those tried)",
                  "more HMM states do not help it (Δσ is best at n_s = {best} of those tried)", quick=quick,
                  best=best)
 
@@ -155,7 +155,7 @@ def states_verdict(n_states, ds, quick: bool | None = None) -> Verdict:
 def identification_verdict(counts, total: int = 36, quick: bool | None = None) -> Verdict:
     """Tables 7-1..7-3: sigma classifies every run correctly, in every trial and HMM seed (``counts``)."""
     c = np.asarray(counts, int)
-    return judge(int(c.min()) == total, "it holds in every one of the {n} trials and HMM seeds",
+    return verdict(int(c.min()) == total, "it holds in every one of the {n} trials and HMM seeds",
                  "it does not hold in every trial; σ gets {mean:.1f} of {total} right on average, {worst} at worst",
                  quick=quick, n=int(c.size), mean=float(c.mean()), worst=int(c.min()), total=total)
 
@@ -174,7 +174,7 @@ def ranking_verdict(mean_counts: dict, tiers=THESIS_TIERS, names=MEASURE_NAMES, 
         text = f"σ wins, as in the thesis, but its rivals do not come in the thesis's order ({order})"
     else:
         text = f"σ does not win, unlike in the thesis; {names.get(top, top)} has the highest mean count"
-    return judge(wins and ordered, text, text, quick=quick, wins=bool(wins), ordered=bool(ordered), top=top)
+    return verdict(wins and ordered, text, text, quick=quick, wins=bool(wins), ordered=bool(ordered), top=top)
 
 
 def rivals_vs_thesis_verdict(mean_counts: dict, thesis_counts: dict, names=MEASURE_NAMES, rel_tol: float = 0.05,
@@ -194,7 +194,7 @@ def worked_example_verdict(ours, thesis_values, decimals: int = 3, quick: bool |
     if a.shape != b.shape:
         raise ValueError("ours and thesis_values must have the same length")
     off = np.abs(np.round(a, decimals) - b) > 0.5 * 10.0 ** -decimals
-    return judge(not off.any(), "our code reproduces the thesis's values to their {decimals} decimals",
+    return verdict(not off.any(), "our code reproduces the thesis's values to their {decimals} decimals",
                  "our code departs from {n_off} of the thesis's {n} values (by up to {max_diff:.3f})",
                  quick=quick, decimals=decimals, n_off=int(off.sum()), n=int(a.size),
                  max_diff=float(np.abs(a - b).max()))
@@ -207,7 +207,7 @@ def one_sided_properties_verdict(s12: float, s21: float, quick: bool | None = No
     parts = [("it is not symmetric" if asym else "it is symmetric here") + " ({s12:.3f} against {s21:.3f})",
              "it exceeds one" if above else "it stays below one here"]
     text = "; ".join(parts)
-    return judge(asym and above, "as the thesis shows, " + text, "unlike the thesis's example, " + text,
+    return verdict(asym and above, "as the thesis shows, " + text, "unlike the thesis's example, " + text,
                  quick=quick, s12=float(s12), s21=float(s21))
 
 

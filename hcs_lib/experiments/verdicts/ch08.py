@@ -11,7 +11,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from . import Verdict, decide, estimate, is_quick, judge, judge_cases, listing, not_judged, spell
+from . import Verdict, decide, estimate, is_quick, judge_cases, listing, not_judged, spell, verdict
 
 __all__ = ["continuous_verdict", "self_similarity_verdict", "priors_verdict", "matching_verdict", "best_k_verdict",
            "diagonal_rows"]
@@ -49,7 +49,7 @@ def continuous_verdict(hybrid: Mapping[str, float], cq: Mapping[str, float], ck:
     ratio = {n: hybrid[n] / best[n] if best[n] > 0 else np.inf for n in names}
     ok = [n for n in names if ratio[n] >= factor]
     low = min(names, key=lambda n: ratio[n])
-    return judge(len(ok) == len(names),
+    return verdict(len(ok) == len(names),
                  "holds: for every subject the hybrid model's σ is at least {factor:g} times the better "
                  "continuous model's (smallest ratio {low_ratio:.1f}, {low})",
                  "holds for {some}; the smallest ratio of the hybrid model's σ to the better continuous model's "
@@ -69,7 +69,7 @@ def self_similarity_verdict(hybrid: Mapping[str, float], continuous: Mapping[str
     names = _common(hybrid, continuous, self_sim)
     ok = [n for n in names if hybrid[n] > 0.5 * (self_sim[n] + continuous[n])]
     share = {n: hybrid[n] / self_sim[n] if self_sim[n] > 0 else np.inf for n in names}
-    return judge(len(ok) == len(names),
+    return verdict(len(ok) == len(names),
                  "holds: every hybrid model's σ lies nearer its human's self-similarity than the continuous "
                  "models' (at {lo:.0%} to {hi:.0%} of it)",
                  "holds for {some}: the hybrid models' σ reaches {lo:.0%} to {hi:.0%} of the human's "
@@ -85,7 +85,7 @@ def priors_verdict(hybrid: Mapping[str, float], priors: Mapping[str, float], qui
     """
     names = _common(hybrid, priors)
     ok = [n for n in names if priors[n] < hybrid[n]]
-    return judge(len(ok) == len(names),
+    return verdict(len(ok) == len(names),
                  "holds: for every subject the priors alone give a smaller σ than the full hybrid model",
                  "holds for {some} only: elsewhere the priors alone do as well as the codes",
                  quick=quick, some=_some(ok, len(names)), n_ok=len(ok))
@@ -120,8 +120,8 @@ def matching_verdict(table, names: Sequence[str], expect_diagonal: bool, model: 
         no = ("does not hold: none of the {n} {model} models is most similar to its own human" if not own else
               "does not hold in full: {n_own} of the {n} {model} models are most similar to their own human "
               "({own}); not {other}'s")
-        return judge(not other, "holds: each of the {n} {model} models is most similar to its own human", no, **f)
-    return judge(bool(other), "holds: not every {model} model is most similar to its own human ({other}'s is not)",
+        return verdict(not other, "holds: each of the {n} {model} models is most similar to its own human", no, **f)
+    return verdict(bool(other), "holds: not every {model} model is most similar to its own human ({other}'s is not)",
                  "does not hold: every {model} model is most similar to its own human, which the thesis found only "
                  "for the hybrid models", **f)
 
@@ -132,7 +132,7 @@ def best_k_verdict(best_k: Mapping[str, int], thesis_k: int = 3, quick: bool | N
         raise ValueError("best_k is empty")
     at = [n for n, k in best_k.items() if int(k) == thesis_k]
     ks = {n: int(k) for n, k in best_k.items()}
-    return judge(len(at) == len(ks), "holds: every subject's hybrid model is nearest its human at k = {k}",
+    return verdict(len(at) == len(ks), "holds: every subject's hybrid model is nearest its human at k = {k}",
                  "does not hold: the nearest k is {ks} (thesis: {k} for everyone)",
                  quick=quick, k=thesis_k, ks=listing(f"{k} for {n}" for n, k in ks.items()), n_at=len(at))
 

@@ -5,7 +5,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from . import Verdict, conjunction, is_quick, judge, judge_cases, judge_share, listing, not_judged, spell
+from . import Verdict, conjunction, is_quick, judge_cases, judge_share, listing, not_judged, spell, verdict
 
 __all__ = ["spsa_verdict", "fidelity_cost_verdict", "monitor_verdict"]
 
@@ -36,7 +36,7 @@ def spsa_verdict(J0: Mapping[str, float], J: Mapping[str, object], H0: Mapping[s
     worse = [n for n in names if not np.all(H[n] < H0[n])]
     gtxt = ", ".join(f"{n} {100 * gain[n]:.0f} %" for n in names)
     htxt = ", ".join(f"{n} {100 * held[n]:.0f} %" for n in names)
-    return judge(all_train and all_held,
+    return verdict(all_train and all_held,
                  "holds: every replicate lowers J on the optimised curves (mean reduction {gtxt}) and on the "
                  "held-out ones ({htxt})",
                  ("holds on the optimised curves (mean reduction {gtxt}) but not everywhere on the held-out ones "
@@ -59,7 +59,7 @@ def fidelity_cost_verdict(before: Mapping[str, float], after: Mapping[str, objec
         raise ValueError("before and after must have the same subjects")
     lower = [n for n in names if np.mean(after[n]) < before[n]]
     txt = ", ".join(f"{n} {before[n]:.3f} → {np.mean(after[n]):.3f}" for n in names)
-    return judge(2 * len(lower) > len(names),
+    return verdict(2 * len(lower) > len(names),
                  "optimising costs fidelity: σ to the human falls for {k} of {n} subjects ({txt})",
                  "optimising does not cost fidelity for most subjects: σ to the human falls for {k} of {n} only "
                  "({txt})",
@@ -83,7 +83,7 @@ def monitor_verdict(delays, false_alarms: int, n_unchanged: int, max_delay: floa
     figures = dict(n=d.size, n_found=found.size, in_time=in_time, false=int(false_alarms), n_unchanged=int(n_unchanged),
                    max_delay=float(max_delay), median=float(np.median(found)) if found.size else float("nan"),
                    worst=float(found.max()) if found.size else float("nan"))
-    return judge(in_time == d.size and false_alarms == 0,
+    return verdict(in_time == d.size and false_alarms == 0,
                  "holds: all {n} changes detected within {max_delay:.0f} s (median {median:.0f} s, worst "
                  "{worst:.0f} s) and no alarm on the {n_unchanged} unchanged drives",
                  "holds in part: {in_time} of {n} changes detected within {max_delay:.0f} s ({n_found} at all; "

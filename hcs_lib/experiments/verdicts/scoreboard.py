@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from ... import _cache, _config
-from . import Estimate, Verdict, judge, spell
+from . import Estimate, Verdict, spell, verdict
 
 __all__ = ["Claim", "CLAIMS", "Entry", "record", "entries", "board", "board_counts", "versus_verdict",
            "record_path", "record_robustness", "robustness_path", "perturbed_outcomes", "claim_records",
@@ -351,6 +351,6 @@ def versus_verdict(modern: str, thesis_method: str, n_modern_better: int, n: int
     if isinstance(n_modern_better, bool) or int(n_modern_better) != n_modern_better or not 0 <= n_modern_better <= n:
         raise ValueError(f"n_modern_better must be an integer in 0..{n}, got {n_modern_better!r}")
     k, n = int(n_modern_better), int(n)
-    return judge(2 * k <= n, "{thesis_method} holds its own: {modern} better in {k} of {n_text} ({criterion})",
+    return verdict(2 * k <= n, "{thesis_method} holds its own: {modern} better in {k} of {n_text} ({criterion})",
                  "{modern} wins: better in {k} of {n_text} ({criterion})", quick=quick, modern=modern,
                  thesis_method=thesis_method, k=k, n=n, n_text=spell(n), criterion=criterion)
