@@ -522,3 +522,18 @@ def judge_share(indicator, what: str, *, quick: bool | None = None, **figures) -
 
 
 __all__ += ["judge_share"]
+
+
+def need(results: Mapping, keys, who: str) -> tuple:
+    """The values of ``keys`` in a chapter's ``results`` (for its verdict module's ``judge``), in order;
+    a :class:`KeyError` naming every missing key (and ``who`` needs it) when some are absent."""
+    if not isinstance(results, Mapping):
+        raise TypeError(f"{who} takes a mapping of the chapter's results, got {type(results).__name__}")
+    missing = [k for k in keys if k not in results]
+    if missing:
+        raise KeyError(f"{who} needs the results {', '.join(map(repr, missing))} (see its docstring); "
+                       f"got {sorted(map(str, results))}")
+    return tuple(results[k] for k in keys)
+
+
+__all__ += ["need"]

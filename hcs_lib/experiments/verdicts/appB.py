@@ -3,9 +3,9 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from . import Verdict, verdict
+from . import Verdict, need, verdict
 
-__all__ = ["baum_welch_verdict", "record_claim"]
+__all__ = ["baum_welch_verdict", "judge", "evidence", "record_claim"]
 
 
 def baum_welch_verdict(drops: Mapping[str, int], row_deviation: Mapping[str, float], n_iter: int,
@@ -30,16 +30,33 @@ def baum_welch_verdict(drops: Mapping[str, int], row_deviation: Mapping[str, flo
                  p=int(drops["printed"]), row_dev=float(row_deviation["printed"]))
 
 
+def judge(results: Mapping, quick: bool | None = None) -> dict[str, Verdict]:
+    """The verdict of Appendix B's claim on the scoreboard, keyed as in :data:`~.scoreboard.CLAIMS`
+    (``appB.baum_welch``, :func:`baum_welch_verdict`), from ``results``, a mapping with these keys (a
+    missing one raises a :class:`KeyError`):
+
+    * ``drops``, ``row_deviation``: per form of the re-estimation ("corrected", "printed",
+      "printed-weights"), the iterations that lowered the likelihood and the largest deviation of A's
+      rows from summing to one (:func:`hcs_lib.experiments.appB.reestimation_forms`'s result has both);
+    * ``n_iter``: the iterations run.
+    """
+    drops, rowdev, n_iter = need(results, ("drops", "row_deviation", "n_iter"), "verdicts.appB.judge")
+    return {"appB.baum_welch": baum_welch_verdict(drops, rowdev, n_iter, quick=quick)}
+
+
+def evidence(res: Mapping, n_iter: int) -> dict[str, str]:
+    """The scoreboard's line of numbers behind Appendix B's verdict."""
+    drops = res["drops"]
+    return {"appB.baum_welch": f"likelihood lowered in {drops['corrected']} / {drops['printed-weights']} / "
+                               f"{drops['printed']} of {n_iter} iterations (corrected / printed weighting / printed)"}
+
+
 def record_claim(res: Mapping, n_iter: int) -> Verdict:
-    """Judge Appendix B's claim from :func:`hcs_lib.experiments.appB.reestimation_forms`'s ``res`` and
-    record it on the scoreboard (Appendix B and Chapter 9, which runs before it in the book, both call
-    this with the same run).  Returns the verdict."""
+    """Judge Appendix B's claim from :func:`hcs_lib.experiments.appB.reestimation_forms`'s ``res``
+    (:func:`judge`) and record it on the scoreboard with its :func:`evidence`: Chapter 9 calls this,
+    since it runs before Appendix B in the book, with the same run.  Returns the verdict."""
     from . import scoreboard
 
-    drops = res["drops"]
-    v = baum_welch_verdict(drops, res["row_deviation"], n_iter)
-    scoreboard.record("appB_hmm_training", {"appB.baum_welch": v},
-                      {"appB.baum_welch": f"likelihood lowered in {drops['corrected']} / {drops['printed-weights']} / "
-                                          f"{drops['printed']} of {n_iter} iterations (corrected / printed "
-                                          "weighting / printed)"})
-    return v
+    verdicts = judge({**res, "n_iter": n_iter})
+    scoreboard.record("appB_hmm_training", verdicts, evidence(res, n_iter))
+    return verdicts["appB.baum_welch"]

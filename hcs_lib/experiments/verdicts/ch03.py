@@ -7,10 +7,12 @@ experiment module so that rewording a verdict never invalidates the chapter's ca
 """
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import numpy as np
 
 from ..ch03 import SETUP
-from . import Verdict, compare, judge_cases, listing, verdict
+from . import Verdict, compare, judge_cases, listing, need, verdict
 
 __all__ = ["mean_rms", "cost_bound_verdict", "ck_beats_verdict", "thesis_rms_verdict", "fk_minima_verdict",
            "covariance_verdict", "noisy_beats_verdict", "noisy_margins_verdict", "modern_baseline_verdict"]
@@ -197,3 +199,21 @@ def modern_claim(res: dict, problems=tuple(SETUP), quick: bool | None = None) ->
     return judge_cases({f"({p})": paired_differences(res, "Ck", tuple(m for m in _MODERN if (p, m) in res), p)
                         for p in rows}, 0.0, "<", what="Ck's test RMS minus the better MLP's (× 10⁻³, per trial)",
                        case="problem", scale=1e3, quick=quick)
+
+
+# ------------------------------------------------------------------ every claim of the scoreboard at once
+
+__all__ += ["judge"]
+
+
+def judge(results: Mapping, quick: bool | None = None) -> dict[str, Verdict]:
+    """The verdict of every claim of Chapter 3 on the scoreboard, keyed as in :data:`~.scoreboard.CLAIMS`,
+    from the chapter's ``results``, a mapping with this key (a missing one raises a :class:`KeyError`):
+
+    * ``trials``: the benchmark trials, ``{(problem, method): {"rms": test RMS per trial, ...}}``
+      (:func:`hcs_lib.experiments.ch03.summary`); ``ch3.ck_fk`` and ``ch3.ck_cq`` are :func:`beats_claim`
+      against Fk and Cq, ``ch3.modern`` is :func:`modern_claim`.
+    """
+    (res,) = need(results, ("trials",), "verdicts.ch03.judge")
+    return {"ch3.ck_fk": beats_claim(res, "Fk", quick=quick), "ch3.ck_cq": beats_claim(res, "Cq", quick=quick),
+            "ch3.modern": modern_claim(res, quick=quick)}

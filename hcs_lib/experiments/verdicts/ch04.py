@@ -7,11 +7,13 @@ experiment module so that rewording a verdict never invalidates the chapter's ca
 """
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import numpy as np
 
 from ...plant.roads import OFFROAD_DXI
 from ..ch04 import LOST
-from . import Verdict, conjunction, judge_cases, judge_replicates, spell, verdict
+from . import Verdict, conjunction, judge_cases, judge_replicates, need, spell, verdict
 
 __all__ = ["profile_roughness", "hidden_unit_verdict", "fig45_flat_verdict", "rms_flat_verdict",
            "smoothness_verdict", "harpo20_verdict", "eigen_verdict", "cq_noise_verdict", "claim1_verdict",
@@ -257,3 +259,29 @@ def mlp_claim(rms_pairs: dict, quick: bool | None = None) -> Verdict:
     given; holds when the cascade's is lower)."""
     return judge_cases(rms_pairs, 0.0, "<", what="the better cascade's test RMS minus the MLP's", case="run",
                        scale=1e3, unit="× 10⁻³", quick=quick)
+
+
+# ------------------------------------------------------------------ every claim of the scoreboard at once
+
+__all__ += ["judge"]
+
+
+def judge(results: Mapping, quick: bool | None = None) -> dict[str, Verdict]:
+    """The verdict of every claim of Chapter 4 on the scoreboard, keyed as in :data:`~.scoreboard.CLAIMS`,
+    from the chapter's ``results``, a mapping with these keys (a missing one raises a :class:`KeyError`):
+
+    * ``repeated_trainings``: per run, :func:`~hcs_lib.experiments.ch04.repeated_trainings` of Cq, Ck and
+      the MLP (arrays over the seeds): ``ch4.claim1`` (:func:`claim1_claim`), ``ch4.claim2``
+      (:func:`claim2_claim`) and ``ch4.mlp`` (:func:`mlp_claim`: per run and seed, the better cascade's
+      test RMS minus the MLP's);
+    * ``sweep_replicates``: (run, seed) -> that seed's selection sweep (``ch4.claim3``, :func:`claim3_claim`);
+    * ``pedal_factors``: :func:`pedal_factor` of every continuous model drive of road #5 (``ch4.claim4``,
+      :func:`claim4_claim`).
+    """
+    reps, sweeps, factors = need(results, ("repeated_trainings", "sweep_replicates", "pedal_factors"),
+                                 "verdicts.ch04.judge")
+    cascade_minus_mlp = {s: np.minimum(r["Ck"]["test_rms"], r["Cq"]["test_rms"]) - r["MLP"]["test_rms"]
+                         for s, r in reps.items()}
+    return {"ch4.claim1": claim1_claim(reps, quick=quick), "ch4.claim2": claim2_claim(reps, quick=quick),
+            "ch4.claim3": claim3_claim(sweeps, quick=quick), "ch4.claim4": claim4_claim(factors, quick=quick),
+            "ch4.mlp": mlp_claim(cascade_minus_mlp, quick=quick)}

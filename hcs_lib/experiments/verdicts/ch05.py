@@ -10,7 +10,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from . import Verdict, is_quick, judge_cases, listing, not_judged, rate_interval, round_to_spread, spell, verdict
+from . import Verdict, is_quick, judge_cases, listing, need, not_judged, rate_interval, round_to_spread, spell, verdict
 
 __all__ = ["less_stable_verdict", "modification_verdict", "vmin_verdict", "curve_time_verdict",
            "observables_verdict"]
@@ -183,3 +183,37 @@ def bc_claim(finished_hybrid: Mapping[str, object], finished_bc: Mapping[str, ob
     return judge_cases({n: np.asarray(finished_hybrid[n], float) - np.asarray(finished_bc[n], float)
                         for n in finished_hybrid}, 0.0, ">",
                        what="drives that keep road #5, HMM/VQ pedal minus behaviour cloning", quick=quick)
+
+
+# ------------------------------------------------------------------ every claim of the scoreboard at once
+
+__all__ += ["judge"]
+
+
+def judge(results: Mapping, quick: bool | None = None) -> dict[str, Verdict]:
+    """The verdict of every claim of Chapter 5 on the scoreboard, keyed as in :data:`~.scoreboard.CLAIMS`,
+    from the chapter's ``results``, a mapping with these keys (a missing one raises a :class:`KeyError`):
+
+    * ``finished``, ``finished_none``: per subject, 1/0 per road-#5 drive (kept the road) with the chosen
+      eps_s and with eps_s = 0, the same draws (drive i against drive i);
+    * ``eps``: per subject, the chosen eps_s (``ch5.modification``, :func:`modification_claim`);
+    * ``curve_errors``: per subject, |model's time - human's| in % per drive through the curve
+      (:func:`curve_errors`; ``ch5.curve``, :func:`curve_claim`);
+    * ``hybrid_shares``: per subject, the hybrid model's share of s-curve cells within 5 m, one per seed;
+    * ``ck_share``: per subject, the linear Ck model's share (``ch5.stability``, :func:`stability_claim`);
+    * ``observable_gaps``: per subject, one per seed, the thesis model's held-out log P(action) per step
+      minus the best sequence model's (``ch5.observables``, :func:`observables_claim`);
+    * ``vmin_firings``, ``vmin_km``: how often rule 5-27 fired over all hybrid drives of road #5, and their
+      km; ``vmin_thesis``: the thesis's firings per 20 km (``ch5.vmin``, :func:`vmin_claim`);
+    * ``finished_bc``: per subject, 1/0 per road-#5 drive of the behaviour-cloning pedal, the same draws as
+      ``finished`` (``ch5.bc``, :func:`bc_claim`).
+    """
+    fin, fin0, eps, err, hyb, ck, gaps, fired, km, th, fin_bc = need(
+        results, ("finished", "finished_none", "eps", "curve_errors", "hybrid_shares", "ck_share", "observable_gaps",
+                  "vmin_firings", "vmin_km", "vmin_thesis", "finished_bc"), "verdicts.ch05.judge")
+    return {"ch5.modification": modification_claim(fin, fin0, eps, quick=quick),
+            "ch5.curve": curve_claim(err, quick=quick),
+            "ch5.stability": stability_claim(hyb, ck, quick=quick),
+            "ch5.observables": observables_claim(gaps, quick=quick),
+            "ch5.vmin": vmin_claim(fired, km, th, quick=quick),
+            "ch5.bc": bc_claim(fin, fin_bc, quick=quick)}

@@ -10,7 +10,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from . import Verdict, is_quick, judge_share, listing, not_judged
+from . import Verdict, is_quick, judge_share, listing, need, not_judged
 
 __all__ = ["dynamics_claim", "correlation_claim", "correlation_holds"]
 
@@ -52,3 +52,21 @@ def correlation_claim(found, quick: bool | None = None) -> Verdict:
     runs (``found``: :func:`correlation_holds` per run); by the book's rule, holds when it is found in
     significantly more than half of them, fails when significantly fewer."""
     return judge_share(found, "the lower-error model is the one that cannot drive", quick=quick)
+
+
+# ------------------------------------------------------------------ every claim of the scoreboard at once
+
+__all__ += ["judge"]
+
+
+def judge(results: Mapping, quick: bool | None = None) -> dict[str, Verdict]:
+    """The verdict of every claim of Chapter 6 on the scoreboard, keyed as in :data:`~.scoreboard.CLAIMS`,
+    from the chapter's ``results``, a mapping with these keys (a missing one raises a :class:`KeyError`):
+
+    * ``errors``, ``poles``: per model of Table 6-1, its training error and the modulus of its dominant
+      pole (``ch6.dynamics``, :func:`dynamics_claim`);
+    * ``found``: per replicate run, :func:`correlation_holds` (``ch6.correlation``, :func:`correlation_claim`).
+    """
+    errors, poles, found = need(results, ("errors", "poles", "found"), "verdicts.ch06.judge")
+    return {"ch6.dynamics": dynamics_claim(errors, poles, quick=quick),
+            "ch6.correlation": correlation_claim(found, quick=quick)}

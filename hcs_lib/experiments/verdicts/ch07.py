@@ -7,10 +7,12 @@ experiment module so that rewording a verdict never invalidates the chapter's ca
 """
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import numpy as np
 
 from ..ch07 import SIGNALS
-from . import Verdict, compare, judge_cases, judge_replicates, listing, relation, spell, verdict
+from . import Verdict, compare, judge_cases, judge_replicates, listing, need, relation, spell, verdict
 
 __all__ = ["overlap_verdict", "single_signal_verdict", "time_history_verdict", "spectral_scale_verdict",
            "practice_speed_verdict", "drift_verdict", "published_range_verdict", "hmm_vs_bayes_verdict",
@@ -292,3 +294,43 @@ def dtw_claim(sigma_counts, dtw_counts, quick: bool | None = None) -> Verdict:
     above 0 ("holds": sigma holds its own)."""
     d = np.asarray(sigma_counts, float) - np.asarray(dtw_counts, float)
     return judge_replicates(d, 0.0, ">", what="σ's runs identified minus DTW 1-NN's", quick=quick)
+
+
+# ------------------------------------------------------------------ every claim of the scoreboard at once
+
+__all__ += ["judge"]
+
+
+def judge(results: Mapping, quick: bool | None = None) -> dict[str, Verdict]:
+    """The verdict of every claim of Chapter 7 on the scoreboard, keyed as in :data:`~.scoreboard.CLAIMS`,
+    from the chapter's ``results``, a mapping with these keys (a missing one raises a :class:`KeyError`):
+
+    * ``sigma_counts``: sigma's runs identified (of 36), one per replicate (trial x HMM seed)
+      (``ch7.identification``, :func:`identification_claim`);
+    * ``rival_counts``: rival measure -> its counts, one per replicate of sigma's (``ch7.ranking``,
+      :func:`ranking_claim`);
+    * ``history_single``, ``history_frames``: per run and trial, 1/0 correct by the Bayes classifier with
+      single samples and with frames of ``kappa`` samples (``ch7.history``, :func:`history_claim`);
+    * ``drift_counts``: per seed, comparisons (of 6) that put Groucho's early runs nearer his fourth;
+      ``thesis_drift``: the thesis's count (``ch7.drift``, :func:`drift_claim`);
+    * ``vowel_accuracy``: the HMM classifier's accuracy (%) on the vowels, per seed; ``published_low``: the
+      bottom of the published range (``ch7.real``, :func:`real_claim`);
+    * ``ds_pre``, ``ds_raw``: per replicate, Delta_sigma with eq 7-6 and with the better raw encoding
+      (``ch7.preprocessing``, :func:`preprocessing_claim`);
+    * ``ds_one_state``: per replicate, Delta_sigma with n_s = 1 against ``ds_pre``'s ``n_states``
+      (``ch7.states``, :func:`states_claim`);
+    * ``dtw_counts``: nearest-neighbour DTW's runs identified, per replicate of sigma's (``ch7.dtw``,
+      :func:`dtw_claim`).
+    """
+    (sigma, rivals, single, frames, kappa, drift, th_drift, acc, low, ds_pre, ds_raw, ds_one, n_states,
+     dtw) = need(results, ("sigma_counts", "rival_counts", "history_single", "history_frames", "kappa",
+                           "drift_counts", "thesis_drift", "vowel_accuracy", "published_low", "ds_pre", "ds_raw",
+                           "ds_one_state", "n_states", "dtw_counts"), "verdicts.ch07.judge")
+    return {"ch7.identification": identification_claim(sigma, quick=quick),
+            "ch7.ranking": ranking_claim(sigma, rivals, quick=quick),
+            "ch7.history": history_claim(single, frames, kappa, quick=quick),
+            "ch7.drift": drift_claim(drift, th_drift, quick=quick),
+            "ch7.real": real_claim(acc, low, quick=quick),
+            "ch7.preprocessing": preprocessing_claim(ds_pre, ds_raw, quick=quick),
+            "ch7.states": states_claim(ds_pre, ds_one, n_states, quick=quick),
+            "ch7.dtw": dtw_claim(sigma, dtw, quick=quick)}

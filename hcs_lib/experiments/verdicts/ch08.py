@@ -11,7 +11,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from . import Verdict, decide, estimate, is_quick, judge_cases, listing, not_judged, spell, verdict
+from . import Verdict, decide, estimate, is_quick, judge_cases, listing, need, not_judged, spell, verdict
 
 __all__ = ["continuous_verdict", "self_similarity_verdict", "priors_verdict", "matching_verdict", "best_k_verdict",
            "diagonal_rows"]
@@ -253,3 +253,36 @@ def bc_claim(models, kinds, names, quick: bool | None = None) -> Verdict:
     h, b = own_sigma(models, kinds, "hybrid"), own_sigma(models, kinds, "bc")
     return judge_cases({n: h[i] - b[i] for i, n in enumerate(names)}, 0.0, ">",
                        what="the hybrid model's σ minus behaviour cloning's", quick=quick)
+
+
+# ------------------------------------------------------------------ every claim of the scoreboard at once
+
+__all__ += ["judge"]
+
+
+def judge(results: Mapping, quick: bool | None = None) -> dict[str, Verdict]:
+    """The verdict of every claim of Chapter 8 on the scoreboard, keyed as in :data:`~.scoreboard.CLAIMS`,
+    from the chapter's ``results``, a mapping with these keys (a missing one raises a :class:`KeyError`):
+
+    * ``models``: sigma of every model drive with every human, stacked (rep, seed, model subject, kind, human)
+      ({x, u} encoding), as :func:`own_sigma` reads it;
+    * ``humans``: sigma of every human's road-#5 drive with every human's run (rep, seed, human, human)
+      (``ch8.self``);
+    * ``kinds``: the model kinds along the fourth axis of ``models`` ("hybrid", "Cq", "Ck", "priors", "bc");
+    * ``names``: the subjects, in the order of the model and human axes;
+    * ``k_sigma``: per subject, sigma of the hybrid model with input history k against the human,
+      (n_k, replicates); ``ks``: those k; ``thesis_k``: the thesis's k (``ch8.best_k``, :func:`best_k_claim`).
+
+    ``ch8.continuous``, ``ch8.self``, ``ch8.priors``, ``ch8.table2``, ``ch8.table3`` and ``ch8.bc`` are
+    :func:`continuous_claim`, :func:`self_claim`, :func:`priors_claim`, :func:`table2_claim`,
+    :func:`table3_claim` and :func:`bc_claim` of ``models``.
+    """
+    M, H, kinds, names, k_sigma, ks, thesis_k = need(
+        results, ("models", "humans", "kinds", "names", "k_sigma", "ks", "thesis_k"), "verdicts.ch08.judge")
+    return {"ch8.continuous": continuous_claim(M, kinds, names, quick=quick),
+            "ch8.self": self_claim(M, H, kinds, names, quick=quick),
+            "ch8.priors": priors_claim(M, kinds, names, quick=quick),
+            "ch8.table2": table2_claim(M, kinds, names, quick=quick),
+            "ch8.table3": table3_claim(M, kinds, names, quick=quick),
+            "ch8.best_k": best_k_claim(k_sigma, ks, thesis_k, quick=quick),
+            "ch8.bc": bc_claim(M, kinds, names, quick=quick)}

@@ -5,7 +5,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from . import Verdict, conjunction, is_quick, judge_cases, judge_share, listing, not_judged, spell, verdict
+from . import Verdict, conjunction, is_quick, judge_cases, judge_share, listing, need, not_judged, spell, verdict
 
 __all__ = ["spsa_verdict", "fidelity_cost_verdict", "monitor_verdict"]
 
@@ -176,3 +176,29 @@ def robustness_verdict(outcomes: Mapping[str, str], perturbed: Mapping[str, str]
     tail = f"; {others} moved, each to or from an outcome that admits its noise" if moved else ""
     return Verdict(f"holds: no claim moved between holds and fails; {len(keys) - len(moved)} of {len(keys)} kept "
                    f"their outcome{tail}", figures=figures, outcome="holds")
+
+
+# ------------------------------------------------------------------ every claim of the scoreboard at once
+
+__all__ += ["judge"]
+
+
+def judge(results: Mapping, quick: bool | None = None) -> dict[str, Verdict]:
+    """The verdict of every claim of Chapter 9 on the scoreboard, keyed as in :data:`~.scoreboard.CLAIMS`,
+    from the chapter's ``results``, a mapping with these keys (a missing one raises a :class:`KeyError`):
+
+    * ``J0``, ``J``, ``H0``, ``H``: per subject, the task criterion of the learned model and of each SPSA
+      replicate, on the optimised curves (J) and on held-out ones (H) (``ch9.spsa``, :func:`spsa_claim`);
+    * ``sigma_before``: per subject, sigma of the learned model's drive, one per sigma replicate;
+      ``sigma_after``: per subject, (sigma replicates, SPSA replicates) of the optimised ones
+      (``ch9.fidelity``, :func:`fidelity_claim`);
+    * ``delays``: per changed drive, seconds from the change to the first alarm (NaN: none);
+      ``unchanged_alarmed``: per unchanged drive, 1/0 it raised an alarm; ``max_delay``: the time a change
+      must be seen in (``ch9.monitor``, :func:`monitor_claim`).
+    """
+    J0, J, H0, H, before, after, delays, alarmed, max_delay = need(
+        results, ("J0", "J", "H0", "H", "sigma_before", "sigma_after", "delays", "unchanged_alarmed", "max_delay"),
+        "verdicts.ch09.judge")
+    return {"ch9.spsa": spsa_claim(J0, J, H0, H, quick=quick),
+            "ch9.fidelity": fidelity_claim(before, after, quick=quick),
+            "ch9.monitor": monitor_claim(delays, alarmed, max_delay, quick=quick)}
