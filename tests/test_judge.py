@@ -2,9 +2,11 @@
 
 On small synthetic results: ``judge`` returns exactly the chapter's keys of ``scoreboard.CLAIMS``,
 each a :class:`Verdict`, equal (text and outcome) to the claim function's own on the same inputs;
-in quick mode each is "not judged"; a missing result is a KeyError that names it.
+in quick mode each is "not judged"; a missing result is a KeyError that names it.  And each
+chapter's source calls ``judge`` once and records what it returned.
 """
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,6 +15,7 @@ from hcs_lib import _config
 from hcs_lib.experiments.verdicts import NOT_JUDGED, Verdict, appB, ch03, ch04, ch05, ch06, ch07, ch08, ch09
 from hcs_lib.experiments.verdicts import scoreboard as SB
 
+CHAPTERS = Path(__file__).resolve().parents[1] / "chapters"
 SUBJ = ("Larry", "Moe", "Groucho", "Harpo")
 RNG = np.random.default_rng(0)
 
@@ -224,6 +227,29 @@ def test_judge_docstring_lists_every_result(chapter):
     results, _ = make()
     for key in results:
         assert f"``{key}``" in mod.judge.__doc__, f"{chapter}: judge's docstring does not describe {key!r}"
+
+
+def _code(chapter):
+    """The code cells of a chapter's source (the prose left out)."""
+    text = (CHAPTERS / f"{chapter}.md").read_text()
+    return "\n".join(re.findall(r"```\{code-cell\}[^\n]*\n(.*?)```", text, flags=re.S))
+
+
+@pytest.mark.parametrize("chapter", list(CASES))
+def test_each_chapter_judges_once_and_records_what_judge_returned(chapter):
+    code = _code(chapter)
+    calls = re.findall(r"^(\w+) = (V\w+)\.judge\(", code, flags=re.M)
+    assert len(re.findall(r"\.judge\(", code)) == 1 and len(calls) == 1, f"{chapter} must call judge once"
+    name, alias = calls[0]
+    mod = CASES[chapter][0]
+    assert re.search(rf"^from hcs_lib\.experiments\.verdicts import .*\b{mod.__name__.rsplit('.', 1)[1]} as {alias}\b",
+                     code, flags=re.M), f"{alias} is not verdicts.{mod.__name__}"
+    assert re.search(rf'scoreboard\.record\("{chapter}", {name}\b', code), \
+        f"{chapter} must record the dict {name} that judge returned"
+    # no claim function of the scoreboard is called past judge (Appendix B's record_claim judges by judge)
+    assert not re.search(r"\bV\w+\.(?!record_claim)\w+_claim\(", code), f"{chapter} calls a claim past judge"
+    # and the name judge bound is not rebound before it is recorded
+    assert len(re.findall(rf"^{name} = ", code, flags=re.M)) == 1
 
 
 def test_chapter9_records_appendix_b_by_the_same_judge(tmp_path, monkeypatch):
