@@ -76,15 +76,6 @@ def test_record_rejects_unknown_missing_and_malformed_claims(cache):
         SB.entries("other")
 
 
-def test_versus_verdict_on_hand_made_counts():
-    win = SB.versus_verdict("the MLP", "Ck", 3, 4, "test RMS", quick=False)
-    assert win.holds is False and win.text.startswith("the MLP wins: better in 3 of four")
-    hold = SB.versus_verdict("the MLP", "Ck", 2, 4, "test RMS", quick=False)
-    assert hold.holds is True and "Ck holds its own" in hold.text
-    assert SB.versus_verdict("the MLP", "Ck", 4, 4, "x", quick=True).holds is None
-    with pytest.raises(ValueError):
-        SB.versus_verdict("a", "b", 5, 4, "x", quick=False)
-
 
 def test_baum_welch_verdict_on_hand_made_counts():
     ok = baum_welch_verdict({"corrected": 0, "printed": 3, "printed-weights": 12},
@@ -99,27 +90,6 @@ def test_baum_welch_verdict_on_hand_made_counts():
     with pytest.raises(ValueError, match="forms"):
         baum_welch_verdict({"corrected": 0}, {"corrected": 0.0}, 10, quick=False)
 
-
-def test_chapter9_verdicts_on_hand_made_numbers():
-    from hcs_lib.experiments.verdicts import ch09 as V9
-
-    J0, H0 = {"A": 10.0, "B": 8.0}, {"A": 9.0, "B": 7.0}
-    ok = V9.spsa_verdict(J0, {"A": [5.0, 6.0], "B": [4.0, 7.0]}, H0, {"A": [8.0, 7.0], "B": [6.0, 6.5]}, quick=False)
-    assert ok.holds is True and "A 45 %" in ok.text
-    over = V9.spsa_verdict(J0, {"A": [5.0, 6.0], "B": [4.0, 7.0]}, H0, {"A": [8.0, 9.5], "B": [6.0, 6.5]},
-                           quick=False)
-    assert over.holds is False and "for A" in over.text
-    assert V9.spsa_verdict(J0, {"A": [11.0], "B": [4.0]}, H0, {"A": [1.0], "B": [1.0]}, quick=False).holds is False
-    cost = V9.fidelity_cost_verdict({"A": 0.3, "B": 0.2}, {"A": [0.1, 0.2], "B": [0.1]}, quick=False)
-    assert cost.holds is True and "costs fidelity" in cost.text and "2 of two" in cost.text
-    assert V9.fidelity_cost_verdict({"A": 0.3, "B": 0.2}, {"A": [0.4], "B": [0.1]}, quick=False).holds is False
-    mon = V9.monitor_verdict([30.0, 45.0, float("nan")], 0, 6, 60.0, quick=False)
-    assert mon.holds is False and "2 of 3" in mon.text
-    assert V9.monitor_verdict([30.0, 45.0], 0, 6, 60.0, quick=False).holds is True
-    assert V9.monitor_verdict([30.0, 45.0], 1, 6, 60.0, quick=False).holds is False
-    assert V9.monitor_verdict([30.0], 0, 6, 60.0, quick=True).holds is None
-    with pytest.raises(ValueError):
-        V9.monitor_verdict([], 0, 6, 60.0, quick=False)
 
 
 def test_four_outcomes_are_counted_and_shown(cache):

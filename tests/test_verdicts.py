@@ -75,13 +75,6 @@ def test_compare_and_tally():
 
 # ---------------------------------------------------------------------------- Chapter 3
 
-def _means(ck_better: bool):
-    """Table 3-2-shaped means: Ck below (or above) every rival on every problem."""
-    f = 0.5 if ck_better else 2.0
-    return {p: {"Ck": f * 10.0, "Fk": 10.0, "Cq": 10.0, "Fq": 10.0, "Adam": 20.0 if ck_better else 1.0,
-                "LBFGS": 20.0 if ck_better else 1.0} for p in "ABCDE"}
-
-
 def test_mean_rms():
     res = {("A", "Ck"): {"rms": np.array([1.0, 3.0])}, ("A", "Fk"): {"rms": np.array([4.0])}}
     assert ch03.mean_rms(res, 1e3) == {"A": {"Ck": 2000.0, "Fk": 4000.0}}
@@ -90,14 +83,6 @@ def test_mean_rms():
 def test_cost_bound_verdict():
     flips(lambda good, q: ch03.cost_bound_verdict(60.0 if good else 140.0, quick=q))
 
-
-def test_ck_beats_verdict():
-    yes, no = flips(lambda good, q: ch03.ck_beats_verdict(_means(good), "Fk", quick=q))
-    assert "all 5 problems" in yes and "does not survive" in no and "0 of the 5" in no
-    # a problem one method was not run on is left out
-    m = _means(True)
-    del m["A"]["Fq"], m["C"]["Fq"]
-    assert ch03.ck_beats_verdict(m, "Fq", quick=False)["n"] == 3
 
 
 def test_thesis_rms_verdict():
@@ -148,9 +133,6 @@ def test_noisy_margins_verdict():
     assert ch03.noisy_margins_verdict(_noisy(True, True, (0.05,)), noise_levels=(0.05,), quick=False).holds is None
 
 
-def test_modern_baseline_verdict():
-    flips(lambda good, q: ch03.modern_baseline_verdict(_means(not good), quick=q))
-
 
 # ---------------------------------------------------------------------------- Chapter 4
 
@@ -174,7 +156,6 @@ def test_input_space_verdicts():
     flat, steep = {"Larry": 1.0, "Moe": 3.0}, {"Larry": 1.0, "Moe": 12.0}
     yes, no = flips(lambda good, q: ch04.fig45_flat_verdict(flat if good else steep, quick=q))
     assert "Moe" in no and "12.0 m" in no
-    flips(lambda good, q: ch04.claim3_verdict(flat if good else steep, quick=q))
     flips(lambda good, q: ch04.rms_flat_verdict({"Larry": 0.02, "Moe": 0.05 if good else 0.4}, quick=q))
 
 
@@ -202,17 +183,6 @@ def test_cq_noise_verdict():
     assert "3 of four runs only" in ch04.cq_noise_verdict({**{s: 20.0 for s in ck}, "Moe": 1.0}, ck, quick=False).text
 
 
-def test_claim_verdicts():
-    yes, no = flips(lambda good, q: ch04.claim1_verdict(50, 5000 if good else 200, 4, quick=q))
-    assert (yes, no) == ("holds", "does not hold")
-    assert (ch04.claim1_verdict(50, 5000, 2, quick=False).text
-            == "holds for speed; for reliability in 2 of four runs only")
-    assert ch04.claim1_verdict(50, 5000, 0, quick=False).text == "holds for speed; for reliability it does not"
-    flips(lambda good, q: ch04.claim2_verdict(4 if good else 0, quick=q))
-    assert ch04.claim2_verdict(3, quick=False).text == "holds in 3 of four runs only"
-    flips(lambda good, q: ch04.claim4_verdict(11 if good else 2, quick=q))
-    assert ch04.claim4_verdict(9, quick=False).holds is True and ch04.claim4_verdict(8, quick=False).holds is False
-
 
 # ---------------------------------------------------------------------------- Chapter 7
 
@@ -231,9 +201,6 @@ def test_single_signal_verdict():
     assert "worse than all 5" in yes and "better than 5 of the 5" in no
 
 
-def test_time_history_verdict():
-    flips(lambda good, q: ch07.time_history_verdict(10, 12 if good else 3, 3, quick=q))
-
 
 def test_spectral_scale_verdict():
     yes, no = flips(lambda good, q: ch07.spectral_scale_verdict([0.5, 0.6] if good else [0.999, 0.9999],
@@ -244,32 +211,11 @@ def test_spectral_scale_verdict():
 def test_practice_verdicts():
     yes, no = flips(lambda good, q: ch07.practice_speed_verdict(62.0, 68.0 if good else 60.0, 65.9, 71.9, quick=q))
     assert "slower than the thesis's" in yes
-    flips(lambda good, q: ch07.drift_verdict(6 if good else 1, 5, quick=q))
 
 
 def test_speaker_verdicts():
-    flips(lambda good, q: ch07.published_range_verdict({"the HMM classifier": 96.0 if good else 80.0,
-                                                        "the Bayes classifier": 95.0}, 94.1, 99.0, quick=q))
-    v = ch07.published_range_verdict({"a": 96.0, "b": 95.0}, 94.1, 99.0, quick=False)
-    assert v.text == "a and b are within it"
     flips(lambda good, q: ch07.hmm_vs_bayes_verdict(98.0 if good else 90.0, 95.0, quick=q))
 
-
-def test_preprocessing_verdict():
-    yes, no = flips(lambda good, q: ch07.preprocessing_verdict(0.3, *((0.1, 0.01) if good else (0.5, 0.4)), quick=q))
-    assert "agrees" in yes and "better, not worse" in no
-    assert "in part" in ch07.preprocessing_verdict(0.3, 0.5, 0.01, quick=False).text
-
-
-def test_states_verdict():
-    flips(lambda good, q: ch07.states_verdict([1, 2, 4, 8], [0.1, 0.2, 0.3, 0.25] if good else [0.3, 0.2, 0.1, 0.1],
-                                              quick=q))
-
-
-def test_identification_verdict():
-    yes, no = flips(lambda good, q: ch07.identification_verdict([36, 36, 36, 36] if good else [36, 30, 33, 36],
-                                                                quick=q))
-    assert "30 at worst" in no
 
 
 def test_ranking_verdicts():
@@ -307,107 +253,16 @@ def test_every_verdict_function_is_tested():
     assert verdicts.NOT_JUDGED == "not judged in quick mode"
 
 
-# ---------------------------------------------------------------------------- Chapter 5
-
-def test_less_stable_verdict():
-    ck = {"Larry": 0.9, "Moe": 0.8, "Groucho": 0.95}
-    flips(lambda good, q: ch05.less_stable_verdict({k: v - (0.2 if good else -0.01) for k, v in ck.items()}, ck,
-                                                   quick=q))
-    with pytest.raises(ValueError):
-        ch05.less_stable_verdict({"a": 1.0}, {"b": 1.0}, quick=False)
-
-
-def test_modification_verdict():
-    eps = {"Larry": 0.01, "Moe": 0.0}
-    chosen = {"Larry": 1.0, "Moe": 1.0}
-    flips(lambda good, q: ch05.modification_verdict(chosen, {"Larry": 0.4 if good else 1.0, "Moe": 1.0}, eps,
-                                                    quick=q))
-    # no subject needed a modification: the claim is not supported
-    assert ch05.modification_verdict(chosen, chosen, {"Larry": 0.0}, quick=False).holds is False
-
-
-def test_vmin_verdict():
-    flips(lambda good, q: ch05.vmin_verdict(1.3 if good else 7.0, quick=q))
-    with pytest.raises(ValueError):
-        ch05.vmin_verdict(float("nan"), quick=False)
-
-
-def test_curve_time_verdict():
-    flips(lambda good, q: ch05.curve_time_verdict({"Larry": 0.4, "Harpo": 2.0 if good else -4.0}, quick=q))
-    assert ch05.curve_time_verdict({"Larry": float("nan")}, quick=False).holds is None
-
-
-def test_observables_verdict():
-    single = {"Larry": -0.6, "Moe": -0.7}
-    flips(lambda good, q: ch05.observables_verdict(single, {"Larry": -0.9 if good else -0.5, "Moe": -0.8},
-                                                   quick=q))
-
-
 # ---------------------------------------------------------------------------- Chapter 8
-SUBJ = ("Larry", "Moe", "Groucho", "Harpo")
 
 
-def test_continuous_verdict():
-    cq = dict(zip(SUBJ, (0.10, 0.09, 0.10, 0.0)))
-    ck = dict(zip(SUBJ, (0.16, 0.09, 0.10, 0.003)))
-    hyb = dict(zip(SUBJ, (0.45, 0.55, 0.46, 0.58)))
-    flips(lambda good, q: ch08.continuous_verdict(hyb if good else {**hyb, "Moe": 0.15}, cq, ck, quick=q))
-    v = ch08.continuous_verdict(hyb, cq, ck, quick=False)
-    assert v["low"] == "Larry" and v["low_ratio"] == pytest.approx(0.45 / 0.16)
-    # a subject whose continuous models all scored 0 (lost the road) gives an infinite ratio, not a crash
-    assert v["ratio"]["Harpo"] == pytest.approx(0.58 / 0.003)
-    assert ch08.continuous_verdict({"a": 0.3}, {"a": 0.0}, {"a": 0.0}, quick=False).holds is True
-    with pytest.raises(ValueError):
-        ch08.continuous_verdict({"a": float("nan")}, {"a": 0.1}, {"a": 0.1}, quick=False)
-    with pytest.raises(ValueError):
-        ch08.continuous_verdict(hyb, cq, ck, factor=0.5, quick=False)
-
-
-def test_self_similarity_verdict():
-    self_sim = dict(zip(SUBJ, (0.6, 0.6, 0.5, 0.7)))
-    cont = dict(zip(SUBJ, (0.1, 0.1, 0.1, 0.0)))
-    # the midpoints are 0.35, 0.35, 0.3, 0.35
-    flips(lambda good, q: ch08.self_similarity_verdict(dict(zip(SUBJ, (0.5, 0.4, 0.45, 0.36 if good else 0.34))),
-                                                       cont, self_sim, quick=q))
-    v = ch08.self_similarity_verdict(dict(zip(SUBJ, (0.3, 0.3, 0.3, 0.7))), cont, self_sim, quick=False)
-    assert v.holds is False and v["share"]["Harpo"] == pytest.approx(1.0) and v["lo"] == pytest.approx(0.5)
-
-
-def test_priors_verdict():
-    hyb = dict(zip(SUBJ, (0.45, 0.55, 0.46, 0.58)))
-    flips(lambda good, q: ch08.priors_verdict(hyb, dict(zip(SUBJ, (0.0, 0.05, 0.01, 0.58 if not good else 0.02))),
-                                              quick=q))
-
-
-def test_matching_verdict_and_diagonal_rows():
+def test_diagonal_rows():
     T = np.array(thesis.TABLE_8_2)
     assert ch08.diagonal_rows(T).all()
     assert ch08.diagonal_rows(np.array(thesis.TABLE_8_3)).tolist() == [False, True, True, False]
-    flips(lambda good, q: ch08.matching_verdict(T if good else T[::-1], SUBJ, expect_diagonal=True, quick=q))
-    flips(lambda good, q: ch08.matching_verdict(np.array(thesis.TABLE_8_3) if good else T, SUBJ,
-                                                expect_diagonal=False, model="Ck", quick=q))
-    no = ch08.matching_verdict(T[[1, 0, 2, 3]], SUBJ, expect_diagonal=True, quick=False)
-    assert "Larry" in no.text and "Moe" in no.text and "Groucho" in no.text
     with pytest.raises(ValueError):
         ch08.diagonal_rows(np.ones((2, 3)))
     with pytest.raises(ValueError):
         ch08.diagonal_rows(np.array([[1.0, np.nan], [0.0, 1.0]]))
-    with pytest.raises(ValueError):
-        ch08.matching_verdict(T, SUBJ[:3], expect_diagonal=True, quick=False)
 
 
-def test_best_k_verdict():
-    flips(lambda good, q: ch08.best_k_verdict(dict(zip(SUBJ, (3, 3, 3, 3 if good else 5))), thesis.CH8_BEST_K,
-                                              quick=q))
-    assert "5 for Harpo" in ch08.best_k_verdict({"Larry": 3, "Harpo": 5}, quick=False).text
-    with pytest.raises(ValueError):
-        ch08.best_k_verdict({}, quick=False)
-
-
-def test_chapter8_verdicts_say_none_in_words():
-    v = ch08.self_similarity_verdict({"a": 0.1, "b": 0.1}, {"a": 0.1, "b": 0.1}, {"a": 0.9, "b": 0.9}, quick=False)
-    assert v.holds is False and "holds for none of the two subjects" in v.text
-    v = ch08.continuous_verdict({"a": 0.3, "b": 0.1}, {"a": 0.1, "b": 0.1}, {"a": 0.1, "b": 0.1}, quick=False)
-    assert "holds for one of the two subjects (a)" in v.text
-    v = ch08.matching_verdict(np.array([[0.1, 0.9], [0.9, 0.1]]), ["a", "b"], expect_diagonal=True, quick=False)
-    assert "none of the two hybrid models" in v.text

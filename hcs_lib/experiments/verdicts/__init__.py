@@ -5,7 +5,11 @@ numbers stand next to the thesis's, is glued from a :class:`Verdict` that a test
 function of the chapter's verdict module returns (:mod:`.ch03`, :mod:`.ch04`, :mod:`.ch07` of
 this package, beside the experiment modules of the same names, which they never import
 into: rewording a verdict leaves the cached results alone).  Those functions take the numbers the chapter has
-already computed; they compute nothing expensive themselves.
+already computed; they compute nothing expensive themselves.  Each chapter with claims on
+Chapter 9's scoreboard judges them all at once, with its module's ``judge(results)``
+(:func:`.ch05.judge`, ...), which calls those functions and returns ``{claim key: Verdict}``;
+the generic :func:`verdict` (like :func:`estimate` for :class:`Estimate`) makes one verdict from
+a yes/no and two texts.
 
 A verdict in quick mode (:data:`hcs_lib.experiments.QUICK`, or ``quick=True``) is always
 :data:`NOT_JUDGED` with ``holds=None``: shrunken experiments must not judge the thesis.

@@ -14,14 +14,13 @@ import numpy as np
 from ..ch03 import SETUP
 from . import Verdict, compare, judge_cases, listing, need, verdict
 
-__all__ = ["mean_rms", "cost_bound_verdict", "ck_beats_verdict", "thesis_rms_verdict", "fk_minima_verdict",
-           "covariance_verdict", "noisy_beats_verdict", "noisy_margins_verdict", "modern_baseline_verdict"]
+__all__ = ["mean_rms", "cost_bound_verdict", "thesis_rms_verdict", "fk_minima_verdict",
+           "covariance_verdict", "noisy_beats_verdict", "noisy_margins_verdict"]
 
 
-__all__ += ["mean_rms", "cost_bound_verdict", "ck_beats_verdict", "thesis_rms_verdict", "fk_minima_verdict",
-            "covariance_verdict", "noisy_beats_verdict", "noisy_margins_verdict", "modern_baseline_verdict"]
+__all__ += ["mean_rms", "cost_bound_verdict", "thesis_rms_verdict", "fk_minima_verdict",
+            "covariance_verdict", "noisy_beats_verdict", "noisy_margins_verdict"]
 
-_OLD_METHODS = ("Ck", "Fk", "Cq", "Fq")
 _MODERN = ("Adam", "LBFGS")
 
 
@@ -44,22 +43,6 @@ def cost_bound_verdict(max_ratio: float, bound: float = 100.0, quick: bool | Non
                  "it does not hold; the ratio reaches {max_ratio:.1f}", quick=quick,
                  max_ratio=float(max_ratio), bound=float(bound))
 
-
-def ck_beats_verdict(means: dict, other: str, problems=tuple(SETUP), quick: bool | None = None) -> Verdict:
-    """Table 3-2: "Ck beats ``other``" on every problem; ``means`` as :func:`mean_rms` returns it.
-
-    Holds when Ck's mean test RMS is below ``other``'s on every problem both were run on.
-    """
-    both = [p for p in problems if "Ck" in means.get(p, {}) and other in means.get(p, {})]
-    if not both:
-        raise ValueError(f"no problem has both Ck and {other}")
-    better = [p for p in both if means[p]["Ck"] < means[p][other]]
-    worse = [p for p in both if p not in better]
-    return verdict(len(better) == len(both),
-                 "it holds; Ck has the lower mean test RMS on all {n} problems",
-                 f"it does not survive here; Ck has the lower mean test RMS on {{n_better}} of the {{n}} problems, "
-                 f"{other} on {listing(_label(worse))}",
-                 quick=quick, n_better=len(better), n=len(both), better=better, worse=worse)
 
 
 def thesis_rms_verdict(means: dict, thesis_table: dict, method: str, rel_tol: float = 0.25,
@@ -146,17 +129,6 @@ def noisy_margins_verdict(means: dict, others=("Fk", "Cq"), problems=tuple(SETUP
     no = f"they do not shrink for {listing(grow)}, unlike the thesis's; {how}"
     return verdict(False, no, no, quick=quick, **figures)
 
-
-def modern_baseline_verdict(means: dict, problems=tuple(SETUP), quick: bool | None = None) -> Verdict:
-    """Beyond the thesis: a fixed network trained by a modern optimiser (the better of Adam and
-    L-BFGS) has a lower mean test RMS than every 1998 method of the problem; holds on most problems."""
-    rows = [p for p in problems if any(m in means.get(p, {}) for m in _MODERN)]
-    better = [p for p in rows if min(means[p][m] for m in _MODERN if m in means[p])
-              < min(means[p][m] for m in _OLD_METHODS if m in means[p])]
-    return verdict(2 * len(better) > len(rows),
-                 "it beats every 1998 method on {n_better} of the {n} problems",
-                 "it beats every 1998 method on only {n_better} of the {n} problems",
-                 quick=quick, n_better=len(better), n=len(rows), better=better)
 
 
 # ------------------------------------------------------------------ the scoreboard's claims, over the trials

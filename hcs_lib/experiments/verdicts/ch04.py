@@ -16,13 +16,11 @@ from ..ch04 import LOST
 from . import Verdict, conjunction, judge_cases, judge_replicates, need, spell, verdict
 
 __all__ = ["profile_roughness", "hidden_unit_verdict", "fig45_flat_verdict", "rms_flat_verdict",
-           "smoothness_verdict", "harpo20_verdict", "eigen_verdict", "cq_noise_verdict", "claim1_verdict",
-           "claim2_verdict", "claim3_verdict", "claim4_verdict"]
+           "smoothness_verdict", "harpo20_verdict", "eigen_verdict", "cq_noise_verdict"]
 
 
 __all__ += ["profile_roughness", "hidden_unit_verdict", "fig45_flat_verdict", "rms_flat_verdict",
-            "smoothness_verdict", "harpo20_verdict", "eigen_verdict", "cq_noise_verdict", "claim1_verdict",
-            "claim2_verdict", "claim3_verdict", "claim4_verdict"]
+            "smoothness_verdict", "harpo20_verdict", "eigen_verdict", "cq_noise_verdict"]
 
 
 def profile_roughness(prof: dict) -> float:
@@ -125,48 +123,6 @@ def cq_noise_verdict(dphi_cq: dict, dphi_ck: dict, quick: bool | None = None) ->
                  f"the Cq models show it in none of the {n} runs",
                  quick=quick, n_noisier=len(noisier), n=len(runs), noisier=noisier)
 
-
-def claim1_verdict(ck_epochs: int, cq_epochs: int, n_steadier: int, n_runs: int = 4, speed_factor: int = 10,
-                   quick: bool | None = None) -> Verdict:
-    """Claim 1: Ck converges faster and more reliably than Cq.
-
-    Faster: the slowest linear Ck model needs fewer than 1/``speed_factor`` of the epochs of the
-    fastest Cq model; more reliably: Ck's outcome spreads less over repeated trainings than Cq's
-    in all ``n_runs`` runs (``n_steadier`` of them).
-    """
-    faster = ck_epochs * speed_factor < cq_epochs
-    n = spell(n_runs)
-    if not faster:
-        no = "does not hold"
-    elif n_steadier:
-        no = f"holds for speed; for reliability in {n_steadier} of {n} runs only"
-    else:
-        no = "holds for speed; for reliability it does not"
-    return verdict(faster and n_steadier == n_runs, "holds", no, quick=quick, faster=bool(faster),
-                 n_steadier=int(n_steadier), n=int(n_runs))
-
-
-def claim2_verdict(n_wider: int, n_runs: int = 4, quick: bool | None = None) -> Verdict:
-    """Claim 2: Ck models are stable over a wider range than Cq's, in all ``n_runs`` runs
-    (``n_wider``: runs in which Ck keeps the road in more profile cells)."""
-    return verdict(n_wider == n_runs, "holds",
-                 f"holds in {n_wider} of {spell(n_runs)} runs only" if n_wider else "does not hold",
-                 quick=quick, n_wider=int(n_wider), n=int(n_runs))
-
-
-def claim3_verdict(spread_dxi: dict, limit: float = OFFROAD_DXI, quick: bool | None = None) -> Verdict:
-    """Claim 3: once k >= 3 the input representation matters little, judged in closed loop:
-    no run's max |d_xi| on road #4 varies by more than ``limit`` across k >= 3 (as :func:`fig45_flat_verdict`)."""
-    run, worst = _worst(spread_dxi)
-    return verdict(worst <= limit, "holds", "does not hold in closed loop", quick=quick, run=run, worst=worst,
-                 limit=limit)
-
-
-def claim4_verdict(n_unlike: int, n_models: int = 12, min_share: float = 0.75, quick: bool | None = None) -> Verdict:
-    """Claim 4: continuous models do not look like their humans in phi: at least ``min_share`` of
-    the ``n_models`` models fail the factor-of-two pedal test of section 4.8 (``n_unlike`` do)."""
-    return verdict(n_unlike >= min_share * n_models, "holds", "does not hold", quick=quick,
-                 n_unlike=int(n_unlike), n=int(n_models))
 
 
 # ------------------------------------------------------------------ the scoreboard's claims, over the seeds

@@ -14,15 +14,13 @@ import numpy as np
 from ..ch07 import SIGNALS
 from . import Verdict, compare, judge_cases, judge_replicates, listing, need, relation, spell, verdict
 
-__all__ = ["overlap_verdict", "single_signal_verdict", "time_history_verdict", "spectral_scale_verdict",
-           "practice_speed_verdict", "drift_verdict", "published_range_verdict", "hmm_vs_bayes_verdict",
-           "preprocessing_verdict", "states_verdict", "identification_verdict", "ranking_verdict",
+__all__ = ["overlap_verdict", "single_signal_verdict", "spectral_scale_verdict",
+           "practice_speed_verdict", "hmm_vs_bayes_verdict", "ranking_verdict",
            "rivals_vs_thesis_verdict", "worked_example_verdict", "one_sided_properties_verdict"]
 
 
-__all__ += ["overlap_verdict", "single_signal_verdict", "time_history_verdict", "spectral_scale_verdict",
-            "practice_speed_verdict", "drift_verdict", "published_range_verdict", "hmm_vs_bayes_verdict",
-            "preprocessing_verdict", "states_verdict", "identification_verdict", "ranking_verdict",
+__all__ += ["overlap_verdict", "single_signal_verdict", "spectral_scale_verdict",
+            "practice_speed_verdict", "hmm_vs_bayes_verdict", "ranking_verdict",
             "rivals_vs_thesis_verdict", "worked_example_verdict", "one_sided_properties_verdict", "MEASURE_NAMES",
             "THESIS_TIERS"]
 
@@ -68,15 +66,6 @@ def single_signal_verdict(single: dict, signal: str = "d_xi", thesis_signals=SIG
                  "signals the thesis used", quick=quick, pct=own, n_beaten=len(beaten), n=n)
 
 
-def time_history_verdict(wrong_single: int, wrong_frames: int, kappa: int, total: int = 36,
-                         quick: bool | None = None) -> Verdict:
-    """Fig. 7-3: time histories (frames of ``kappa`` samples) do not help the Bayes classifier:
-    it misclassifies at least as many runs as with single samples."""
-    tail = " with κ = {kappa} it misclassifies {wrong_frames} of {total}, against {wrong_single} with single samples"
-    return verdict(wrong_frames >= wrong_single, "as in the thesis, they do not help;" + tail,
-                 "unlike in the thesis, they help;" + tail, quick=quick, wrong_single=int(wrong_single),
-                 wrong_frames=int(wrong_frames), kappa=kappa, total=total)
-
 
 def spectral_scale_verdict(values, thesis_range, quick: bool | None = None) -> Verdict:
     """Tables 7-7..7-9: our sigma_s on the thesis's scale, i.e. their range overlapping the thesis's."""
@@ -99,25 +88,6 @@ def practice_speed_verdict(first: float, fourth: float, thesis_first: float, the
                  thesis_fourth=float(thesis_fourth))
 
 
-def drift_verdict(n_correct: int, thesis_correct: int, total: int = 6, quick: bool | None = None) -> Verdict:
-    """Table 7-14 (a): sigma puts Groucho's early runs with his fourth as often as in the thesis."""
-    tail = " ({n} of {total} against the thesis's {thesis_n})"
-    return verdict(n_correct >= thesis_correct, "σ does as well as in the thesis or better" + tail,
-                 "σ does worse than in the thesis" + tail, quick=quick, n=int(n_correct), total=total,
-                 thesis_n=int(thesis_correct))
-
-
-def published_range_verdict(accuracy: dict, low: float, high: float, quick: bool | None = None) -> Verdict:
-    """Section 7.4: per-utterance accuracies (%) against the published range [``low``, ``high``];
-    holds when none is below it."""
-    where = {n: ("below it" if a < low else "above it" if a > high else "within it") for n, a in accuracy.items()}
-    groups: dict = {}
-    for n, w in where.items():
-        groups.setdefault(w, []).append(n)
-    text = "; ".join(f"{listing(ns)} {'is' if len(ns) == 1 else 'are'} {w}" for w, ns in groups.items())
-    return verdict(all(w != "below it" for w in where.values()), text, text, quick=quick, where=where,
-                 low=low, high=high)
-
 
 def hmm_vs_bayes_verdict(acc_hmm: float, acc_bayes: float, quick: bool | None = None) -> Verdict:
     """Section 7.4: the HMM classifier beats the Gaussian Bayes classifier (per-utterance accuracy, %)."""
@@ -126,40 +96,6 @@ def hmm_vs_bayes_verdict(acc_hmm: float, acc_bayes: float, quick: bool | None = 
                  "the Bayes classifier does as well or better ({bayes:.1f} % against the HMM classifier's "
                  "{hmm:.1f} %)", quick=quick, hmm=float(acc_hmm), bayes=float(acc_bayes))
 
-
-def preprocessing_verdict(ds_pre: float, ds_raw1: float, ds_raw16: float, quick: bool | None = None) -> Verdict:
-    """Section 7.3.3: spectral preprocessing improves discrimination: Delta_sigma without it (single
-    samples, ``ds_raw1``; raw 16-sample frames, ``ds_raw16``) is no larger than with it (``ds_pre``)."""
-    tail = (" (Δσ = {raw1:.3f} for single samples and {raw16:.3f} for raw 16-sample frames, against {pre:.3f} "
-            "with it)")
-    if max(ds_raw1, ds_raw16) <= ds_pre:
-        text = "it agrees with the thesis's; without preprocessing σ discriminates our subjects no better" + tail
-    elif min(ds_raw1, ds_raw16) > ds_pre:
-        text = ("it departs from the thesis's; without preprocessing σ discriminates our subjects better, not worse"
-                + tail)
-    else:
-        text = ("it departs from the thesis's in part; without preprocessing σ discriminates our subjects better "
-                "in one case and worse in the other" + tail)
-    return verdict(max(ds_raw1, ds_raw16) <= ds_pre, text, text, quick=quick, pre=float(ds_pre), raw1=float(ds_raw1),
-                 raw16=float(ds_raw16))
-
-
-def states_verdict(n_states, ds, quick: bool | None = None) -> Verdict:
-    """Fig. 7-7: more HMM states help: Delta_sigma is best above the smallest n_s tried."""
-    order = np.argsort(n_states)
-    ns, d = np.asarray(n_states)[order], np.asarray(ds, float)[order]
-    best = int(ns[int(np.argmax(d))])
-    return verdict(best != int(ns[0]), "more HMM states help it (Δσ is best at n_s = {best} of those tried)",
-                 "more HMM states do not help it (Δσ is best at n_s = {best} of those tried)", quick=quick,
-                 best=best)
-
-
-def identification_verdict(counts, total: int = 36, quick: bool | None = None) -> Verdict:
-    """Tables 7-1..7-3: sigma classifies every run correctly, in every trial and HMM seed (``counts``)."""
-    c = np.asarray(counts, int)
-    return verdict(int(c.min()) == total, "it holds in every one of the {n} trials and HMM seeds",
-                 "it does not hold in every trial; σ gets {mean:.1f} of {total} right on average, {worst} at worst",
-                 quick=quick, n=int(c.size), mean=float(c.mean()), worst=int(c.min()), total=total)
 
 
 def ranking_verdict(mean_counts: dict, tiers=THESIS_TIERS, names=MEASURE_NAMES, quick: bool | None = None) -> Verdict:

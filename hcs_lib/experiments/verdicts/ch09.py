@@ -5,9 +5,9 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from . import Verdict, conjunction, is_quick, judge_cases, judge_share, listing, need, not_judged, spell, verdict
+from . import Verdict, conjunction, is_quick, judge_cases, judge_share, listing, need, not_judged
 
-__all__ = ["spsa_verdict", "fidelity_cost_verdict", "monitor_verdict"]
+__all__ = ["spsa_claim", "fidelity_claim", "monitor_claim", "share_claim"]
 
 
 def _arrays(m: Mapping, name: str) -> dict:
@@ -16,84 +16,7 @@ def _arrays(m: Mapping, name: str) -> dict:
     return {k: np.atleast_1d(np.asarray(v, dtype=np.float64)) for k, v in m.items()}
 
 
-def spsa_verdict(J0: Mapping[str, float], J: Mapping[str, object], H0: Mapping[str, float],
-                 H: Mapping[str, object], quick: bool | None = None) -> Verdict:
-    """Section 9.2: SPSA improves a learned model against a task criterion.
-
-    ``J0``/``J``: the criterion (lower is better) before and after, per subject (after: one value
-    per SPSA seed) on the curves optimised on; ``H0``/``H`` the same on held-out curves.  Holds when
-    every replicate of every subject ends below its start on the optimised curves *and* on the
-    held-out ones (an improvement that does not carry over is overfitting the grid).
-    """
-    J, H = _arrays(J, "J"), _arrays(H, "H")
-    names = list(J)
-    if set(names) != set(J0) or set(names) != set(H0) or set(names) != set(H):
-        raise ValueError("J0, J, H0 and H must have the same subjects")
-    gain = {n: float(np.mean(1 - J[n] / J0[n])) for n in names}
-    held = {n: float(np.mean(1 - H[n] / H0[n])) for n in names}
-    all_train = all(np.all(J[n] < J0[n]) for n in names)
-    all_held = all(np.all(H[n] < H0[n]) for n in names)
-    worse = [n for n in names if not np.all(H[n] < H0[n])]
-    gtxt = ", ".join(f"{n} {100 * gain[n]:.0f} %" for n in names)
-    htxt = ", ".join(f"{n} {100 * held[n]:.0f} %" for n in names)
-    return verdict(all_train and all_held,
-                 "holds: every replicate lowers J on the optimised curves (mean reduction {gtxt}) and on the "
-                 "held-out ones ({htxt})",
-                 ("holds on the optimised curves (mean reduction {gtxt}) but not everywhere on the held-out ones "
-                  "({htxt}; not every replicate improves for {worse})") if all_train else
-                 "does not hold: not every replicate lowers J on the optimised curves (mean reduction {gtxt})",
-                 quick=quick, gtxt=gtxt, htxt=htxt, worse=listing(worse), gain=gain, held=held)
-
-
-def fidelity_cost_verdict(before: Mapping[str, float], after: Mapping[str, object],
-                          quick: bool | None = None) -> Verdict:
-    """Skill against fidelity: does optimising for the task make the model less like its human?
-
-    ``before``: sigma between the human's run and the learned model's drive; ``after``: the same for
-    each optimised replicate.  Holds ("it costs fidelity") when the mean sigma after is below
-    the sigma before for a majority of the subjects.
-    """
-    after = _arrays(after, "after")
-    names = list(after)
-    if set(names) != set(before):
-        raise ValueError("before and after must have the same subjects")
-    lower = [n for n in names if np.mean(after[n]) < before[n]]
-    txt = ", ".join(f"{n} {before[n]:.3f} → {np.mean(after[n]):.3f}" for n in names)
-    return verdict(2 * len(lower) > len(names),
-                 "optimising costs fidelity: σ to the human falls for {k} of {n} subjects ({txt})",
-                 "optimising does not cost fidelity for most subjects: σ to the human falls for {k} of {n} only "
-                 "({txt})",
-                 quick=quick, k=len(lower), n=spell(len(names)), txt=txt, lower=lower)
-
-
-def monitor_verdict(delays, false_alarms: int, n_unchanged: int, max_delay: float,
-                    quick: bool | None = None) -> Verdict:
-    """sigma as an online monitor: every change detected within ``max_delay`` s, no false alarm.
-
-    ``delays``: for each changed drive, seconds from the change to the first alarm after it (NaN for
-    none); ``false_alarms``: unchanged drives (of ``n_unchanged``) that raised any alarm.
-    """
-    d = np.asarray(delays, dtype=np.float64).ravel()
-    if d.size == 0:
-        raise ValueError("delays is empty: give one per changed drive")
-    if isinstance(false_alarms, bool) or not 0 <= int(false_alarms) <= int(n_unchanged):
-        raise ValueError(f"false_alarms must be in 0..{n_unchanged}, got {false_alarms!r}")
-    found = d[np.isfinite(d)]
-    in_time = int(np.sum(found <= max_delay))
-    figures = dict(n=d.size, n_found=found.size, in_time=in_time, false=int(false_alarms), n_unchanged=int(n_unchanged),
-                   max_delay=float(max_delay), median=float(np.median(found)) if found.size else float("nan"),
-                   worst=float(found.max()) if found.size else float("nan"))
-    return verdict(in_time == d.size and false_alarms == 0,
-                 "holds: all {n} changes detected within {max_delay:.0f} s (median {median:.0f} s, worst "
-                 "{worst:.0f} s) and no alarm on the {n_unchanged} unchanged drives",
-                 "holds in part: {in_time} of {n} changes detected within {max_delay:.0f} s ({n_found} at all; "
-                 "median delay {median:.0f} s), and {false} of the {n_unchanged} unchanged drives raised an alarm",
-                 quick=quick, **figures)
-
-
 # ------------------------------------------------------------------ the scoreboard's claims, over the replicates
-
-__all__ += ["spsa_claim", "fidelity_claim", "monitor_claim", "share_claim"]
 
 
 def spsa_claim(J0: Mapping[str, float], J: Mapping[str, object], H0: Mapping[str, float],

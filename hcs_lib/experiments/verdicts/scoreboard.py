@@ -12,8 +12,9 @@ library's code).  A claim whose chapter has no record, or only one from other co
 *pending* ("not yet computed by this build"), never as holding.  In a ``make book`` every
 chapter runs before Chapter 9, so every record is fresh.
 
-:func:`versus_verdict` is the common verdict of the "1998 against today" rows: how often a
-modern baseline beat the thesis's method on one criterion.
+A chapter judges its claims once, with its verdict module's ``judge(results)`` (e.g.
+:func:`.ch05.judge`), which returns them keyed as in :data:`CLAIMS`; it glues each and records
+that same dict here.
 """
 from __future__ import annotations
 
@@ -26,9 +27,9 @@ from pathlib import Path
 import numpy as np
 
 from ... import _cache, _config
-from . import Estimate, Verdict, spell, verdict
+from . import Estimate, Verdict
 
-__all__ = ["Claim", "CLAIMS", "Entry", "record", "entries", "board", "board_counts", "versus_verdict",
+__all__ = ["Claim", "CLAIMS", "Entry", "record", "entries", "board", "board_counts",
            "record_path", "record_robustness", "robustness_path", "perturbed_outcomes", "claim_records",
            "shift_ratio"]
 
@@ -338,19 +339,3 @@ def board_counts(kind: str = "thesis") -> dict:
     return counts
 
 
-def versus_verdict(modern: str, thesis_method: str, n_modern_better: int, n: int, criterion: str,
-                   quick: bool | None = None) -> Verdict:
-    """The thesis's ``thesis_method`` against the ``modern`` baseline on ``criterion``, over ``n``
-    cases of which the modern one did better in ``n_modern_better``.
-
-    ``holds`` is True when the thesis's method holds its own (the modern one better in at most
-    half the cases), False when the modern baseline wins the majority.
-    """
-    if isinstance(n, bool) or int(n) != n or n < 1:
-        raise ValueError(f"n must be a positive number of cases, got {n!r}")
-    if isinstance(n_modern_better, bool) or int(n_modern_better) != n_modern_better or not 0 <= n_modern_better <= n:
-        raise ValueError(f"n_modern_better must be an integer in 0..{n}, got {n_modern_better!r}")
-    k, n = int(n_modern_better), int(n)
-    return verdict(2 * k <= n, "{thesis_method} holds its own: {modern} better in {k} of {n_text} ({criterion})",
-                 "{modern} wins: better in {k} of {n_text} ({criterion})", quick=quick, modern=modern,
-                 thesis_method=thesis_method, k=k, n=n, n_text=spell(n), criterion=criterion)
