@@ -5,7 +5,11 @@ numbers stand next to the thesis's, is glued from a :class:`Verdict` that a test
 function of the chapter's verdict module returns (:mod:`.ch03`, :mod:`.ch04`, :mod:`.ch07` of
 this package, beside the experiment modules of the same names, which they never import
 into: rewording a verdict leaves the cached results alone).  Those functions take the numbers the chapter has
-already computed; they compute nothing expensive themselves.
+already computed; they compute nothing expensive themselves.  Each chapter with claims on
+Chapter 9's scoreboard judges them all at once, with its module's ``judge(results)``
+(:func:`.ch05.judge`, ...), which calls those functions and returns ``{claim key: Verdict}``;
+the generic :func:`verdict` (like :func:`estimate` for :class:`Estimate`) makes one verdict from
+a yes/no and two texts.
 
 A verdict in quick mode (:data:`hcs_lib.experiments.QUICK`, or ``quick=True``) is always
 :data:`NOT_JUDGED` with ``holds=None``: shrunken experiments must not judge the thesis.
@@ -49,7 +53,7 @@ import numpy as np
 
 from ... import _config
 
-__all__ = ["NOT_JUDGED", "OUTCOMES", "LEVEL", "Verdict", "Estimate", "is_quick", "judge", "not_judged", "relation",
+__all__ = ["NOT_JUDGED", "OUTCOMES", "LEVEL", "Verdict", "Estimate", "is_quick", "verdict", "not_judged", "relation",
            "listing", "spell", "compare", "tally", "median_interval", "rate_interval", "sign_test", "decide",
            "combine", "judge_replicates", "judge_cases", "round_to_spread", "estimate"]
 
@@ -148,7 +152,7 @@ def not_judged(**figures) -> Verdict:
     return Verdict(NOT_JUDGED, None, dict(figures))
 
 
-def judge(holds: bool | None, yes: str, no: str, *, undecided: str | None = None, quick: bool | None = None,
+def verdict(holds: bool | None, yes: str, no: str, *, undecided: str | None = None, quick: bool | None = None,
           **figures) -> Verdict:
     """The verdict ``yes`` when ``holds`` is true, ``no`` when it is false.
 
@@ -522,3 +526,18 @@ def judge_share(indicator, what: str, *, quick: bool | None = None, **figures) -
 
 
 __all__ += ["judge_share"]
+
+
+def need(results: Mapping, keys, who: str) -> tuple:
+    """The values of ``keys`` in a chapter's ``results`` (for its verdict module's ``judge``), in order;
+    a :class:`KeyError` naming every missing key (and ``who`` needs it) when some are absent."""
+    if not isinstance(results, Mapping):
+        raise TypeError(f"{who} takes a mapping of the chapter's results, got {type(results).__name__}")
+    missing = [k for k in keys if k not in results]
+    if missing:
+        raise KeyError(f"{who} needs the results {', '.join(map(repr, missing))} (see its docstring); "
+                       f"got {sorted(map(str, results))}")
+    return tuple(results[k] for k in keys)
+
+
+__all__ += ["need"]
