@@ -30,12 +30,12 @@ from ..validation.hmm import DiscreteHMM
 from ..validation.vq import LBGQuantizer
 from . import ch04
 from .data import book_road, load_run
-from .protocol import LOST, RADII, RUNS, SPEEDS_MPH, kept_share, profile, space_k
+from .protocol import LOST, RADII, RUNS, SPEEDS_MPH, column, kept_share, profile, space_k
 
 __all__ = ["RUNS", "N_CODES", "N_DRIVES", "N_CHECK", "fit_hybrid", "fit_hybrids", "road5_drives", "drive_stats",
            "STAT_NAMES", "curve_road", "curve_drives", "switch_near_edge", "posterior_stretch", "switch_waits",
            "profiles", "example_run", "vmin_per_20km", "subject_increments", "chapter_work", "BC", "PEDALS",
-           "OBS_CONFIGS", "observable_comparison", "PROFILE_SEEDS", "hybrid_shares", "OBS_SEEDS"]
+           "OBS_CONFIGS", "observable_comparison", "PROFILE_SEEDS", "hybrid_shares", "OBS_SEEDS", "stat"]
 
 #: L of eq 5-17 (section 5.2.1: 512 levels).
 N_CODES = quick_or_full(64, 512)
@@ -46,6 +46,11 @@ N_CHECK = quick_or_full(2, 4)
 #: Statistics of a drive (:func:`drive_stats`).
 STAT_NAMES = ("finished", "km", "max_dxi", "offroad_share", "excursions", "brake_share", "switches_per_km",
               "mean_mph", "vmin_fired")
+
+
+def stat(drives: dict, name: str) -> np.ndarray:
+    """One statistic (a name of :data:`STAT_NAMES`) of every drive of a :func:`road5_drives` result."""
+    return column(drives["stats"], STAT_NAMES, name)
 
 
 def _check(subject):

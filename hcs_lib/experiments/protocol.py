@@ -12,7 +12,8 @@ private names or constants.  Whatever two chapters share as a setting or a helpe
   :data:`LOST` (the distance from the median at which a drive has lost the road), the stability
   grid :data:`RADII` x :data:`SPEEDS_MPH` (Figs 4-12..4-15) with :func:`profile` (a model's
   stability profile, cached by the model's content, :func:`model_key`) and :func:`kept_share`,
-  :func:`check_subject` and :func:`phi_statistics` (how a run uses the pedal: :data:`PHI_STAT_NAMES`);
+  :func:`check_subject`, :func:`phi_statistics` (how a run uses the pedal: :data:`PHI_STAT_NAMES`) and
+  :func:`column` (a table's column by its name);
 * **the signals σ compares** (Chapters 7, 8, 9, App. C): :data:`SIGNALS` (eq 7-5) with their
   transforms :data:`TRANSFORMS` (eq 7-6), :func:`run_signals` and :func:`check_columns`;
 * **eq 8-1's encoding** (Chapters 8, 9, App. C): :data:`KAPPA1`, :data:`KAPPA2`,
@@ -36,7 +37,7 @@ from ..plant.sim import DT
 from ..validation.similarity import SymbolEncoder, cross_log_probabilities, fit_hmms, sigma_table
 
 __all__ = ["RUNS", "NAMES", "N_R", "KS", "TRAINING_SEEDS", "LOST", "RADII", "SPEEDS_MPH", "space_k",
-           "model_key", "profile", "kept_share", "check_subject", "PHI_STAT_NAMES", "phi_statistics",
+           "model_key", "profile", "kept_share", "check_subject", "PHI_STAT_NAMES", "phi_statistics", "column",
            "SIGNALS", "TRANSFORMS", "check_columns", "run_signals", "KAPPA1", "KAPPA2", "N_SYMBOLS",
            "N_STATES", "compare"]
 
@@ -127,6 +128,15 @@ def phi_statistics(run) -> np.ndarray:
     switches = int(np.sum(sgn[1:] != sgn[:-1]))
     return np.array([v.mean() * MPS_TO_MPH, phi.std() / 1000.0, 100.0 * np.mean(phi < 0), switches / minutes,
                      np.mean(np.abs(np.diff(phi)))])
+
+
+def column(table, names, name: str) -> np.ndarray:
+    """The column ``name`` of ``table`` (its last axis), whose columns are named by ``names``: statistics
+    by name, never by position (``column(stats, PHI_STAT_NAMES, "braking (% of time)")``)."""
+    names = tuple(names)
+    if name not in names:
+        raise ValueError(f"no column {name!r}: the columns are {list(names)}")
+    return np.asarray(table)[..., names.index(name)]
 
 
 # ------------------------------------------------------------------ the signals sigma compares

@@ -37,6 +37,9 @@ _DMAX, _PMIN, _PMAX = (VP_INDEX[n] for n in ("delta_max", "phi_min", "phi_max"))
 
 #: Visible horizon (m) (:data:`hcs_lib.plant.roads.HORIZON`).
 HORIZON = 100.0
+#: The arc-length window (m) around the previous projection in which a car's next projection onto the
+#: road is searched (:func:`project_point`); a wider search runs only when the window cannot hold it.
+PROJECTION_WINDOW = 30.0
 
 #: The fields of :class:`~hcs_lib.plant.subjects.SubjectParams` in the order of ``SubjectParams.as_array()``.
 SUBJECT_FIELDS = ("a0", "a_slope", "v_des", "b_plan", "kappa_unseen", "sig_v", "T_v", "k_v", "dphi_g", "dphi_b",
@@ -738,7 +741,7 @@ def subject_run(tab, ds, s_end, sp, vp, dt, state0, phi0, noise, unif, max_steps
         phis[t] = phi
         rk4_step(st, delta, phi, vp, dt, k1, k2, k3, k4, tmp, states[t + 1])
         phi = phi_next
-        s, d = project_point(tab, ds, states[t + 1, 3], states[t + 1, 4], s, 30.0)
+        s, d = project_point(tab, ds, states[t + 1, 3], states[t + 1, 4], s, PROJECTION_WINDOW)
         t += 1
         if s >= s_end:
             break
@@ -800,7 +803,8 @@ def advance(tabs, lens, ds, ridx, s_end, states, u, s_arr, d_arr, k, p, dt, acti
             if not np.isfinite(states[c, k + 1, i]):
                 return -1 - c
         r = ridx[c]
-        s, d = project_point(tabs[r, :lens[r]], ds[r], states[c, k + 1, 3], states[c, k + 1, 4], s_arr[c, k], 30.0)
+        s, d = project_point(tabs[r, :lens[r]], ds[r], states[c, k + 1, 3], states[c, k + 1, 4], s_arr[c, k],
+                             PROJECTION_WINDOW)
         s_arr[c, k + 1] = s
         d_arr[c, k + 1] = d
         if (stop_off > 0.0 and abs(d) > stop_off) or s >= s_end[r]:

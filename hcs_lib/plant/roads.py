@@ -28,7 +28,16 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..base import check_int, check_real
-from ._kernels import HORIZON, positions, project_global, project_point, track_trajectory, view_into, views
+from ._kernels import (
+    HORIZON,
+    PROJECTION_WINDOW,
+    positions,
+    project_global,
+    project_point,
+    track_trajectory,
+    view_into,
+    views,
+)
 from ._kernels import nearest_index as nearest_index
 from ._kernels import point_at as point_at
 from ._kernels import to_body as to_body
@@ -44,6 +53,7 @@ __all__ = [
     "ROAD_LENGTH",
     "ROAD_WIDTH",
     "HORIZON",
+    "PROJECTION_WINDOW",
     "OFFROAD_DXI",
     "MAX_LENGTH",
 ]
@@ -275,7 +285,7 @@ class Road:
         return self.kappa[idx]
 
     # ------------------------------------------------------------ projection
-    def project(self, x, y, s_hint=None, window=30.0):
+    def project(self, x, y, s_hint=None, window=PROJECTION_WINDOW):
         """Project a car at ``(x, y)`` onto the median: its arc length ``s`` and lateral offset ``d_xi``.
 
         With ``s_hint`` only arc lengths within ``s_hint +- window`` metres are searched,
@@ -300,7 +310,7 @@ class Road:
             s, d = project_point(self.table, self.ds, x, y, _scalar("s_hint", s_hint), window)
         return float(s), float(d)
 
-    def track(self, x, y, s0=None, window=30.0):
+    def track(self, x, y, s0=None, window=PROJECTION_WINDOW):
         """Project a whole trajectory, each sample near the previous one's projection.
 
         The first sample is projected near ``s0`` or, by default, onto the nearest point
