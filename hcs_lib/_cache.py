@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import ast
 import contextvars
+import errno
 import hashlib
 import importlib.util
 import json
@@ -155,7 +156,9 @@ def module_closure(name: str) -> list:
         mod = todo.pop()
         if mod not in seen:
             seen.add(mod)
-            todo.extend(_direct_imports(mod) - seen)
+            parts = mod.split(".")         # importing a.b.c runs a and a.b first: their code counts too
+            parents = {".".join(parts[:i]) for i in range(1, len(parts))}
+            todo.extend((_direct_imports(mod) | {q for q in parents if _is_module(q)}) - seen)
     return sorted(seen)
 
 
@@ -367,6 +370,8 @@ def cached(kind: str, params: dict, compute, deps: str | None = None):
     seen = _TOP_PATHS.get()
     if seen is not None and seen[1] == depth:
         seen[0].append(path.name)
+    if path.is_dir():        # not an entry: something else stands where the entry belongs
+        raise IsADirectoryError(errno.EISDIR, "a folder stands where a cache entry belongs; remove it", str(path))
     if path.exists():
         got = read_entry(path)
         if got is not None:

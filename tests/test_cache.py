@@ -89,3 +89,29 @@ def test_cache_file_records_what_it_holds(tmp_path, monkeypatch):
     assert meta == {"kind": "thing", "params": params, "deps": None}
     with pytest.raises(ValueError, match="reserved"):
         _cache.cached("other", {}, lambda: {"__meta__": np.zeros(1)})
+
+
+@pytest.mark.parametrize("name", ["hcs_lib.experiments.data", "hcs_lib.experiments.ch08", "hcs_lib.learning.hybrid",
+                                  "hcs_lib.experiments.verdicts.ch05", "hcs_lib.plant.sim"])
+def test_closure_holds_every_module_python_runs_to_import_it(name):
+    """Importing hcs_lib.experiments.data runs hcs_lib/__init__ and hcs_lib/experiments/__init__ first: their code
+    is part of what the module computes (fuzz finding NEW-C5), checked in a fresh interpreter."""
+    import subprocess
+    import sys
+    # what importing the module itself loads (the cache, loaded first, brings hcs_lib and _config along)
+    code = ("import sys; from hcs_lib import _cache as C; before = set(sys.modules); "
+            f"import {name}; new = set(m for m in sys.modules if m.startswith('hcs_lib')) - before; "
+            f"print(sorted(new - set(C.module_closure({name!r})) - C.PLUMBING))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.strip() == "[]", f"{name}: imported but not in its closure: {done.stdout.strip()}"
+
+
+def test_a_folder_where_an_entry_belongs_is_a_clear_error(tmp_path, monkeypatch):
+    """Fuzz finding NEW-C3: a directory in place of a cache file."""
+    monkeypatch.setattr(_cache._config, "CACHE_DIR", tmp_path)
+    p = _cache.cache_path("k", {})
+    p.mkdir(parents=True)
+    with pytest.raises(IsADirectoryError, match="a folder stands where a cache entry belongs") as info:
+        _cache.cached("k", {}, lambda: {"a": np.zeros(3)})
+    assert info.value.filename == str(p)

@@ -68,3 +68,13 @@ def test_a_missing_file_is_file_not_found_with_its_path(tmp_path):
         LBGQuantizer.load(tmp_path / "q.npz")
     q = LBGQuantizer(2).fit(np.random.default_rng(0).normal(size=(20, 2)))
     assert isinstance(LBGQuantizer.load(q.save(tmp_path / "q.npz")), LBGQuantizer)
+
+
+def test_saving_a_run_into_a_missing_folder_names_the_folder(tmp_path):
+    """Fuzz finding NEW-D8."""
+    from hcs_lib.plant.runs import COLUMNS
+    run = Run({c: np.arange(5) * 0.02 for c in COLUMNS})
+    with pytest.raises(FileNotFoundError, match="create it first") as info:
+        run.save(tmp_path / "no" / "such" / "r.npz")
+    assert info.value.filename == str(tmp_path / "no" / "such")
+    assert run.save(tmp_path / "r.npz").exists()

@@ -118,6 +118,9 @@ class Run:
         path = Path(path)
         if path.suffix != ".npz":
             raise ValueError(f"runs are saved as .npz files, got {path.name!r}")
+        if not path.parent.is_dir():
+            raise FileNotFoundError(errno.ENOENT, "no such folder to save the run in (create it first)",
+                                    str(path.parent))
         np.savez(path, meta=np.array(json.dumps(self.meta)), **self.columns)
         return path
 
