@@ -159,3 +159,13 @@ def test_model_key_is_the_model_not_its_fit_time():
     assert CL.model_key(a) == CL.model_key(b)
     b.network_.stages_[0][0].flat[0] += 1e-12
     assert CL.model_key(a) != CL.model_key(b)
+
+
+def test_ck_plus_one_keeps_its_unit_through_min_hidden():
+    """Fig. 4-10's Ck+1 model uses its hidden unit whatever the test error says: CascadeNetwork(min_hidden=1),
+    not a patch of best_stage_ from outside; its test RMS is that of the network with the unit."""
+    from hcs_lib.experiments import ch04
+    m = ch04.fit_model("Larry", "Ck+1", 2, 0)
+    net = m.network_
+    assert net.min_hidden == 1 and net.best_stage_ == 1 == net.n_hidden_
+    assert m.test_rms_ == pytest.approx(net.history_["val_rms"][1], rel=1e-12)

@@ -80,8 +80,8 @@ def _network(kind: str, seed: int):
         return CascadeNetwork(random_state=seed, **CQ)
     if kind == "Ck":
         return CascadeNetwork(max_hidden=0, random_state=seed, **CK)
-    if kind == "Ck+1":
-        return CascadeNetwork(max_hidden=1, random_state=seed, **CK)
+    if kind == "Ck+1":      # keeps its unit, whatever the test error says (Fig. 4-10)
+        return CascadeNetwork(max_hidden=1, min_hidden=1, random_state=seed, **CK)
     if kind == "MLP":
         return MLPRegressor(random_state=seed, **MLP)
     raise ValueError(f"kind must be 'Cq', 'Ck', 'Ck+1' or 'MLP', got {kind!r}")
