@@ -200,7 +200,7 @@ def _records(repo: Path, mode: str = "full", cache: Path | None = None) -> dict:
 #: Glued values that are wall-clock times (how long a page, a fit or a drive took), not results: reported,
 #: never counted (the chapters' glue of time.perf_counter() and fit_seconds_; simulated times are results).
 TIME_GLUE = re.compile(r"^(run_time|ch\d_minutes|t_(total|sweep|drive|h20|profile|repeats)|fit_(cq|mlp)|f[kq]_share"
-                       r"|rec_steps_per_s)$")
+                       r"|rec_steps_per_s|total_minutes)$")
 
 
 def spread_rule(before: Path, after: Path, records=("full", "full"), caches=(None, None),
