@@ -14,6 +14,8 @@ def test_readme_quickstart_runs(capsys):
     code = block.group(1)
     assert len(code.strip().splitlines()) <= 10
     exec(compile(code, "README quickstart", "exec"), {})
-    finished, s_model, s_moe = capsys.readouterr().out.split()
-    assert finished in ("True", "False")
-    assert 0.0 <= float(s_model) <= 1.0 + 1e-9 and 0.0 <= float(s_moe) <= 1.0 + 1e-9
+    out = capsys.readouterr().out.strip()
+    m = re.fullmatch(r"Larry's Ck model (kept road #5|lost road #5 after \d+ s); sigma to Larry (\d\.\d\d), "
+                     r"Moe's sigma to Larry (\d\.\d\d)", out)
+    assert m, out                                   # what happened, in words, and the two sigma
+    assert all(0.0 <= float(g) <= 1.0 for g in m.groups()[1:])
