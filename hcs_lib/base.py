@@ -49,7 +49,7 @@ from sklearn.base import BaseEstimator, RegressorMixin
 from sklearn.exceptions import NotFittedError
 
 __all__ = ["Estimator", "Regressor", "NotFittedError", "from_arrays", "check_fitted", "check_int", "check_real",
-           "check_choice", "check_xy", "check_fit_data", "rms"]
+           "check_choice", "check_xy", "check_fit_data", "rms", "real_array"]
 
 
 class Estimator(BaseEstimator):
@@ -227,6 +227,16 @@ def check_choice(name: str, value, choices) -> str:
 def rms(pred, y) -> float:
     """Root-mean-square error over all patterns and outputs."""
     return float(np.sqrt(np.mean((np.asarray(pred) - np.asarray(y)) ** 2)))
+
+
+def real_array(name: str, a) -> np.ndarray:
+    """``a`` as a float64 array; TypeError for complex values (NumPy would drop their imaginary part
+    silently), naming ``name``."""
+    arr = np.asarray(a)
+    if np.iscomplexobj(arr):
+        raise TypeError(f"{name} must be real numbers, got complex values (NumPy would silently drop the "
+                        "imaginary part): pass the real part yourself if that is what you mean")
+    return arr.astype(np.float64, copy=False)
 
 
 def check_xy(X, y, name="X", y_name="y"):

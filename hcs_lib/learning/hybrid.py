@@ -33,7 +33,7 @@ from __future__ import annotations
 import numpy as np
 from sklearn.base import clone
 
-from ..base import Estimator, check_choice, check_fitted, check_int, check_real
+from ..base import Estimator, check_choice, check_fitted, check_int, check_real, real_array
 from ..plant.control import Controller, drive, steps_to_drive
 from ..plant.input_space import DEFAULT_SPACE, InputSpace, Normalizer
 from ..plant.roads import Road
@@ -470,7 +470,11 @@ class HybridModel(Estimator, Controller):
     def codes(self, zeta) -> np.ndarray:
         """The LBG code S_l (eq 5-17) of each raw input vector."""
         check_fitted(self, "codebook_", "fit(runs, roads)")
-        Z = self.norm_.transform(np.atleast_2d(np.asarray(zeta, dtype=np.float64)))
+        zeta = np.atleast_2d(real_array("zeta", zeta))
+        if zeta.ndim != 2 or zeta.shape[1] != self.space.n_in or not np.all(np.isfinite(zeta)):
+            raise ValueError(f"zeta must be finite input vectors of shape (n, {self.space.n_in}), got shape "
+                             f"{zeta.shape}{'' if np.all(np.isfinite(zeta)) else ' with NaN or infinite values'}")
+        Z = self.norm_.transform(zeta)
         return assign_many(np.ascontiguousarray(Z), self.codebook_)[0]
 
     def reset(self, roads) -> None:

@@ -120,6 +120,8 @@ class PolicyController(Controller):
 
 def _numbers(raw, k):
     """A policy's or controller's answer as a float array (TypeError if it is not numbers)."""
+    if np.iscomplexobj(raw):
+        raise TypeError(f"the controls must be real numbers, got complex values at step {k}: {raw!r}")
     try:
         return np.asarray(raw, dtype=np.float64)
     except (TypeError, ValueError):

@@ -192,8 +192,9 @@ def offroad_keep_mask(d_xi, limit: float = 5.0, before: float = 1.0) -> np.ndarr
     d = np.asarray(d_xi, dtype=np.float64)
     if d.ndim != 1 or not np.all(np.isfinite(d)):
         raise ValueError("d_xi must be a finite 1-D array")
-    if not (limit > 0 and before >= 0):
-        raise ValueError("limit must be positive and before non-negative")
+    if not (np.isfinite(limit) and limit > 0 and np.isfinite(before) and before >= 0):
+        raise ValueError(f"limit must be positive and before non-negative, both finite (seconds for before); "
+                         f"got limit={limit!r}, before={before!r}")
     off = np.abs(d) > limit
     keep = ~off
     nb = int(round(before / DT))

@@ -124,11 +124,11 @@ def _road(spec) -> Road:
     if isinstance(spec, str) and spec.startswith("s-curve"):
         _, _, r = spec.partition(":")
         return s_curve(float(r) if r else 150.0)
-    try:
-        k = int(spec)
-    except (TypeError, ValueError):
-        raise ValueError(f"road must be 1..5 or 's-curve[:RADIUS]', got {spec!r}") from None
-    return make_road(k)
+    if isinstance(spec, str) and spec.strip().isdigit():
+        spec = int(spec)
+    if isinstance(spec, bool) or not isinstance(spec, (int, np.integer)):
+        raise ValueError(f"road must be 1..5 (a whole number), a Road or 's-curve[:RADIUS]', got {spec!r}")
+    return make_road(int(spec))
 
 
 class Recorder:
@@ -159,6 +159,8 @@ class Recorder:
                  seconds: float | None = None, realtime: bool = True, size=(960, 600), steer_span: float = 1.0,
                  render: bool = True, params: VehicleParams | None = None):
         self.road = _road(road)
+        if params is not None and not isinstance(params, VehicleParams):
+            raise TypeError(f"params must be a VehicleParams (or None for the book's car), got {type(params).__name__}")
         self.params = params if params is not None else VehicleParams()
         p = self.params
         for nm, v, hi in (("dphi_g", dphi_g, p.phi_max), ("dphi_b", dphi_b, -p.phi_min)):
@@ -174,6 +176,10 @@ class Recorder:
         self.out = None if out is None else Path(out)
         if self.out is not None and self.out.suffix != ".npz":
             raise ValueError(f"out must name an .npz file, got {self.out.name!r}")
+        if self.out is not None and (self.out.is_dir() or not self.out.parent.is_dir()):
+            raise ValueError(f"out must name an .npz file in an existing folder, got {str(self.out)!r}"
+                             + (" (a folder of that name exists)" if self.out.is_dir() else
+                                f" (no folder {str(self.out.parent)!r}: create it first)"))
         self.name, self.dphi_g, self.dphi_b = str(name), float(dphi_g), float(dphi_b)
         self.seconds, self.realtime, self.size = seconds, bool(realtime), (w, h)
         self.steer_span, self.render = float(steer_span), bool(render)

@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..base import real_array
 from .roads import OFFROAD_DXI
 from .sim import DT
 
@@ -64,7 +65,10 @@ class Run:
         if unknown:
             raise ValueError(f"run has unknown column(s) {unknown}; columns are {list(COLUMNS)} and "
                              f"optionally {list(OPTIONAL)}")
-        cols = {c: np.asarray(self.columns[c], dtype=np.float64) for c in (*COLUMNS, *OPTIONAL)
+        if not isinstance(self.meta, dict) or not isinstance(self.meta.get("provenance", {}), dict):
+            raise TypeError(f"meta must be a dict (its 'provenance' a dict), got {type(self.meta).__name__}: "
+                            f"{self.meta!r:.80}")
+        cols = {c: real_array(f"column {c!r}", self.columns[c]) for c in (*COLUMNS, *OPTIONAL)
                 if c in self.columns}
         n = cols["t"].size
         for c, a in cols.items():

@@ -25,7 +25,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from ..base import check_real
+from ..base import check_real, real_array
 from ._kernels import N_PARAMS as N_PARAMS
 from ._kernels import VEHICLE_FIELDS, deriv, integrate_batch, pedal_next
 from ._kernels import VP_INDEX as VP_INDEX
@@ -154,8 +154,8 @@ def integrate(controls, state0, params: VehicleParams | None = None, dt: float =
         ``states[..., 0, :]`` is ``state0``; ``states[..., t+1, :]`` follows step t.
     """
     p = _params(params)
-    u = np.asarray(controls, dtype=np.float64)
-    s0 = np.asarray(state0, dtype=np.float64)
+    u = real_array("controls", controls)
+    s0 = real_array("state0", state0)
     single = u.ndim == 2
     if u.ndim not in (2, 3) or u.shape[-1] != 2:
         raise ValueError(f"controls must have shape (T, 2) or (N, T, 2) of [delta, phi], got {u.shape}")

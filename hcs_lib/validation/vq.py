@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..base import Estimator, check_fitted, check_int, check_real
+from ..base import Estimator, check_fitted, check_int, check_real, real_array
 from ._kernels import assign_many, assign_near, centroid_sums, code_distances
 
 __all__ = ["LBGQuantizer", "distortion"]
@@ -38,7 +38,7 @@ def code_neighbours(Q):
 
 
 def _check_data(V, name="data", n_features=None):
-    V = np.asarray(V, dtype=np.float64)
+    V = real_array(name, V)
     if V.ndim != 2 or V.shape[0] == 0 or V.shape[1] == 0:
         raise ValueError(f"{name} must be a non-empty 2-D array (n_vectors, n_features), got shape {V.shape}")
     if n_features is not None and V.shape[1] != n_features:
