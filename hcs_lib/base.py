@@ -42,6 +42,7 @@ import errno
 import importlib
 import json
 import numbers
+import os
 from pathlib import Path
 
 import numpy as np
@@ -49,7 +50,8 @@ from sklearn.base import BaseEstimator, RegressorMixin
 from sklearn.exceptions import NotFittedError
 
 __all__ = ["Estimator", "Regressor", "NotFittedError", "from_arrays", "check_fitted", "check_int", "check_real",
-           "check_choice", "check_xy", "check_fit_data", "rms", "real_array"]
+           "check_choice", "check_xy", "check_fit_data", "rms", "real_array",
+           "check_size", "MAX_ARRAY_BYTES"]
 
 
 class Estimator(BaseEstimator):
@@ -227,6 +229,32 @@ def check_choice(name: str, value, choices) -> str:
 def rms(pred, y) -> float:
     """Root-mean-square error over all patterns and outputs."""
     return float(np.sqrt(np.mean((np.asarray(pred) - np.asarray(y)) ** 2)))
+
+
+def _memory_bytes() -> int:
+    try:
+        return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (ValueError, OSError, AttributeError):      # not a POSIX system: assume 16 GiB
+        return 16 * 2**30
+
+
+#: The largest array (bytes) a size argument may ask for: a quarter of this machine's memory.  A size
+#: nobody checks (a road view of 10**9 points, 10**12 HMM samples) is refused before it is allocated.
+MAX_ARRAY_BYTES: int = _memory_bytes() // 4
+
+
+def check_size(what: str, shape, itemsize: int = 8) -> tuple:
+    """``shape`` (ints) if an array of it would take at most :data:`MAX_ARRAY_BYTES`; else a ValueError with
+    the size and the limit (Python integers: no overflow, whatever the shape says)."""
+    shape = tuple(int(n) for n in shape)
+    nbytes = itemsize
+    for n in shape:
+        nbytes *= n
+    if nbytes > MAX_ARRAY_BYTES:
+        raise ValueError(f"{what} would take {nbytes / 2**30:.3g} GiB (shape {shape}), more than the limit of "
+                         f"{MAX_ARRAY_BYTES / 2**30:.3g} GiB (a quarter of this machine's memory, "
+                         "hcs_lib.base.MAX_ARRAY_BYTES): ask for less")
+    return shape
 
 
 def real_array(name: str, a) -> np.ndarray:

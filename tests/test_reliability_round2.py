@@ -71,3 +71,44 @@ def test_RC1_RC2_RC3_recorder_arguments(tmp_path):
         Recorder("s-curve:150", out=folder, seconds=2, realtime=False, render=False)
     with pytest.raises(ValueError, match="create it first"):
         Recorder("s-curve:150", out=tmp_path / "no" / "r.npz", seconds=2, realtime=False, render=False)
+
+
+def test_size_arguments_are_bounded_before_allocation():
+    """NEW-R10, R6b, SP4, H2: a size nobody checked; each now refused, with the size and the limit."""
+    from hcs_lib.base import MAX_ARRAY_BYTES, check_size
+    from hcs_lib.plant.roads import make_road
+    from hcs_lib.validation.hmm import DiscreteHMM
+    from hcs_lib.validation.spectral import walsh_matrix
+    road = make_road(1, 3000.0)
+    with pytest.raises(ValueError, match=r"road view .* GiB .* more than the limit"):
+        road.view([0, 20, 0, 0, 0, 0], 10**12)
+    with pytest.raises(ValueError, match="horizon"):
+        road.view([0, 20, 0, 0, 0, 0], 3, horizon=1e19)
+    assert road.view([0, 20, 0, 0, 0, 0], 3).shape == (6,)
+    with pytest.raises(ValueError, match="Walsh matrix"):
+        walsh_matrix(2**40)
+    with pytest.raises(ValueError, match="samples"):
+        DiscreteHMM(2, 3, random_state=0).init_random().sample(10**12)
+    assert check_size("x", (10, 10)) == (10, 10) and MAX_ARRAY_BYTES > 2**20
+    with pytest.raises(ValueError, match="a quarter of this machine's memory"):
+        check_size("x", (2**64,))
+
+
+def test_D6_a_header_declaring_two_to_the_64_elements_is_a_clear_error(tmp_path):
+    import io
+    import json
+    import zipfile
+
+    from hcs_lib.plant.runs import UNITS
+    h = "{'descr': '<f8', 'fortran_order': False, 'shape': (18446744073709551616,), }"
+    h += " " * (118 - len(h)) + "\n"
+    meta = {"format": "hcs-run", "version": 1, "sample_rate_hz": 50, "units": UNITS}
+    path = tmp_path / "o.npz"
+    with zipfile.ZipFile(path, "w") as z:
+        for c in COLUMNS:
+            z.writestr(c + ".npy", b"\x93NUMPY\x01\x00" + bytes([len(h), 0]) + h.encode())
+        b = io.BytesIO()
+        np.save(b, np.array(json.dumps(meta)))
+        z.writestr("meta.npy", b.getvalue())
+    with pytest.raises(ValueError, match="declares shape"):
+        Run.load(path)

@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..base import check_int, check_real
+from ..base import check_int, check_real, check_size
 from ._kernels import (
     HORIZON,
     PROJECTION_WINDOW,
@@ -53,6 +53,7 @@ __all__ = [
     "ROAD_LENGTH",
     "ROAD_WIDTH",
     "HORIZON",
+    "MAX_HORIZON",
     "PROJECTION_WINDOW",
     "OFFROAD_DXI",
     "MAX_LENGTH",
@@ -61,6 +62,8 @@ __all__ = [
 #: Road width (m) and the car's half-width is 1 m (section 2.2.2).
 ROAD_WIDTH = 10.0
 # HORIZON, the visible horizon (m), is the compiled kernels' own (``_kernels.HORIZON``), re-exported here.
+#: The farthest a road view may look (m): 10 km, half the book's roads (a horizon of 1e19 m is a mistake).
+MAX_HORIZON = 10_000.0
 #: Off road when |d_xi| exceeds this (m): the car's centre past the road edge.
 OFFROAD_DXI = 5.0
 #: Length of roads #1..#5 (m) when none is given: the thesis's 20 km.  (The book's experiments
@@ -340,7 +343,8 @@ class Road:
         if not np.all(np.isfinite(st)):
             raise ValueError("state contains NaN or infinite values")
         n_r = check_int("n_r", n_r, low=1)
-        horizon = check_real("horizon", horizon, low=0.0, low_open=True)
+        check_size("the road view (2 n_r numbers)", (2, n_r))
+        horizon = check_real("horizon", horizon, low=0.0, low_open=True, high=MAX_HORIZON)
         s, _ = self.project(st[3], st[4], s_hint)
         out = np.empty(2 * n_r)
         view_into(self.table, self.ds, s, st[3], st[4], st[5], n_r, horizon, out)

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import errno
 import json
+import math
 import zipfile
 import zlib
 from dataclasses import dataclass, field
@@ -199,7 +200,7 @@ def read_npz(path, max_bytes: int = 2**31) -> dict:
                     header = f.tell()
                 if dtype.hasobject:
                     raise ValueError(f"member {info.filename!r} holds Python objects")
-                nbytes = int(np.prod(shape, dtype=np.int64)) * dtype.itemsize
+                nbytes = math.prod(int(n) for n in shape) * dtype.itemsize     # Python ints: no overflow
                 if nbytes != info.file_size - header:
                     raise ValueError(f"member {info.filename!r} declares shape {shape} ({nbytes} bytes) but holds "
                                      f"{info.file_size - header} bytes")

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..base import Estimator, check_choice, check_fitted, check_int, check_real
+from ..base import Estimator, check_choice, check_fitted, check_int, check_real, check_size
 from ._kernels import estep, loglik_all, semicontinuous_loglik
 
 __all__ = ["DiscreteHMM", "check_sequences", "ZeroProbabilityError", "relative_change", "stop_iteration"]
@@ -338,6 +338,7 @@ class DiscreteHMM(Estimator):
         """
         self._probabilities()
         T = check_int("T", T)
+        check_size(f"{T} samples (two uniforms and a state per step)", (T, 3))
         rng = np.random.default_rng(random_state) if random_state is not None else self._rng()
         n, L = self.n_states, self.n_symbols
         cA = np.cumsum(self.transmat_, axis=1)

@@ -13,7 +13,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..base import check_int
+from ..base import check_int, check_size
 
 __all__ = ["scale_vector", "normalize", "hamming", "fourier_psd", "walsh_matrix", "walsh_transform",
            "walsh_psd", "frames", "feature_matrix", "n_frames", "TRANSFORMS"]
@@ -116,6 +116,7 @@ def fourier_psd(Y, window: bool = True) -> np.ndarray:
 def walsh_matrix(k: int) -> np.ndarray:
     """The k x k Walsh matrix in Walsh (sequency) order: row p has p sign changes (eqs 6-49..6-51)."""
     k = _check_frame_length(k)
+    check_size("the Walsh matrix", (k, k))
     H = np.array([[1.0]])
     while H.shape[0] < k:
         H = np.block([[H, H], [H, -H]])
