@@ -112,3 +112,19 @@ def test_D6_a_header_declaring_two_to_the_64_elements_is_a_clear_error(tmp_path)
         z.writestr("meta.npy", b.getvalue())
     with pytest.raises(ValueError, match="declares shape"):
         Run.load(path)
+
+
+def test_N6_ndekf_warns_on_unscaled_inputs_and_says_to_normalise():
+    import warnings
+
+    from hcs_lib.learning.networks import CascadeNetwork, DivergenceWarning
+    rng = np.random.default_rng(9304952)
+    X = rng.uniform(-1, 1, (28, 4))
+    y = np.sin(2 * X @ rng.normal(size=(4, 2)))[:, 0] + 0.1 * rng.normal(size=(28, 2))[:, 0]
+    kw = dict(n_candidates=2, max_hidden=0, epochs_per_unit=3, eta_q=1.0, random_state=9304952)
+    with pytest.warns(DivergenceWarning, match="normalise them first"):
+        CascadeNetwork("ndekf", **kw).fit(X * 1e6, y)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        CascadeNetwork("ndekf", **kw).fit(X, y)                          # unit scale: no warning
+        CascadeNetwork("ndekf", scale_inputs=True, **kw).fit(X * 1e6, y)  # scaled by the network itself

@@ -200,10 +200,20 @@ def _check_bool(name, value):
         raise TypeError(f"{name} must be True or False, got {value!r} ({type(value).__name__})")
 
 
-def _check_data_scale(X, Y, X_val, Y_val):
+#: NDEKF is stable on inputs of about unit scale; a column past this magnitude (unscaled data) is warned
+#: about at fit (the book's inputs are normalised, or at most 20 in Chapter 3's problem B).
+NDEKF_INPUT_SCALE = 1e3
+
+
+def _check_data_scale(X, Y, X_val, Y_val, trainer: str | None = None, scaled: bool = False):
     for name, A in (("X", X), ("y", Y), ("X_val", X_val), ("y_val", Y_val)):
         if A is not None:
             check_magnitude(name, A)
+    top = float(np.max(np.abs(X))) if X.size else 0.0
+    if trainer == "ndekf" and not scaled and top > NDEKF_INPUT_SCALE:
+        warnings.warn(f"the inputs reach |x| = {top:.3g}, far from the unit scale NDEKF is stable at (its fit may "
+                      "be worse than predicting zero): normalise them first (scale_inputs=True, or "
+                      "hcs_lib.plant.input_space.Normalizer)", DivergenceWarning, stacklevel=3)
 
 
 # ------------------------------------------------------------------ cascade network
@@ -354,7 +364,7 @@ class CascadeNetwork(Regressor):
         """Train; with validation data the stage of lowest validation RMS is kept (section 3.4.1)."""
         self._check_params()
         X, Y, X_val, Y_val = check_fit_data(X, y, X_val, y_val)
-        _check_data_scale(X, Y, X_val, Y_val)
+        _check_data_scale(X, Y, X_val, Y_val, self.trainer, self.scale_inputs)
         for name in ("best_stage_", "stages_", "history_"):     # a failed refit leaves no stale model
             self.__dict__.pop(name, None)
         self._y1d = np.ndim(y) == 1
@@ -659,7 +669,7 @@ class FixedNetwork(Regressor):
     def fit(self, X, y, X_val=None, y_val=None):
         self._check_params()
         X, Y, X_val, Y_val = check_fit_data(X, y, X_val, y_val)
-        _check_data_scale(X, Y, X_val, Y_val)
+        _check_data_scale(X, Y, X_val, Y_val, self.trainer, self.scale_inputs)
         for name in ("weights_", "history_"):     # a failed refit leaves no stale model
             self.__dict__.pop(name, None)
         self._y1d = np.ndim(y) == 1
