@@ -40,7 +40,9 @@ import hashlib
 import importlib.util
 import json
 import os
+import shutil
 import tempfile
+import time
 import warnings
 from functools import lru_cache
 from pathlib import Path
@@ -282,8 +284,40 @@ def read_meta(path) -> dict:
         return json.loads(str(z[_META]))
 
 
+#: A temporary file older than this (seconds) belongs to a write that was killed (a live write takes
+#: seconds): :func:`sweep_temporaries` removes it.  A younger one may be another builder's.
+STALE_TEMPORARY_S = 3600.0
+
+
+def sweep_temporaries(folder: Path | None = None, older_than: float = STALE_TEMPORARY_S) -> int:
+    """Remove the temporary files that killed writes left in the cache ``folder``; return how many.
+
+    A write goes to ``<key>*.tmp`` and is renamed to ``<key>.npz`` only when complete, so a
+    temporary file is never read as a result; this only gives the disk space back.  Files younger
+    than ``older_than`` seconds are left alone: another process may be writing them.
+    """
+    folder = Path(folder) if folder is not None else cache_dir()
+    if not folder.is_dir():
+        return 0
+    now, n = time.time(), 0
+    for f in folder.glob("*.tmp"):
+        try:
+            if now - f.stat().st_mtime > older_than:
+                f.unlink()
+                n += 1
+        except FileNotFoundError:       # another process swept or renamed it first
+            pass
+    return n
+
+
+_SWEPT: set = set()
+
+
 def _write(path: Path, arrays: dict, meta: dict) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
+    if path.parent not in _SWEPT:           # once per folder and process: what a killed build left
+        _SWEPT.add(path.parent)
+        sweep_temporaries(path.parent)
     payload = dict(arrays)
     payload[_META] = np.array(json.dumps(meta, sort_keys=True))
     payload[_CHECK] = np.array(_checksum(payload))
@@ -292,10 +326,24 @@ def _write(path: Path, arrays: dict, meta: dict) -> None:
         with os.fdopen(fd, "wb") as fh:
             np.savez(fh, **payload)
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         if os.path.exists(tmp):
             os.unlink(tmp)
+        if isinstance(exc, OSError) and exc.errno in (errno.ENOSPC, errno.EDQUOT):
+            raise _no_space(path, payload) from exc
         raise
+
+
+def _no_space(path: Path, payload: dict) -> OSError:
+    """The error for a cache write that found the disk full: the folder, the space needed and what to do."""
+    need = sum(np.asarray(a).nbytes for a in payload.values()) + 1024 * len(payload)
+    try:
+        free = f"{shutil.disk_usage(path.parent).free / 1e6:,.1f} MB free there"
+    except OSError:
+        free = "free space unknown"
+    return OSError(errno.ENOSPC, f"no space left to cache a result in {path.parent}: the entry needs about "
+                   f"{need / 1e6:,.1f} MB ({free}); nothing partial was kept. Free some space, or point "
+                   f"HCS_CACHE_DIR at a folder on a larger disk, and run again", str(path))
 
 
 # Hooks for the executor (hcs_lib._executor): what happens at a cache miss, and which
