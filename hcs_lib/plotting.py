@@ -2,12 +2,13 @@
 from __future__ import annotations
 
 import html
+import re
 
 import matplotlib as mpl
 import matplotlib.pyplot as plt
 import numpy as np
 
-__all__ = ["style", "Table", "subject_colors", "plot_run", "glue"]
+__all__ = ["style", "Table", "subject_colors", "plot_run", "glue", "number_or"]
 
 SUBJECT_COLORS = {"Larry": "#1f77b4", "Curly": "#ff7f0e", "Moe": "#2ca02c",
                   "Groucho": "#d62728", "Harpo": "#9467bd", "Zeppo": "#8c564b"}
@@ -31,10 +32,13 @@ class Table:
 
     ``rows`` are sequences of cells; floats are formatted with ``fmt`` (a
     format spec or one per column); ``highlight`` is a set of (row, col)
-    cells shown in bold.
+    cells shown in bold.  ``thesis``: the thesis's printed value of each cell, rows of the
+    same shape (None or NaN where the thesis has none), shown beside ours as "ours (thesis)"
+    in the same cell.  A column of numbers is right-aligned with tabular figures, a column
+    of words left-aligned and wrapped (the book's stylesheet, ``_static/hcs-tables.css``).
     """
 
-    def __init__(self, columns, rows, caption: str = "", fmt=".3g", highlight=()):
+    def __init__(self, columns, rows, caption: str = "", fmt=".3g", highlight=(), thesis=None):
         self.columns = list(columns)
         self.rows = [list(r) for r in rows]
         if any(len(r) != len(self.columns) for r in self.rows):
@@ -44,20 +48,44 @@ class Table:
         if len(self.fmt) != len(self.columns):
             raise ValueError("fmt must be one format spec or one per column")
         self.highlight = set(highlight)
+        self.thesis = None if thesis is None else [list(r) for r in thesis]
+        if self.thesis is not None and (len(self.thesis) != len(self.rows)
+                                        or any(len(t) != len(r) for t, r in zip(self.thesis, self.rows))):
+            raise ValueError("thesis must have one value (or None) per cell of rows")
 
     def _cell(self, v, j):
         if isinstance(v, (float, np.floating)):
             return "—" if not np.isfinite(v) else format(float(v), self.fmt[j])
         return html.escape(str(v))
 
+    def _thesis(self, i, j):
+        """The thesis's value of cell (i, j) as text, or "" where it has none."""
+        if self.thesis is None:
+            return ""
+        t = self.thesis[i][j]
+        if t is None or (isinstance(t, (float, np.floating)) and not np.isfinite(t)):
+            return ""
+        return self._cell(t, j)
+
+    def _numeric(self, j) -> bool:
+        """Whether column ``j`` holds numbers (a number, or its text such as "0.43 ± 0.02")."""
+        cells = [self._cell(r[j], j) for r in self.rows]
+        return bool(cells) and all(_NUMBER.fullmatch(c) for c in cells if c not in ("", "—"))
+
     def _repr_html_(self):
-        head = "".join(f"<th>{html.escape(str(c))}</th>" for c in self.columns)
+        num = [self._numeric(j) for j in range(len(self.columns))]
+        cls = [' class="num"' if n else "" for n in num]
+        head = "".join(f"<th{cls[j]}>{html.escape(str(c))}</th>" for j, c in enumerate(self.columns))
         body = []
         for i, r in enumerate(self.rows):
             cells = []
             for j, v in enumerate(r):
-                txt = self._cell(v, j)
-                cells.append(f"<td><b>{txt}</b></td>" if (i, j) in self.highlight else f"<td>{txt}</td>")
+                txt, th = self._cell(v, j), self._thesis(i, j)
+                if (i, j) in self.highlight:
+                    txt = f"<b>{txt}</b>"
+                if th:
+                    txt += f' <span class="thesis">({th})</span>'
+                cells.append(f"<td{cls[j]}>{txt}</td>")
             body.append("<tr>" + "".join(cells) + "</tr>")
         cap = f"<caption>{html.escape(self.caption)}</caption>" if self.caption else ""
         return f"<table>{cap}<thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody></table>"
@@ -65,9 +93,28 @@ class Table:
     def __repr__(self):
         w = [max(len(str(c)), 8) for c in self.columns]
         lines = ["  ".join(str(c).rjust(n) for c, n in zip(self.columns, w))]
-        for r in self.rows:
-            lines.append("  ".join(self._cell(v, j).rjust(n) for j, (v, n) in enumerate(zip(r, w))))
+        for i, r in enumerate(self.rows):
+            txt = [self._cell(v, j) + (f" ({self._thesis(i, j)})" if self._thesis(i, j) else "")
+                   for j, v in enumerate(r)]
+            lines.append("  ".join(t.rjust(n) for t, n in zip(txt, w)))
         return (self.caption + "\n" if self.caption else "") + "\n".join(lines)
+
+
+#: The text of a number as a table shows it: a value, a signed one, a percentage, a mean ± spread,
+#: an interval, "n of m", with units of a few letters.
+_NUMBER = re.compile(r"[-+−]?[\d.,]+(e[-+]?\d+)?\s*(%|[a-zA-Z/]{1,5})?"
+                     r"(\s*(±|of|/|to|–)\s*[-+−]?[\d.,]+(e[-+]?\d+)?\s*(%|[a-zA-Z/]{1,5})?)?"
+                     r"(\s*\[[-+−]?[\d.,]+(e[-+]?\d+)?,\s*[-+−]?[\d.,]+(e[-+]?\d+)?\]\s*(%|[a-zA-Z/]{1,5})?)?")
+
+
+def number_or(value, fmt: str, words: str) -> str:
+    """``value`` formatted with ``fmt``, or ``words`` (e.g. "never") where it is not a finite number:
+    prose never shows "nan"."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        return words
+    return format(x, fmt) if np.isfinite(x) else words
 
 
 def plot_run(run, title: str = "", color: str = "C0"):

@@ -3,8 +3,9 @@ import importlib.util
 from pathlib import Path
 
 import numpy as np
+import pytest
 
-from hcs_lib.plotting import Table
+from hcs_lib.plotting import Table, number_or
 
 _spec = importlib.util.spec_from_file_location("check_html", Path(__file__).parents[1] / "scripts" / "check_html.py")
 check_html = importlib.util.module_from_spec(_spec)
@@ -15,10 +16,60 @@ def test_table_html_has_caption_header_cells_and_bold_highlights():
     t = Table(["run", "σ", "n"], [["X(1,2) <Cq>", 0.12345, 7], ["X(3,1)", np.float64(np.nan), 8]],
               caption="A & B", fmt=["s", ".3f", "d"], highlight={(0, 1)})
     html = t._repr_html_()
-    assert html.startswith("<table><caption>A &amp; B</caption><thead><tr><th>run</th><th>σ</th><th>n</th>")
-    assert "<td>X(1,2) &lt;Cq&gt;</td><td><b>0.123</b></td><td>7</td>" in html     # escaped, formatted, bold
-    assert "<td>—</td>" in html                                                    # a missing value, never "nan"
+    assert html.startswith('<table><caption>A &amp; B</caption><thead><tr><th>run</th><th class="num">σ</th>'
+                           '<th class="num">n</th>')
+    # escaped, formatted, bold; words left-aligned, numbers marked for the right
+    assert '<td>X(1,2) &lt;Cq&gt;</td><td class="num"><b>0.123</b></td><td class="num">7</td>' in html
+    assert '<td class="num">—</td>' in html                                         # a missing value, never "nan"
     assert html.count("<tr>") == 3
+
+
+def test_table_columns_of_numbers_and_of_words():
+    t = Table(["claim", "outcome", "σ", "interval", "count"],
+              [["Ck beats Fk", "holds: 3.1 [2.4, 3.9]", "0.43 ± 0.02", "9 [2, 17] %", "3 of 4"],
+               ["hybrid ≈ human", "fails", "—", "-1.2e-3 [-2e-3, 0.5]", "12"]], fmt="s")
+    assert [t._numeric(j) for j in range(5)] == [False, False, True, True, True]
+
+
+def test_table_shows_the_thesis_beside_ours_in_the_same_cell():
+    t = Table(["who", "σ", "n"], [["Larry", 0.51, 3], ["Moe", 0.2, 4]], fmt=["s", ".2f", "d"],
+              thesis=[[None, 0.4, None], [None, float("nan"), 5]])
+    html = t._repr_html_()
+    assert '<td class="num">0.51 <span class="thesis">(0.40)</span></td>' in html      # the thesis's, same format
+    assert '<td class="num">0.20</td>' in html                                       # the thesis has none here
+    assert '<td class="num">4 <span class="thesis">(5)</span></td>' in html
+    assert "0.51 (0.40)" in repr(t)
+    with pytest.raises(ValueError, match="one value"):
+        Table(["a"], [[1]], thesis=[[1], [2]])
+
+
+def test_number_or_gives_words_for_what_is_not_a_number():
+    assert number_or(2.345, ".1f", "never") == "2.3"
+    assert number_or(float("nan"), ".1f", "never") == "never"
+    assert number_or(None, ".1f", "no drive kept the road") == "no drive kept the road"
+    assert number_or(np.inf, ".0f", "never") == "never"
+
+
+@pytest.mark.parametrize("sentence, problem", [
+    ("<p>lost after nan s</p>", "a formatted NaN"),
+    ("<p>delays (s) [nan nan]</p>", "a formatted NaN"),
+    ("<p>the best subject is None here</p>", "a formatted None"),
+    ("<p>the spread, , of the runs</p>", "an empty glue"),
+    ("<p>Here the claim not judged in quick mode.</p>", "a verdict glued into a clause"),
+    ('<div class="admonition"><p class="admonition-title">Run time</p></div>', "an empty box"),
+])
+def test_prose_check_finds_what_a_reader_would_trip_on(sentence, problem):
+    assert {name for name, _ in check_html.prose_problems(f"<main>{sentence}</main>")} == {problem}
+
+
+def test_prose_check_leaves_good_sentences_code_and_math_alone():
+    page = """<main><p>None of them changes the result. Our verdict: not judged in quick mode.</p>
+      <p>The claim is not judged in quick mode; it holds — not judged in quick mode.</p>
+      <p>Switch flooring off (<code>rho=None</code>) and compare; scores past the end are NaN.</p>
+      <p>The speed, <span class="math">\\(v_{ch}\\)</span>, peaks.</p>
+      <div class="cell_input"><pre>x = float("nan")</pre></div>
+      <div class="admonition"><p class="admonition-title">Run time</p><p>12 s</p></div></main>"""
+    assert check_html.prose_problems(page) == []
 
 
 def test_remote_loads_finds_network_scripts_and_stylesheets_only():
