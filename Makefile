@@ -55,6 +55,7 @@ chapter: $(STAMP)
 ROAD ?= 1
 NAME ?= reader
 drive: $(STAMP)
+	mkdir -p runs
 	$(VENV)/bin/hcs-drive --road $(ROAD) --name $(NAME) --out runs/$(NAME)-road$(ROAD).npz
 
 # Store the page times of the last build in book/timings.json and the README's table:

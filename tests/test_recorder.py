@@ -130,3 +130,45 @@ def test_bad_settings_are_refused():
         R.Recorder(1, seconds=-1)
     with pytest.raises(ValueError, match="road"):
         R.Recorder("seven")
+
+
+def test_the_provenance_says_how_the_run_was_driven(scripted):
+    _, run, _ = scripted
+    prov = run.meta["provenance"]
+    assert prov["input"] == "scripted (follow)" and prov["source"] == "hcs_lib.plant.recorder, scripted (follow)"
+
+
+@pytest.mark.parametrize("env, fix", [
+    ({}, "set SDL_VIDEODRIVER=dummy for a scripted run"),                  # no display at all
+    ({"SDL_VIDEODRIVER": "dummy"}, "draws nowhere"),                        # a display no one sees
+    ({"DISPLAY": ":0", "SDL_VIDEODRIVER": "offscreen"}, "draws nowhere"),
+])
+def test_a_mouse_drive_without_a_display_is_refused_with_the_fix(env, fix):
+    with pytest.raises(RuntimeError, match=fix):
+        R.check_display(env, platform="linux")
+
+
+def test_a_mouse_drive_with_a_display_is_allowed():
+    R.check_display({"DISPLAY": ":0"}, platform="linux")
+    R.check_display({"WAYLAND_DISPLAY": "wayland-0"}, platform="linux")
+    R.check_display({}, platform="darwin")
+
+
+def test_a_mouse_drive_under_the_dummy_driver_stops_at_once(tmp_path, capsys):
+    with pytest.raises(RuntimeError, match="no display"):
+        R.Recorder(1, seconds=1.0).run()                 # under the tests' SDL_VIDEODRIVER=dummy
+    assert R.main(["--road", "1", "--out", str(tmp_path / "me.npz"), "--seconds", "1"]) == 2
+    assert "no display" in capsys.readouterr().err
+    assert not (tmp_path / "me.npz").exists()
+
+
+def test_the_command_line_screenshot_alone_and_progress(tmp_path, capsys):
+    out, shot = tmp_path / "s.npz", tmp_path / "end.png"
+    argv = ["--road", "s-curve", "--out", str(out), "--script", "follow", "--fast", "--screenshot", str(shot)]
+    assert R.main(argv) == 0
+    captured = capsys.readouterr()
+    assert json.loads(captured.out.strip().splitlines()[-1])["finished"] is True
+    assert shot.stat().st_size > 1000 and shot.read_bytes()[:4] == b"\x89PNG"     # saved without --seconds
+    assert "km" in captured.err and "s-curve" in captured.err                        # the progress bar
+    with pytest.raises(ValueError, match="png"):
+        R.Recorder(1, screenshot=tmp_path / "x.jpg")

@@ -153,11 +153,18 @@ class Recorder:
         Fraction of the half-width that reaches delta_max (smaller: more sensitive steering).
     render : bool
         Draw frames (False: no drawing at all, e.g. to measure the simulation alone).
+    params : VehicleParams or None
+        The car (None: the book's).
+    screenshot : path or None
+        Save the window to this PNG at the run's end (the last frame drawn).
+    progress : bool
+        Show a progress bar (km driven, time left) on the terminal, e.g. for a scripted drive
+        that runs faster than the wall clock.
     """
 
     def __init__(self, road=1, name: str = "reader", out=None, dphi_g: float = 300.0, dphi_b: float = 800.0,
                  seconds: float | None = None, realtime: bool = True, size=(960, 600), steer_span: float = 1.0,
-                 render: bool = True, params: VehicleParams | None = None):
+                 render: bool = True, params: VehicleParams | None = None, screenshot=None, progress: bool = False):
         self.road = _road(road)
         if params is not None and not isinstance(params, VehicleParams):
             raise TypeError(f"params must be a VehicleParams (or None for the book's car), got {type(params).__name__}")
@@ -180,6 +187,11 @@ class Recorder:
             raise ValueError(f"out must name an .npz file in an existing folder, got {str(self.out)!r}"
                              + (" (a folder of that name exists)" if self.out.is_dir() else
                                 f" (no folder {str(self.out.parent)!r}: create it first)"))
+        self.screenshot_path = None if screenshot is None else Path(screenshot)
+        if self.screenshot_path is not None and (self.screenshot_path.suffix.lower() != ".png"
+                                                 or not self.screenshot_path.parent.is_dir()):
+            raise ValueError(f"screenshot must name a .png file in an existing folder, got {str(screenshot)!r}")
+        self.progress = bool(progress)
         self.name, self.dphi_g, self.dphi_b = str(name), float(dphi_g), float(dphi_b)
         self.seconds, self.realtime, self.size = seconds, bool(realtime), (w, h)
         self.steer_span, self.render = float(steer_span), bool(render)
@@ -193,14 +205,24 @@ class Recorder:
         ``script``: an object with ``post(recorder, step)``, called before each step's events are read
         (e.g. :class:`FollowScript`), which may post events to the queue.
         """
+        self.source = "mouse" if script is None else f"scripted ({getattr(script, 'name', type(script).__name__)})"
+        if script is None:
+            check_display()
         pygame = _pygame()
         pygame.display.init()
         pygame.font.init()
         try:
+            if script is None and pygame.display.get_driver() in HEADLESS_DRIVERS:
+                raise RuntimeError(f"no display: SDL's {pygame.display.get_driver()!r} video driver shows nothing, "
+                                   "so no one can drive with the mouse; run under a desktop, or use the scripted "
+                                   "driver (hcs-drive --script follow)")
             screen = pygame.display.set_mode(self.size)
             pygame.display.set_caption(f"hcs-drive: {self.road.name} ({self.name})")
             font = pygame.font.Font(None, 26)
-            return self._loop(pygame, screen, font, script)
+            run = self._loop(pygame, screen, font, script)
+            if self.screenshot_path is not None and self.frames_drawn:
+                self.screenshot(self.screenshot_path)
+            return run
         finally:
             pygame.display.quit()
 
@@ -217,6 +239,7 @@ class Recorder:
         self._started = datetime.now(UTC).isoformat(timespec="seconds")
         t0 = time.perf_counter()
         finished = quit_ = False
+        bar = _progress_bar(road, self.seconds) if self.progress else None
         while True:
             if script is not None:
                 script.post(self, self.step)
@@ -242,6 +265,8 @@ class Recorder:
             self.step += 1
             if self.out is not None and self.step % FLUSH_STEPS == 0:
                 self._write(rows, finished=False)
+            if bar is not None and self.step % FLUSH_STEPS == 0:
+                bar.update(_bar_position(bar, self.s, self.step) - bar.n)
             due = t0 + self.step * DT
             now = time.perf_counter()
             if self.realtime and now < due:
@@ -251,6 +276,9 @@ class Recorder:
             elif self.render and (not self.realtime or now - due < DT):
                 self._draw(pygame, screen, font, delta)    # behind by more than a step: drop the frame
         self.wall_seconds = time.perf_counter() - t0
+        if bar is not None:
+            bar.update(_bar_position(bar, self.s, self.step) - bar.n)
+            bar.close()
         run = self._as_run(rows, finished)
         if self.out is not None:
             self._write(rows, finished=finished)
@@ -264,7 +292,8 @@ class Recorder:
             rows[c].append(float(v))
 
     def _meta(self, finished):
-        return {"provenance": {"source": "hcs_lib.plant.recorder (mouse)", "driver": self.name,
+        return {"provenance": {"source": f"hcs_lib.plant.recorder, {self.source}", "input": self.source,
+                               "driver": self.name,
                                "road": self.road.name, "dphi_g": self.dphi_g, "dphi_b": self.dphi_b,
                                "steer_span": self.steer_span, "started": self._started,
                                "recorder_version": RECORDER_VERSION, "hcs_lib_version": _library_version(),
@@ -348,6 +377,39 @@ class Recorder:
         return path
 
 
+#: SDL video drivers that draw nowhere a person can see.
+HEADLESS_DRIVERS = frozenset({"dummy", "offscreen"})
+
+
+def check_display(environ=None, platform: str | None = None) -> None:
+    """Refuse, with the fix, a mouse drive where there is no display to draw on (Linux: no ``DISPLAY``
+    and no ``WAYLAND_DISPLAY``, and no ``SDL_VIDEODRIVER`` chosen)."""
+    env = os.environ if environ is None else environ
+    platform = sys.platform if platform is None else platform
+    if platform.startswith("linux") and not (env.get("DISPLAY") or env.get("WAYLAND_DISPLAY")
+                                             or env.get("SDL_VIDEODRIVER")):
+        raise RuntimeError("no display: set SDL_VIDEODRIVER=dummy for a scripted run (hcs-drive --script follow), "
+                           "or run under a desktop to drive with the mouse")
+    if env.get("SDL_VIDEODRIVER", "").lower() in HEADLESS_DRIVERS:
+        raise RuntimeError(f"no display: SDL_VIDEODRIVER={env['SDL_VIDEODRIVER']} draws nowhere, so no one can "
+                           "drive with the mouse; unset it under a desktop, or use the scripted driver "
+                           "(hcs-drive --script follow)")
+
+
+def _progress_bar(road, seconds):
+    """A tqdm bar in km along the road (or in simulated seconds when the run is cut at ``seconds``)."""
+    from tqdm.auto import tqdm
+
+    if seconds is not None and seconds * 40.0 < road.drive_length:    # cut before the end, even at 40 m/s
+        return tqdm(total=round(float(seconds), 1), unit="s", desc=f"{road.name} (simulated)", leave=True)
+    return tqdm(total=round(road.drive_length / 1000.0, 2), unit="km", desc=road.name, leave=True,
+                bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} km [{elapsed}<{remaining}]")
+
+
+def _bar_position(bar, s, step):
+    return round(min(step * DT, bar.total), 1) if bar.unit == "s" else round(min(s / 1000.0, bar.total), 2)
+
+
 class FollowScript:
     """A scripted driver that works the recorder through real pygame mouse events (a test driver).
 
@@ -358,6 +420,8 @@ class FollowScript:
     steering and MOUSEBUTTONDOWN/UP events where its buttons change.
     ``screenshot_at``: (step, path) pairs at which it saves the window.
     """
+
+    name = "follow"
 
     def __init__(self, lookahead: float = 1.0, a_lat: float = 3.0, v_max: float = 30.0, screenshot_at=()):
         self.lookahead, self.a_lat, self.v_max = float(lookahead), float(a_lat), float(v_max)
@@ -404,21 +468,23 @@ def main(argv=None) -> int:
     ap.add_argument("--steer-span", type=float, default=1.0, help="fraction of the half-width giving full steer")
     ap.add_argument("--script", choices=["follow"], default=None, help="drive with the built-in scripted driver")
     ap.add_argument("--fast", action="store_true", help="do not wait for the wall clock (scripted drives)")
-    ap.add_argument("--screenshot", default=None, help="save the window to this PNG at the run's last second")
+    ap.add_argument("--screenshot", default=None, help="save the window to this PNG at the run's end")
     args = ap.parse_args(argv)
     try:
         rec = Recorder(args.road, name=args.name, out=args.out, dphi_g=args.dphi_g, dphi_b=args.dphi_b,
-                       seconds=args.seconds, realtime=not args.fast, steer_span=args.steer_span)
-    except ValueError as exc:
+                       seconds=args.seconds, realtime=not args.fast, steer_span=args.steer_span,
+                       screenshot=args.screenshot, progress=args.fast)
+        if args.script is None:
+            check_display()
+    except (ValueError, RuntimeError) as exc:
         print(f"hcs-drive: {exc}", file=sys.stderr)
         return 2
-    script = None
-    if args.script == "follow":
-        shots = ()
-        if args.screenshot and args.seconds:
-            shots = [(max(int(round(args.seconds / DT)) - 1, 1), args.screenshot)]
-        script = FollowScript(screenshot_at=shots)
-    run = rec.run(script)
+    script = FollowScript() if args.script == "follow" else None
+    try:
+        run = rec.run(script)
+    except RuntimeError as exc:
+        print(f"hcs-drive: {exc}", file=sys.stderr)
+        return 2
     summary = {"out": str(rec.out), "steps": len(run.t), "finished": run.finished, "frames": rec.frames_drawn,
                "wall_s": round(rec.wall_seconds, 2)}
     print(json.dumps(summary))
