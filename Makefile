@@ -31,7 +31,8 @@ test: $(STAMP)
 	HCS_QUICK=1 HCS_PROGRESS=0 $(VENV)/bin/python -m pytest -q --nbval-lax --nbval-current-env --nbval-cell-timeout=1200 tests chapters
 	rm -rf _build/quick
 	mkdir -p _build
-	sed 's|^html:|html:\n  announcement: "$(QUICK_BANNER)"|' _config.yml > _build/_config_quick.yml
+	sed -e 's|^html:|html:\n  announcement: "$(QUICK_BANNER)"|' -e 's|chapter_numbers: _ext|chapter_numbers: $(CURDIR)/_ext|' \
+		_config.yml > _build/_config_quick.yml
 	HCS_QUICK=1 HCS_PROGRESS=0 $(VENV)/bin/jupyter-book build . -W -n --keep-going --all --path-output _build/quick \
 		--config _build/_config_quick.yml 2>&1 | tee _build/quick-book.log
 	$(VENV)/bin/python scripts/check_html.py _build/quick/_build/html --banner "$(QUICK_BANNER)"

@@ -24,6 +24,8 @@ sphinx:
   extra_extensions:
     - sphinx-mathjax-offline   # MathJax 3 shipped with the build: formulas render offline
     - sphinx_exercise          # labelled exercises; gated solutions whose code cells the build executes
+  local_extensions:
+    chapter_numbers: _ext   # exercises numbered per chapter (8.1, 8.2, ...; A.1 in an appendix)
   config:
     nb_execution_raise_on_error: true
     nb_execution_show_tb: true

@@ -36,6 +36,8 @@ def chapter_config(chapter: str, quick: bool) -> str:
     # the pages not executed have no glue data: their missing-glue warnings are expected, not the chapter's
     text = text.replace('suppress_warnings: ["mystnb.unknown_mime_type"]',
                         'suppress_warnings: ["mystnb.unknown_mime_type", "mystnb.glue"]', 1)
+    # this config lives in _build/: a local extension's folder is read relative to it
+    text = text.replace("chapter_numbers: _ext", f"chapter_numbers: {ROOT / '_ext'}", 1)
     return text.replace("\nhtml:\n", f'\nhtml:\n  announcement: "{banner}"\n', 1)
 
 

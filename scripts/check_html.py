@@ -7,6 +7,8 @@
   formatted non-value ("nan", "None", "inf"), no empty glue (", ," or "[ ]"), no verdict phrase
   glued where a sentence wanted a predicate ("the claim not judged in quick mode"), and no empty
   box (an admonition with a title and nothing in it).  Each pattern is in :data:`PROSE_PATTERNS`.
+- A chapter's exercises are numbered within it: "Exercise 8.1" on Chapter 8's page, "Exercise A.2"
+  in Appendix A (``_ext/chapter_numbers.py``), never counted across the book.
 
 Usage: ``python scripts/check_html.py _build/quick/_build/html [--banner TEXT]``; exits 1 with a
 list of the offending pages.
@@ -51,11 +53,17 @@ def prose_problems(html: str) -> list:
 
     soup = BeautifulSoup(html, "html.parser")
     main = soup.find("main") or soup
+    out = []
+    for box in main.select("div.admonition"):         # a box's code counts as content
+        rest = [c for c in box.children
+                if getattr(c, "name", None) and "admonition-title" not in (c.get("class") or [])]
+        if not "".join(c.get_text().strip() for c in rest):
+            title = box.find(class_="admonition-title")
+            out.append(("an empty box", title.get_text().strip() if title else box.get_text()[:60]))
     for t in main.select("div.cell_input, script, style, nav"):
         t.decompose()
     for t in main.select(".math, code, mjx-container"):
         t.replace_with("‹x›")          # a symbol or a name in the sentence: it is not glue, and not a hole
-    out = []
     for blk in main.find_all(["p", "li", "td", "th", "caption", "pre", "dd", "dt", "figcaption"]):
         if blk.find(["p", "li", "td", "pre"]):
             continue                   # its own blocks are read one by one
@@ -63,13 +71,21 @@ def prose_problems(html: str) -> list:
         for name, pat in PROSE_PATTERNS.items():
             for m in pat.finditer(text):
                 out.append((name, text[max(0, m.start() - 60): m.end() + 30]))
-    for box in main.select("div.admonition"):
-        rest = [c for c in box.children
-                if getattr(c, "name", None) and "admonition-title" not in (c.get("class") or [])]
-        if not "".join(c.get_text().strip() for c in rest):
-            title = box.find(class_="admonition-title")
-            out.append(("an empty box", title.get_text().strip() if title else box.get_text()[:60]))
     return out
+
+
+_EXERCISE = re.compile(r"\bExercise ([0-9A-Z]+(?:\.[0-9]+)?)\b")
+_PAGE = re.compile(r"^(?:ch(\d+)|app([A-Z]))_")
+
+
+def exercise_numbering(name: str, html: str) -> list:
+    """The exercise numbers on the page ``name`` (e.g. ``ch08_human_to_model.html``) that are not its own."""
+    m = _PAGE.match(name)
+    if m is None:
+        return []
+    label = str(int(m.group(1))) if m.group(1) else m.group(2)
+    found = sorted(set(_EXERCISE.findall(html)))
+    return [n for n in found if n.split(".")[0] != label or "." not in n]
 
 
 def check(root: Path, banner: str | None = None) -> list:
@@ -86,6 +102,8 @@ def check(root: Path, banner: str | None = None) -> list:
             problems.append(f"{p.relative_to(root)}: no quick-build banner")
         if not redirect:
             problems += [f"{p.relative_to(root)}: {name}: ...{excerpt}..." for name, excerpt in prose_problems(text)]
+            problems += [f"{p.relative_to(root)}: Exercise {n} is not numbered within its chapter"
+                         for n in exercise_numbering(p.name, text)]
     return problems
 
 

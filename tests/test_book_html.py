@@ -90,3 +90,29 @@ def test_check_reports_pages_without_the_banner(tmp_path):
     assert problems == ['b.html: loads from the network: <script src="http://x.org/y.js">',
                         "b.html: no quick-build banner"]
     assert check_html.check(tmp_path / "empty") == [f"no HTML pages under {tmp_path / 'empty'}"]
+
+
+_ext_spec = importlib.util.spec_from_file_location("chapter_numbers",
+                                                   Path(__file__).parents[1] / "_ext" / "chapter_numbers.py")
+chapter_numbers = importlib.util.module_from_spec(_ext_spec)
+_ext_spec.loader.exec_module(chapter_numbers)
+
+
+def test_exercises_are_renumbered_within_each_chapter():
+    table = {"chapters/ch08_human_to_model": {"exercise": {"b": (23,), "a": (22,), "c": (24,)}, "figure": {"f": (3,)}},
+             "chapters/appA_human_control_data": {"exercise": {"x": (34,)}},
+             "book/intro": {"exercise": {"y": (1,)}}}
+    changed = chapter_numbers.renumber(table)
+    assert table["chapters/ch08_human_to_model"]["exercise"] == {"a": (8, 1), "b": (8, 2), "c": (8, 3)}
+    assert table["chapters/ch08_human_to_model"]["figure"] == {"f": (3,)}        # other kinds left alone
+    assert table["chapters/appA_human_control_data"]["exercise"] == {"x": ("A", 1)}
+    assert table["book/intro"]["exercise"] == {"y": (1,)}                        # front matter: no chapter
+    assert sorted(changed) == ["chapters/appA_human_control_data", "chapters/ch08_human_to_model"]
+    assert chapter_numbers.renumber(table) == []                                  # a second pass changes nothing
+
+
+def test_the_page_check_finds_exercises_counted_across_the_book():
+    assert check_html.exercise_numbering("ch08_human_to_model.html", "Exercise 8.1 and Exercise 8.2") == []
+    assert check_html.exercise_numbering("ch08_human_to_model.html", "Exercise 22, Exercise 7.1") == ["22", "7.1"]
+    assert check_html.exercise_numbering("appC_your_driving.html", "Exercise C.1") == []
+    assert check_html.exercise_numbering("intro.html", "Exercise 22") == []
