@@ -36,3 +36,64 @@ def pytest_collect_file(file_path, parent):
     if file_path.suffix == ".md" and file_path.parent.name == "chapters":
         return JupytextNotebook.from_parent(parent, path=file_path)
     return None
+
+
+# --- Each chapter executed once in make test ----------------------------------------------------
+# With HCS_EXECUTED_DIR set (make test), every chapter whose cells all passed nbval is written there
+# as an executed notebook (.ipynb, outputs and all), and the strict quick build renders those
+# instead of executing every chapter a second time (scripts/build_quick.py).  nbval keeps each
+# cell's outputs on its test item (``test_outputs``); nothing here changes what nbval checks.
+_EXECUTED: dict = {}
+
+
+def _notebook_record(item):
+    parent = item.parent
+    rec = _EXECUTED.get(parent.nodeid)
+    if rec is None:
+        rec = _EXECUTED[parent.nodeid] = {"file": parent, "cells": 0, "failed": False, "seconds": 0.0}
+    return rec
+
+
+import pytest  # noqa: E402
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    outcome = yield
+    if not os.environ.get("HCS_EXECUTED_DIR") or not isinstance(item, _nbval.IPyNbCell):
+        return
+    report = outcome.get_result()
+    rec = _notebook_record(item)
+    if report.when == "call":
+        rec["seconds"] += call.duration
+        if report.passed:
+            rec["cells"] += 1
+            item.cell.outputs = list(getattr(item, "test_outputs", []) or [])
+            item.cell.execution_count = rec["cells"]
+        else:
+            rec["failed"] = True
+    elif report.failed:                 # setup or teardown
+        rec["failed"] = True
+
+
+def pytest_sessionfinish(session, exitstatus):
+    out = os.environ.get("HCS_EXECUTED_DIR")
+    if not out:
+        return
+    import json
+    from pathlib import Path
+
+    import nbformat
+
+    folder = Path(out)
+    folder.mkdir(parents=True, exist_ok=True)
+    for rec in _EXECUTED.values():
+        nbfile = rec["file"]
+        name = Path(str(nbfile.fspath)).stem
+        n_code = sum(c.cell_type == "code" for c in nbfile.nb.cells)
+        target = folder / f"{name}.ipynb"
+        if rec["failed"] or rec["cells"] != n_code:
+            target.unlink(missing_ok=True)      # a chapter that did not pass is not rendered
+            continue
+        nbformat.write(nbfile.nb, str(target))
+        (folder / f"{name}.json").write_text(json.dumps({"seconds": round(rec["seconds"], 2), "cells": n_code}))
