@@ -24,17 +24,18 @@ book: $(STAMP)
 	mkdir -p _build
 	HCS_QUICK=0 HCS_PROGRESS=0 $(VENV)/bin/jupyter-book build . -W -n --keep-going --all 2>&1 | tee _build/book.log
 
-# All tests: lint (ruff), library unit/property tests, nbval over every chapter (quick mode),
-# and a strict quick-mode book build.
+# All tests: lint (ruff), library unit/property tests and nbval over every chapter (quick mode) on
+# TEST_WORKERS processes (pytest-xdist: each test file on one worker, the chapters in order on one),
+# then the strict quick-mode book build made from the chapters nbval executed (each chapter runs once).
+TEST_WORKERS ?= 2
 test: $(STAMP)
-	$(VENV)/bin/ruff check hcs_lib tests benchmarks scripts conftest.py
-	HCS_QUICK=1 HCS_PROGRESS=0 $(VENV)/bin/python -m pytest -q --nbval-lax --nbval-current-env --nbval-cell-timeout=1200 tests chapters
+	$(VENV)/bin/ruff check hcs_lib tests benchmarks scripts conftest.py _ext
 	rm -rf _build/quick
 	mkdir -p _build
-	sed -e 's|^html:|html:\n  announcement: "$(QUICK_BANNER)"|' -e 's|chapter_numbers: _ext|chapter_numbers: $(CURDIR)/_ext|' \
-		_config.yml > _build/_config_quick.yml
-	HCS_QUICK=1 HCS_PROGRESS=0 $(VENV)/bin/jupyter-book build . -W -n --keep-going --all --path-output _build/quick \
-		--config _build/_config_quick.yml 2>&1 | tee _build/quick-book.log
+	HCS_QUICK=1 HCS_PROGRESS=0 HCS_EXECUTED_DIR=_build/quick/executed $(VENV)/bin/python -m pytest -q \
+		-n $(TEST_WORKERS) --dist loadgroup --nbval-lax --nbval-current-env --nbval-cell-timeout=1200 chapters tests
+	HCS_PROGRESS=0 $(VENV)/bin/python scripts/build_quick.py _build/quick/executed _build/quick \
+		--banner "$(QUICK_BANNER)" --log _build/quick-book.log
 	$(VENV)/bin/python scripts/check_html.py _build/quick/_build/html --banner "$(QUICK_BANNER)"
 
 # Every benchmark: each prints ratios against a baseline run in the same process.

@@ -6,10 +6,16 @@ in chapters/, as in the book build.
 import os
 
 os.environ.setdefault("HCS_QUICK", "1")
-os.environ.setdefault("MPLBACKEND", "Agg")
+
+import matplotlib  # noqa: E402
+
+# Agg in this process only: the chapters' kernels keep ipykernel's inline backend, so that nbval
+# records their figures (the quick build renders the notebooks nbval executed)
+matplotlib.use("Agg")
 
 import jupytext  # noqa: E402
 import nbval.plugin as _nbval  # noqa: E402
+import pytest  # noqa: E402
 from hypothesis import settings  # noqa: E402
 
 # The property tests draw the same examples on every run ("derandomize"), so a test run's verdict is
@@ -54,8 +60,6 @@ def _notebook_record(item):
     return rec
 
 
-import pytest  # noqa: E402
-
 
 @pytest.hookimpl(hookwrapper=True)
 def pytest_runtest_makereport(item, call):
@@ -68,12 +72,32 @@ def pytest_runtest_makereport(item, call):
         rec["seconds"] += call.duration
         if report.passed:
             rec["cells"] += 1
-            item.cell.outputs = list(getattr(item, "test_outputs", []) or [])
+            outs = list(getattr(item, "test_outputs", []) or [])
+            if _quiet(item.cell.source):
+                outs = [o for o in outs if o.get("output_type") != "execute_result"]
+            item.cell.outputs = outs
             item.cell.execution_count = rec["cells"]
         else:
             rec["failed"] = True
     elif report.failed:                 # setup or teardown
         rec["failed"] = True
+
+
+def pytest_collection_modifyitems(config, items):
+    """Keep a file's tests on one xdist worker (module fixtures are built once), and every chapter on one
+    worker, in order: Chapter 9's scoreboard reads the records the earlier chapters write as they run
+    (``make test`` runs ``pytest -n 2 --dist loadgroup``; without xdist the marks do nothing)."""
+    for item in items:
+        group = "chapters" if isinstance(item, _nbval.IPyNbCell) else item.nodeid.split("::")[0]
+        item.add_marker(pytest.mark.xdist_group(group))
+
+
+def _quiet(source: str) -> bool:
+    """IPython's rule for a cell whose result is not displayed: its last line ends with ";" (nbval runs
+    cells without storing history, so IPython cannot apply it there)."""
+    lines = [ln.split("#")[0].rstrip() for ln in source.rstrip().splitlines()]
+    lines = [ln for ln in lines if ln]
+    return bool(lines) and lines[-1].endswith(";")
 
 
 def pytest_sessionfinish(session, exitstatus):

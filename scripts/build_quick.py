@@ -9,8 +9,8 @@ checked.  A chapter with no executed notebook (its nbval run failed, or was not 
 build with its name.  The log gets one line per chapter in the form ``make timings KIND=quick``
 reads ("Executed notebook in N seconds", the chapter's cell time under nbval).
 
-Usage: ``python scripts/build_quick.py EXECUTED_DIR OUT [--banner TEXT]``; the HTML lands in
-``OUT/_build/html`` and the log in ``OUT/book.log``.
+Usage: ``python scripts/build_quick.py EXECUTED_DIR OUT [--banner TEXT] [--log FILE]``; the HTML lands in
+``OUT/_build/html`` and the log in ``FILE`` (default ``OUT/book.log``).
 """
 from __future__ import annotations
 
@@ -68,13 +68,14 @@ def main(argv=None) -> int:
     ap.add_argument("executed", type=Path)
     ap.add_argument("out", type=Path)
     ap.add_argument("--banner", default=None)
+    ap.add_argument("--log", type=Path, default=None, help="the build's log (default OUT/book.log)")
     args = ap.parse_args(argv)
     src = args.out / "src"
     times = prepare(args.executed.resolve(), src.resolve(), args.banner)
     jb = Path(sys.executable).with_name("jupyter-book")
     cmd = [str(jb), "build", str(src.resolve()), "-W", "-n", "--keep-going", "--all",
            "--path-output", str(args.out.resolve())]
-    log = args.out / "book.log"
+    log = args.log or args.out / "book.log"
     with log.open("w") as fh:
         for c, s in times:          # the per-page lines make timings reads (here: nbval's cell time)
             fh.write(f"{ROOT / 'chapters' / c}.md: Executed notebook in {s:.2f} seconds [nbval]\n")

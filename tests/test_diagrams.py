@@ -81,7 +81,7 @@ def test_fig_5_1_and_5_13_carry_the_fitted_controllers_numbers(drive, pedal):
     assert fig.schematic["n_codes"] == m.codebook_.shape[0] == 64 and "64 codes" in text
     assert f"{SPACE.n_in} inputs" in text
     if pedal == "switched":
-        assert fig.schematic["pedal_models"] == 2 and "Fig. 5-13" in text and "least squares" in text
+        assert fig.schematic["pedal_models"] == 2 and "Fig. 5-13" in text and "least-squares" in text
     else:
         assert "Fig. 5-1" in text and f"{m.dphi_g_:.0f} N" in text and "ε_s = 0" in text
 
