@@ -53,10 +53,10 @@ class Table:
                                         or any(len(t) != len(r) for t, r in zip(self.thesis, self.rows))):
             raise ValueError("thesis must have one value (or None) per cell of rows")
 
-    def _cell(self, v, j):
+    def _cell(self, v, j, escape: bool = True):
         if isinstance(v, (float, np.floating)):
             return "—" if not np.isfinite(v) else format(float(v), self.fmt[j])
-        return html.escape(str(v))
+        return html.escape(str(v)) if escape else str(v)
 
     def _thesis(self, i, j):
         """The thesis's value of cell (i, j) as text, or "" where it has none."""
@@ -94,7 +94,7 @@ class Table:
         w = [max(len(str(c)), 8) for c in self.columns]
         lines = ["  ".join(str(c).rjust(n) for c, n in zip(self.columns, w))]
         for i, r in enumerate(self.rows):
-            txt = [self._cell(v, j) + (f" ({self._thesis(i, j)})" if self._thesis(i, j) else "")
+            txt = [self._cell(v, j, escape=False) + (f" ({self._thesis(i, j)})" if self._thesis(i, j) else "")
                    for j, v in enumerate(r)]
             lines.append("  ".join(t.rjust(n) for t, n in zip(txt, w)))
         return (self.caption + "\n" if self.caption else "") + "\n".join(lines)

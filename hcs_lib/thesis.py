@@ -125,3 +125,7 @@ TABLE_8_3 = ((0.161, 0.166, 0.118, 0.157), (0.056, 0.088, 0.063, 0.041), (0.056,
 CH8_BEST_K = 3
 #: Fig. 8-3 stops at this k (footnote 1 of section 8.3: VQ distortion grows with the dimension).
 CH8_MAX_K = 6
+
+#: Table 2-1, simulated against real driving: each category's rating (simulated, real), as printed.
+TABLE_2_1 = {"Safety": ("High", "Low"), "Prior experience": ("Medium", "High"),
+             "Control difficulty": ("High", "Low"), "Control strategy variations": ("High", "Medium")}
