@@ -25,7 +25,7 @@ book: $(STAMP)
 	HCS_QUICK=0 HCS_PROGRESS=0 $(VENV)/bin/jupyter-book build . -W -n --keep-going --all 2>&1 | tee _build/book.log
 
 # All tests: lint (ruff), library unit/property tests and nbval over every chapter (quick mode) on
-# TEST_WORKERS processes (pytest-xdist: each test file on one worker, the chapters in order on one),
+# TEST_WORKERS processes (pytest-xdist: each test file on one worker, the chapters in order on one: conftest.py),
 # then the strict quick-mode book build made from the chapters nbval executed (each chapter runs once).
 TEST_WORKERS ?= 2
 test: $(STAMP)
@@ -33,7 +33,7 @@ test: $(STAMP)
 	rm -rf _build/quick
 	mkdir -p _build
 	HCS_QUICK=1 HCS_PROGRESS=0 HCS_EXECUTED_DIR=_build/quick/executed $(VENV)/bin/python -m pytest -q \
-		-n $(TEST_WORKERS) --dist loadgroup --nbval-lax --nbval-current-env --nbval-cell-timeout=1200 chapters tests
+		-n $(TEST_WORKERS) --dist loadfile --nbval-lax --nbval-current-env --nbval-cell-timeout=1200 chapters tests
 	HCS_PROGRESS=0 $(VENV)/bin/python scripts/build_quick.py _build/quick/executed _build/quick \
 		--banner "$(QUICK_BANNER)" --log _build/quick-book.log
 	$(VENV)/bin/python scripts/check_html.py _build/quick/_build/html --banner "$(QUICK_BANNER)"

@@ -83,13 +83,20 @@ def pytest_runtest_makereport(item, call):
         rec["failed"] = True
 
 
-def pytest_collection_modifyitems(config, items):
-    """Keep a file's tests on one xdist worker (module fixtures are built once), and every chapter on one
-    worker, in order: Chapter 9's scoreboard reads the records the earlier chapters write as they run
-    (``make test`` runs ``pytest -n 2 --dist loadgroup``; without xdist the marks do nothing)."""
-    for item in items:
-        group = "chapters" if isinstance(item, _nbval.IPyNbCell) else item.nodeid.split("::")[0]
-        item.add_marker(pytest.mark.xdist_group(group))
+def pytest_xdist_make_scheduler(config, log):
+    """With pytest-xdist (``make test`` runs ``pytest -n 2 --dist loadfile``): each test file on one worker
+    (its module fixtures are built once), and every chapter on one worker, in order, because Chapter 9's
+    scoreboard reads the records the earlier chapters write as they run."""
+    from xdist.scheduler import LoadFileScheduling
+
+    class ChaptersInOrder(LoadFileScheduling):
+        def _split_scope(self, nodeid):
+            path = nodeid.split("::", 1)[0]
+            return "chapters" if path.startswith("chapters/") else path
+
+    if config.getoption("dist") == "loadfile":
+        return ChaptersInOrder(config, log)
+    return None
 
 
 def _quiet(source: str) -> bool:
