@@ -88,6 +88,8 @@ CH4_CQ_UNITS, CH4_CQ_EPOCHS, CH4_CK_EPOCH_SHARE = 12, 11_000, 1 / 3
 CH4_EIG_RATIOS = (0.44, 0.05)
 #: Section 4.1.4: Harpo's Cq model loses the road within this many seconds on road #5.
 CH4_HARPO_CQ_LOST_S = 5.0
+#: Fig. 4-18: the widest input space the thesis tried, {x^20, u^20, z^10} (Harpo's models).
+CH4_WIDE_K, CH4_WIDE_SUBJECT = 20, "Harpo"
 
 #: Table 5-2: per run, v_min (mi/h), eps_s and the priors modified (eq 5-25: A2, A3; eq 5-26: A1, A4).
 TABLE_5_2 = {"Larry": (50, 0.010, "5-25"), "Moe": (45, 0.005, "5-26"), "Groucho": (40, 0.005, "5-26"),
