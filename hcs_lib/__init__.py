@@ -61,6 +61,7 @@
 - at the top: :mod:`~hcs_lib.base` (the one estimator contract every model follows:
   scikit-learn's, plus storage as plain arrays), :mod:`~hcs_lib.thesis` (the thesis's printed
   numbers), :mod:`~hcs_lib.datasets` (real data shipped with the book), :mod:`~hcs_lib.plotting`,
+  :mod:`~hcs_lib.diagrams` (the thesis's schematics, drawn from the objects they explain),
   and the plumbing :mod:`~hcs_lib._cache` (cached results, keyed by the code),
   :mod:`~hcs_lib._config`, :mod:`~hcs_lib._executor` (independent jobs on local processes or a
   Dask cluster) and :mod:`~hcs_lib._timings` (the measured build times each page states).

@@ -140,3 +140,14 @@ def test_fig_6_10_follows_the_quantisers_codebook_sizes():
     assert fig.schematic["sizes"] == [1, 2, 4, 8]
     assert np.all(np.diff(fig.schematic["distortion"]) < 0)           # each doubling lowers the distortion
     assert "ε = 0.001" in _texts(fig) and "L = 1 … 8" in _texts(fig)
+
+
+def test_no_cached_result_depends_on_the_pictures():
+    from pathlib import Path
+
+    from hcs_lib import _cache
+
+    root = Path(_cache.__file__).resolve().parent / "experiments"
+    for f in root.rglob("*.py"):
+        name = "hcs_lib." + ".".join(f.relative_to(root.parent).with_suffix("").parts).removesuffix(".__init__")
+        assert "hcs_lib.diagrams" not in _cache.module_closure(name), name
