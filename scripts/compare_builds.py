@@ -49,9 +49,10 @@ def _meta_and_arrays(path: Path):
     return (meta["kind"], json.dumps(meta["params"], sort_keys=True)), arrays
 
 
-def _cache(repo: Path) -> dict:
+def _cache(repo: Path, folder: Path | None = None) -> dict:
+    """The cached results of ``repo`` (its ``.hcs_cache``, or ``folder``) by (kind, parameters)."""
     out = {}
-    for p in sorted((repo / ".hcs_cache").glob("*.npz")):
+    for p in sorted((folder or repo / ".hcs_cache").glob("*.npz")):
         key, arrays = _meta_and_arrays(p)
         if key in out:
             raise SystemExit(f"{repo}: two cache files hold {key} (a stale one?)")
@@ -309,7 +310,7 @@ def strict(args) -> int:
     timing = frozenset(t for t in args.timing.split(",") if t)
     n_timing = 0
     bad = 0
-    cb, ca = _cache(args.before), _cache(args.after)
+    cb, ca = _cache(args.before, args.cache_before), _cache(args.after, args.cache_after)
     only_b, only_a = sorted(set(cb) - set(ca)), sorted(set(ca) - set(cb))
     if args.common_only:
         print(f"cache: {len(only_b)} entries only before and {len(only_a)} only after, not compared")

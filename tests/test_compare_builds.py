@@ -137,3 +137,25 @@ def test_make_compare_route(tmp_path, mode):
         args.append("STRICT=1")
     r = subprocess.run(args, capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stdout + r.stderr
+
+
+def test_strict_mode_reads_the_cache_folders_it_is_given(tmp_path):
+    # a cache with two versions of one result (a stale key beside the current one) is refused; the folder
+    # of the current entries, given as --cache-before, is what the strict mode then compares
+    import numpy as np
+
+    a, b = _pair(tmp_path, after_number="0.4849")
+    for repo in (a, b):
+        (repo / ".hcs_cache").mkdir(exist_ok=True)
+    meta = np.array(json.dumps({"kind": "k", "params": {"i": 1}, "deps": None}))
+    for name in ("k-old.npz", "k-new.npz"):
+        np.savez(a / ".hcs_cache" / name, x=np.arange(3), __meta__=meta)
+    np.savez(b / ".hcs_cache" / "k-new.npz", x=np.arange(3), __meta__=meta)
+    r = _run(a, b, "--strict", "--common-only")
+    assert r.returncode != 0 and "two cache files hold" in (r.stdout + r.stderr)
+    cur = tmp_path / "current"
+    cur.mkdir()
+    (cur / "k-new.npz").write_bytes((a / ".hcs_cache" / "k-new.npz").read_bytes())
+    r = _run(a, b, "--strict", "--common-only", "--cache-before", str(cur))
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "cache entries compared: 1" in r.stdout
