@@ -96,13 +96,13 @@ def hcs_model(space, title: str = "Fig. 2-4"):
     hist = [("v_ξ", space.n_vxi), ("v_η", space.n_veta), ("ω", space.n_omega), ("δ", space.n_delta),
             ("φ", space.n_phi)]
     shown = [(n, k) for n, k in hist if k]
-    y = np.linspace(0.88, 0.3, max(len(shown) + (1 if space.n_rx else 0), 1))
+    y = np.linspace(0.9, 0.26, max(len(shown) + (1 if space.n_rx else 0), 1))
     inputs = []
     for (name, k), yy in zip(shown, y):
         taps = f"{name}(k), …, {name}(k−{k - 1})" if k > 1 else f"{name}(k)"
-        inputs.append(_box(b, 0.22, yy, 0.38, 0.08, f"{taps}  [{k}]", "data", 8.5))
+        inputs.append(_box(b, 0.22, yy, 0.38, 0.075, f"{taps}  [{k}]", "data", 8.5))
     if space.n_rx:
-        inputs.append(_box(b, 0.22, y[len(shown)], 0.38, 0.08, f"road view z: r_x, r_y (1..{space.n_rx})  "
+        inputs.append(_box(b, 0.22, y[len(shown)], 0.38, 0.075, f"road view z: r_x, r_y (1..{space.n_rx})  "
                            f"[{space.n_rx + space.n_ry}]", "data", 8.5))
     model = _box(b, 0.62, 0.6, 0.2, 0.3, f"HCS model Γ\n{space.n_in} inputs\n(a static map)", "model", 9)
     car_b = _box(b, 0.9, 0.6, 0.15, 0.18, "car", "plant", 9)
@@ -359,7 +359,7 @@ def symbol_conversion(encoder, X, signals=None, title: str = "Fig. 6-7"):
         axes[0].plot(X[:, d], lw=0.6, label=signals[d])
         axes[1].plot(U[:, d], lw=0.6)
     axes[0].set_title("(1) the data set X: one column per signal", fontsize=10)
-    axes[0].legend(fontsize=8, ncol=D, loc="upper right")
+    axes[0].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))   # beside the traces, not on them
     axes[1].set_title("(2) normalised by the scale vector s (eq 6-40)", fontsize=10)
     shown = np.log10(F.T + 1e-6 * max(float(F.max()), 1e-300))      # spectra span decades: a log scale
     im = axes[2].imshow(shown, aspect="auto", cmap="magma", interpolation="nearest")
