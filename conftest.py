@@ -53,12 +53,7 @@ _EXECUTED: dict = {}
 
 
 def _notebook_record(item):
-    parent = item.parent
-    rec = _EXECUTED.get(parent.nodeid)
-    if rec is None:
-        rec = _EXECUTED[parent.nodeid] = {"file": parent, "cells": 0, "failed": False, "seconds": 0.0}
-    return rec
-
+    return _EXECUTED.setdefault(item.parent.nodeid, {"file": item.parent, "cells": 0, "failed": False, "seconds": 0.0})
 
 
 @pytest.hookimpl(hookwrapper=True)

@@ -364,7 +364,9 @@ def symbol_conversion(encoder, X, signals=None, title: str = "Fig. 6-7"):
     shown = np.log10(F.T + 1e-6 * max(float(F.max()), 1e-300))      # spectra span decades: a log scale
     im = axes[2].imshow(shown, aspect="auto", cmap="magma", interpolation="nearest")
     axes[2].grid(False)
-    widths = [feature_matrix(U[:, [d]], [tr[d]], encoder.kappa1, encoder.kappa2).shape[1] for d in range(D)]
+    # each signal's band: the features of its transform on one frame (kappa_1 samples)
+    widths = [feature_matrix(U[:encoder.kappa1, [d]], [tr[d]], encoder.kappa1, encoder.kappa2).shape[1]
+              for d in range(D)]
     edges = np.cumsum([0] + widths)
     for e in edges[1:-1]:
         axes[2].axhline(e - 0.5, color="w", lw=0.6)
@@ -387,9 +389,9 @@ def walsh(k: int, sample=None, sample_label: str = "φ", n_shown: int = 8, title
     """Fig. 6-8: (a) the first ``n_shown`` Walsh functions of length ``k`` in sequency order
     (:func:`~hcs_lib.validation.spectral.walsh_matrix`), and (b) a stretch of control data ``sample``
     with one frame of k samples marked and its Walsh spectrum."""
-    from .validation.spectral import walsh_psd
+    from .validation.spectral import walsh_matrix, walsh_psd
 
-    W = _walsh(k)[:n_shown]
+    W = np.asarray(walsh_matrix(k))[:n_shown]
     fig, axes = plt.subplots(1, 2 if sample is None else 3, figsize=(9.5 if sample is not None else 6.5, 3.6))
     a = axes[0]
     for p, row in enumerate(W):
@@ -419,12 +421,6 @@ def walsh(k: int, sample=None, sample_label: str = "φ", n_shown: int = 8, title
     fig.tight_layout()
     fig.schematic = drawn
     return fig
-
-
-def _walsh(k):
-    from .validation.spectral import walsh_matrix
-
-    return np.asarray(walsh_matrix(k))
 
 
 def lbg(quantizer, title: str = "Fig. 6-10"):

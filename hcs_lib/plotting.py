@@ -55,7 +55,8 @@ class Table:
 
     def _cell(self, v, j, escape: bool = True):
         if isinstance(v, (float, np.floating)):
-            return "—" if not np.isfinite(v) else format(float(v), self.fmt[j])
+            spec = ".3g" if self.fmt[j] == "s" else self.fmt[j]     # a number in a column of text
+            return "—" if not np.isfinite(v) else format(float(v), spec)
         return html.escape(str(v)) if escape else str(v)
 
     def _thesis(self, i, j):
@@ -94,8 +95,10 @@ class Table:
         w = [max(len(str(c)), 8) for c in self.columns]
         lines = ["  ".join(str(c).rjust(n) for c, n in zip(self.columns, w))]
         for i, r in enumerate(self.rows):
-            txt = [self._cell(v, j, escape=False) + (f" ({self._thesis(i, j)})" if self._thesis(i, j) else "")
-                   for j, v in enumerate(r)]
+            txt = []
+            for j, v in enumerate(r):
+                th = self._thesis(i, j)
+                txt.append(self._cell(v, j, escape=False) + (f" ({th})" if th else ""))
             lines.append("  ".join(t.rjust(n) for t, n in zip(txt, w)))
         return (self.caption + "\n" if self.caption else "") + "\n".join(lines)
 

@@ -116,3 +116,9 @@ def test_the_page_check_finds_exercises_counted_across_the_book():
     assert check_html.exercise_numbering("ch08_human_to_model.html", "Exercise 22, Exercise 7.1") == ["22", "7.1"]
     assert check_html.exercise_numbering("appC_your_driving.html", "Exercise C.1") == []
     assert check_html.exercise_numbering("intro.html", "Exercise 22") == []
+
+
+def test_a_number_in_a_column_of_text_is_formatted_not_refused():
+    t = Table(["what", "σ"], [["Larry", 0.5123]], fmt="s", thesis=[[None, 0.25]])
+    assert '<td class="num">0.512 <span class="thesis">(0.25)</span></td>' in t._repr_html_()
+    assert "0.512 (0.25)" in repr(t)

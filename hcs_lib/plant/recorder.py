@@ -474,9 +474,7 @@ def main(argv=None) -> int:
         rec = Recorder(args.road, name=args.name, out=args.out, dphi_g=args.dphi_g, dphi_b=args.dphi_b,
                        seconds=args.seconds, realtime=not args.fast, steer_span=args.steer_span,
                        screenshot=args.screenshot, progress=args.fast)
-        if args.script is None:
-            check_display()
-    except (ValueError, RuntimeError) as exc:
+    except ValueError as exc:
         print(f"hcs-drive: {exc}", file=sys.stderr)
         return 2
     script = FollowScript() if args.script == "follow" else None
