@@ -22,6 +22,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Circle, FancyArrowPatch, FancyBboxPatch
 
+from .base import check_fitted
+
 __all__ = ["pretty_space", "hcs_model", "body_view", "cascade", "hybrid_controller", "hmm", "similarity",
            "symbol_conversion", "walsh", "lbg"]
 
@@ -165,6 +167,7 @@ def cascade(net, stages=None, max_inputs: int = 6, title: str = "Fig. 3-1"):
     ``stages`` (default: no hidden unit, one, and all of them), its input lines (bias first), each hidden
     unit with its activation and its frozen input weights (filled squares: from every input and every
     earlier unit, the cascade), and the output weights, trained again after every unit (crosses)."""
+    check_fitted(net, "hidden_", "fit(X, y)")
     n_h = int(net.n_hidden_)
     if stages is None:
         stages = sorted({0, min(1, n_h), n_h})
@@ -219,6 +222,7 @@ def hybrid_controller(model, title: str | None = None):
     from .learning.hybrid import N_ACTIONS
     from .plant.runs import MPS_TO_MPH
 
+    check_fitted(model, "steering_", "fit(runs, roads)")
     pedal = model.pedal
     title = title or ("Fig. 5-13" if pedal == "switched" else "Fig. 5-1")
     fig, ax = _canvas(10, 3.4 if pedal != "switched" else 4.4)
@@ -278,6 +282,7 @@ def hmm(model, top: int = 2, title: str = "Fig. 6-3"):
     """Fig. 6-3 from a fitted :class:`~hcs_lib.validation.hmm.DiscreteHMM`: its states on a ring with their
     self-transition probability, each state's ``top`` strongest transitions to other states as arrows
     (width by probability), and each state's output probabilities over the L symbols (right)."""
+    check_fitted(model, "transmat_", "fit(sequences)")
     A, B, pi = model.transmat_, model.emissionprob_, model.startprob_
     n, L = B.shape
     fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.8), gridspec_kw={"width_ratios": [1, 1.2]})
@@ -315,6 +320,9 @@ def similarity(result, names=("O₁", "O₂"), title: str = "Fig. 6-4"):
     """Fig. 6-4 from a :class:`~hcs_lib.validation.similarity.SimilarityResult`: each set of sequences
     trains its own HMM (P11, P22), is scored on the other's (P12, P21), and sigma (eq 6-15) is made of
     the four normalised probabilities (eq 6-14), with the values of this comparison."""
+    if not (hasattr(result, "P") and hasattr(result, "models")):
+        raise TypeError("result must be a SimilarityResult (what hcs_lib.validation.similarity.similarity returns), "
+                        f"got {type(result).__name__}")
     P, sigma = np.asarray(result.P), float(result.sigma)
     m1, m2 = result.models
     fig, ax = _canvas(9.0, 4.0)
@@ -347,7 +355,11 @@ def symbol_conversion(encoder, X, signals=None, title: str = "Fig. 6-7"):
     quantised into the symbol sequence the HMMs see."""
     from .validation.spectral import feature_matrix, normalize
 
+    check_fitted(encoder, "quantizer_", "fit(datasets)")
     X = np.asarray(X, dtype=np.float64)
+    if X.ndim != 2 or X.shape[1] != len(encoder.transforms):
+        raise ValueError(f"X must be a (t, {len(encoder.transforms)}) data set, one column per transform of the "
+                         f"encoder, got shape {X.shape}")
     D = X.shape[1]
     signals = list(signals) if signals is not None else [f"signal {d + 1}" for d in range(D)]
     U = normalize(X, encoder.scale_)
@@ -427,6 +439,7 @@ def lbg(quantizer, title: str = "Fig. 6-10"):
     """Fig. 6-10 from a fitted :class:`~hcs_lib.validation.vq.LBGQuantizer`: the algorithm's steps with the
     quantiser's own split offset and stopping tolerance, and the total distortion of every codebook size
     it passed through on the way to L = ``n_codes``."""
+    check_fitted(quantizer, "history_", "fit(V)")
     last = {}
     for L, d in quantizer.history_:        # the distortion each codebook size ended with
         last[int(L)] = float(d)

@@ -151,3 +151,19 @@ def test_no_cached_result_depends_on_the_pictures():
     for f in root.rglob("*.py"):
         name = "hcs_lib." + ".".join(f.relative_to(root.parent).with_suffix("").parts).removesuffix(".__init__")
         assert "hcs_lib.diagrams" not in _cache.module_closure(name), name
+
+
+def test_unfitted_objects_and_wrong_data_are_refused_with_what_to_do():
+    from hcs_lib.base import NotFittedError
+
+    for draw, obj in ((diagrams.cascade, CascadeNetwork()), (diagrams.hmm, DiscreteHMM(3, 4)),
+                      (diagrams.lbg, LBGQuantizer(4)), (diagrams.hybrid_controller, HybridModel(SPACE))):
+        with pytest.raises(NotFittedError, match="call fit"):
+            draw(obj)
+    with pytest.raises(NotFittedError, match="fit"):
+        diagrams.symbol_conversion(SymbolEncoder(), np.zeros((100, 5)))
+    with pytest.raises(TypeError, match="SimilarityResult"):
+        diagrams.similarity(0.5)
+    enc = SymbolEncoder(n_symbols=4).fit([np.random.default_rng(0).normal(size=(400, 5))])
+    with pytest.raises(ValueError, match="one column per transform"):
+        diagrams.symbol_conversion(enc, np.zeros((100, 3)))
