@@ -104,10 +104,12 @@ class Table:
 
 
 #: The text of a number as a table shows it: a value, a signed one, a percentage, a mean ± spread,
-#: an interval, "n of m", with units of a few letters.
+#: an interval, "n of m", with units of a few letters, and a count or label in brackets after it
+#: ("0.000 (3)": the value and the subject or run it belongs to).
 _NUMBER = re.compile(r"[-+−]?[\d.,]+(e[-+]?\d+)?\s*(%|[a-zA-Z/]{1,5})?"
                      r"(\s*(±|of|/|to|–)\s*[-+−]?[\d.,]+(e[-+]?\d+)?\s*(%|[a-zA-Z/]{1,5})?)?"
-                     r"(\s*\[[-+−]?[\d.,]+(e[-+]?\d+)?,\s*[-+−]?[\d.,]+(e[-+]?\d+)?\]\s*(%|[a-zA-Z/]{1,5})?)?")
+                     r"(\s*\[[-+−]?[\d.,]+(e[-+]?\d+)?,\s*[-+−]?[\d.,]+(e[-+]?\d+)?\]\s*(%|[a-zA-Z/]{1,5})?)?"
+                     r"(\s*\(\w{1,8}\))?")
 
 
 def number_or(value, fmt: str, words: str) -> str:

@@ -157,3 +157,43 @@ def test_spectral_similarity():
     assert spectral_similarity(v, v, 1024) == 1.0
     w = spectral_features(X * 0.5, s, length=1024)
     assert 0 < spectral_similarity(v, w, 1024) < 1
+
+
+def test_a_data_set_is_checked_once_on_its_way_to_sigma(monkeypatch):
+    """Check once at the boundary: protocol.compare validates each encoded set once; fit_hmms,
+    cross_initialise, cross_log_probabilities and DiscreteHMM trust the checked Sequences below it."""
+    from hcs_lib.experiments import protocol
+    from hcs_lib.validation import hmm
+    from hcs_lib.validation import similarity as sim
+
+    full = []
+    original = hmm.check_sequences
+
+    def counting(sequences, *a, **kw):
+        if not isinstance(sequences, hmm.Sequences):
+            full.append(kw.get("name", "sequences"))
+        return original(sequences, *a, **kw)
+
+    monkeypatch.setattr(hmm, "check_sequences", counting)
+    monkeypatch.setattr(sim, "check_sequences", counting)
+    monkeypatch.setattr(protocol, "check_sequences", counting)
+    rng = np.random.default_rng(0)
+    sets = [np.cumsum(rng.normal(size=(600, 2)), axis=0) * (1 + a) for a in range(3)]
+    out = protocol.compare(sets, columns=("v_xi", "delta"), n_jobs=1)
+    assert out.shape == (3, 3) and np.allclose(np.diag(out), 1)
+    assert len(full) == 3, full                      # one full check per data set, none below
+
+
+def test_checked_sequences_are_trusted_but_cannot_be_altered():
+    from hcs_lib.validation.hmm import Sequences, check_sequences
+
+    S = check_sequences([np.array([0, 1, 2]), np.array([3, 1])])
+    assert isinstance(S, Sequences) and len(S) == 2 and S.max_symbol == 3
+    assert check_sequences(S) is S and list(S.lengths) == [3, 2]
+    assert [list(x) for x in S] == [[0, 1, 2], [3, 1]]
+    with pytest.raises(ValueError, match="read-only"):
+        S[0][0] = 7                                   # a checked set cannot become an unchecked one
+    with pytest.raises(ValueError, match=r"outside \[0, 3\): its largest is 3"):
+        check_sequences(S, n_symbols=3)
+    with pytest.raises(ValueError, match="symbols outside"):
+        DiscreteHMM(2, 3, random_state=0).fit(S)

@@ -19,6 +19,7 @@ from .._executor import run_jobs
 from ..plant.runs import run_statistics
 from ..plant.subjects import SUBJECT_NAMES, SUBJECTS_VERSION
 from ..validation.dtw import dtw_distance
+from ..validation.hmm import check_sequences
 from ..validation.similarity import (
     GaussianBayes,
     SymbolEncoder,
@@ -85,10 +86,10 @@ def similarity_tables(trial: int = 0, seed: int = 0, columns=SIGNALS, transforms
             enc = SymbolEncoder(transforms, kappa1, kappa2, n_symbols,
                                 vq_params={"random_state": [seed, k]}).fit([X[(i, k)] for i in range(N_SUBJ)])
             keys = [(i, k) for i in range(N_SUBJ)] + row_index(k)
-            O = [enc.transform(X[key]) for key in keys]
-            models = fit_hmms([[o] for o in O], n_states, n_symbols, random_state=[seed, k], n_jobs=n_jobs)
+            O = [check_sequences([enc.transform(X[key])], n_symbols) for key in keys]    # checked once
+            models = fit_hmms(O, n_states, n_symbols, random_state=[seed, k], n_jobs=n_jobs)
             iters += [m.n_iter_ for m in models]
-            P = cross_probabilities([[o] for o in O], models)
+            P = cross_probabilities(O, models)
             S = sigma_matrix(P)
             sig[kk] = S[N_SUBJ:, :N_SUBJ]
             one[kk] = P[N_SUBJ:, :N_SUBJ] / np.diag(P)[None, :N_SUBJ]
@@ -232,7 +233,7 @@ def task_tables(trial: int = 0, seed: int = 0, kappa1: int = 16, kappa2: int = 8
             second = [halves[(turn, i, 1)] for i in range(N_SUBJ)]
             enc = SymbolEncoder(transforms, kappa1, kappa2, n_symbols, vq_params={"random_state": [seed, 7, turn]})
             enc.fit([x for S in first for x in S], scale=s)
-            sets = [[enc.transform(x) for x in S] for S in first + second]
+            sets = [check_sequences([enc.transform(x) for x in S], n_symbols) for S in first + second]
             models = fit_hmms(sets, n_states, n_symbols, random_state=[seed, 7, turn], n_jobs=n_jobs)
             S_ = sigma_matrix(cross_probabilities(sets, models))
             sig[turn] = S_[N_SUBJ:, :N_SUBJ]
@@ -265,9 +266,9 @@ def drift_tables(seed: int = 0, n_symbols: int = 64, n_states: int = 8, kappa1: 
         speed = np.array([run_statistics(r)[0] for r in runs])
         enc = SymbolEncoder([TRANSFORMS[c] for c in SIGNALS], kappa1, kappa2, n_symbols,
                             vq_params={"random_state": [seed, 11]}).fit(X)
-        O = [enc.transform(x) for x in X]
-        models = fit_hmms([[o] for o in O], n_states, n_symbols, random_state=[seed, 11], n_jobs=n_jobs)
-        S = sigma_matrix(cross_probabilities([[o] for o in O], models))
+        O = [check_sequences([enc.transform(x)], n_symbols) for x in X]
+        models = fit_hmms(O, n_states, n_symbols, random_state=[seed, 11], n_jobs=n_jobs)
+        S = sigma_matrix(cross_probabilities(O, models))
         s = scale_vector(X)
         U = [normalize(x, s) for x in X]
         sig = np.empty((2, 3, 2))
@@ -307,8 +308,8 @@ def vowels_tables(seed: int = 0, n_symbols: int = 64, n_states: int = 8, n_jobs:
         Otr = [enc.transform(x) for x in Xtr]
         Ote = [enc.transform(x) for x in Xte]
         speakers = np.arange(1, 10)
-        train_sets = [[o for o, y in zip(Otr, ytr) if y == c] for c in speakers]
-        test_sets = [[o for o, y in zip(Ote, yte) if y == c] for c in speakers]
+        train_sets = [check_sequences([o for o, y in zip(Otr, ytr) if y == c], n_symbols) for c in speakers]
+        test_sets = [check_sequences([o for o, y in zip(Ote, yte) if y == c], n_symbols) for c in speakers]
         models = fit_hmms(train_sets + test_sets, n_states, n_symbols, random_state=[seed, 13], n_jobs=n_jobs)
         P = cross_probabilities(train_sets + test_sets, models)
         sigma = sigma_matrix(P)[9:, :9]

@@ -34,6 +34,7 @@ from ..plant.input_space import InputSpace
 from ..plant.roads import OFFROAD_DXI
 from ..plant.runs import MPS_TO_MPH
 from ..plant.sim import DT
+from ..validation.hmm import check_sequences
 from ..validation.similarity import SymbolEncoder, cross_log_probabilities, fit_hmms, sigma_table
 
 __all__ = ["RUNS", "NAMES", "N_R", "KS", "TRAINING_SEEDS", "LOST", "RADII", "SPEEDS_MPH", "space_k",
@@ -193,7 +194,7 @@ def compare(sets, columns=SIGNALS, seed=0, n_jobs: int = 2, vq_seed=None) -> np.
         return out
     vq = None if vq_seed is None else {"random_state": vq_seed}
     enc = SymbolEncoder([TRANSFORMS[c] for c in columns], KAPPA1, KAPPA2, N_SYMBOLS, vq_params=vq).fit(data)
-    O = [[enc.transform(x)] for x in data]
+    O = [check_sequences([enc.transform(x)], N_SYMBOLS) for x in data]      # checked here, once
     models = fit_hmms(O, N_STATES, N_SYMBOLS, random_state=seed, n_jobs=n_jobs)
     out[np.ix_(real, real)] = sigma_table(cross_log_probabilities(O, models))
     return out

@@ -21,7 +21,7 @@ import numpy as np
 from ..base import Estimator, check_choice, check_fitted, check_int, check_real, check_size
 from ._kernels import estep, loglik_all, semicontinuous_loglik
 
-__all__ = ["DiscreteHMM", "check_sequences", "ZeroProbabilityError", "relative_change", "stop_iteration"]
+__all__ = ["DiscreteHMM", "Sequences", "check_sequences", "ZeroProbabilityError", "relative_change", "stop_iteration"]
 
 
 class ZeroProbabilityError(ValueError):
@@ -29,11 +29,34 @@ class ZeroProbabilityError(ValueError):
 
 
 # ------------------------------------------------------------------ input checks
-def check_sequences(sequences, n_symbols: int | None = None, name: str = "sequences"):
-    """Validate a list of symbol sequences; return (concatenated int64 array, lengths).
+class Sequences(tuple):
+    """A set of symbol sequences that :func:`check_sequences` has validated: checked once, trusted below.
 
-    A single 1-D sequence is accepted and treated as a list of one.
+    A tuple of the sequences (read-only int64 views into ``obs``), with ``obs`` (every symbol,
+    the sequences one after another), ``lengths`` and ``max_symbol``.  :func:`check_sequences`
+    returns one as it is (checking only ``max_symbol`` against the model's ``n_symbols``), so a data
+    set is validated at the outermost public call it enters, and every function it is passed on to
+    trusts it.  Its arrays are read-only, so a checked set cannot be altered into an unchecked one.
     """
+
+    def __new__(cls, obs: np.ndarray, lengths: np.ndarray):
+        obs.setflags(write=False)
+        lengths.setflags(write=False)
+        self = super().__new__(cls, np.split(obs, np.cumsum(lengths)[:-1]))
+        self.obs, self.lengths, self.max_symbol = obs, lengths, int(obs.max())
+        return self
+
+
+def check_sequences(sequences, n_symbols: int | None = None, name: str = "sequences") -> Sequences:
+    """Validate a list of symbol sequences once; return them as :class:`Sequences`.
+
+    A single 1-D sequence is accepted and treated as a list of one.  A :class:`Sequences` (already
+    checked) is returned as it is, after checking its symbols against ``n_symbols``.
+    """
+    if isinstance(sequences, Sequences):
+        if n_symbols is not None and sequences.max_symbol >= n_symbols:
+            raise ValueError(f"{name} has symbols outside [0, {n_symbols}): its largest is {sequences.max_symbol}")
+        return sequences
     if isinstance(sequences, np.ndarray) and sequences.ndim == 1:
         sequences = [sequences]
     if isinstance(sequences, (str, bytes)) or not hasattr(sequences, "__len__"):
@@ -59,8 +82,7 @@ def check_sequences(sequences, n_symbols: int | None = None, name: str = "sequen
             hi = "" if n_symbols is None else f" < {n_symbols}"
             raise ValueError(f"{name}[{k}] has symbols outside [0{hi}): found {a.min()}..{a.max()}")
         arrs.append(a)
-    lengths = np.array([a.size for a in arrs], dtype=np.int64)
-    return np.concatenate(arrs), lengths
+    return Sequences(np.concatenate(arrs), np.array([a.size for a in arrs], dtype=np.int64))
 
 
 def relative_change(prev: float, total: float, criterion: str = "loglik") -> float:
@@ -234,7 +256,8 @@ class DiscreteHMM(Estimator):
         parameters; with ``init=False`` from its current parameters.
         """
         self._check_params()
-        obs, lengths = check_sequences(sequences, self.n_symbols)
+        seqs = check_sequences(sequences, self.n_symbols)
+        obs, lengths = seqs.obs, seqs.lengths
         if init or not hasattr(self, "emissionprob_"):
             self.init_random()
         self.startprob_, self.transmat_, self.emissionprob_ = self._probabilities()
@@ -288,8 +311,8 @@ class DiscreteHMM(Estimator):
         ``floor()`` the model, or use ``log_likelihood_semicontinuous``.
         """
         pi, A, B = self._probabilities()
-        obs, lengths = check_sequences(sequences, self.n_symbols)
-        lls = loglik_all(pi, A, B, obs, lengths)
+        seqs = check_sequences(sequences, self.n_symbols)
+        lls = loglik_all(pi, A, B, seqs.obs, seqs.lengths)
         if not np.all(np.isfinite(lls)):
             k = int(np.flatnonzero(~np.isfinite(lls))[0])
             raise ZeroProbabilityError(

@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..base import Estimator, check_fitted, check_int, check_real
+from .hmm import check_sequences
 from .similarity import EQ_7_6, SymbolEncoder, cross_log_probabilities, fit_hmm, sigma_from_log_p
 
 __all__ = ["SimilarityMonitor", "first_alarm"]
@@ -141,17 +142,25 @@ class SimilarityMonitor(Estimator):
     def sigma(self, X) -> float:
         """sigma(reference, X) of eq 6-15 for one stretch of data X ((T, D))."""
         check_fitted(self, "model_", "fit(reference, calibration)")
-        O = self.encoder_.transform(self._data(X, "X"))
-        lam = fit_hmm([O], self.n_states, self.n_symbols, self.rho)
-        return sigma_from_log_p(cross_log_probabilities([[self.reference_], [O]], [self.model_, lam]))
+        return self._sigma(self._data(X, "X"), self._reference())
+
+    def _reference(self):
+        return check_sequences([self.reference_], self.n_symbols, name="reference_")
+
+    def _sigma(self, X, reference):
+        # sigma on checked data: X's symbols are checked once here, the reference once per call of
+        # sigma or window_scores
+        O = check_sequences([self.encoder_.transform(X)], self.n_symbols, name="X's symbols")
+        lam = fit_hmm(O, self.n_states, self.n_symbols, self.rho)
+        return sigma_from_log_p(cross_log_probabilities([reference, O], [self.model_, lam]))
 
     def window_scores(self, X) -> tuple:
         """(times, sigma): the end time (s) of every window of X and its score."""
         check_fitted(self, "model_", "fit(reference, calibration)")
-        X = self._data(X, "X")
+        X, reference = self._data(X, "X"), self._reference()
         w, h = self._window(), max(1, int(round(self.hop_s / self.dt)))
         ends = np.arange(w, len(X) + 1, h)
-        return ends * self.dt, np.array([self.sigma(X[e - w:e]) for e in ends])
+        return ends * self.dt, np.array([self._sigma(X[e - w:e], reference) for e in ends])
 
     def watch(self, X) -> dict:
         """Watch X: ``times`` and ``sigma`` of its windows, ``low`` (below the threshold), and

@@ -18,7 +18,7 @@ import numpy as np
 from scipy.special import logsumexp
 
 from ..base import Estimator, check_fitted, check_int, check_real
-from .hmm import DiscreteHMM, ZeroProbabilityError, check_sequences
+from .hmm import DiscreteHMM, Sequences, ZeroProbabilityError, check_sequences
 from .spectral import feature_matrix, fourier_psd, normalize, scale_vector
 from .vq import LBGQuantizer
 
@@ -81,6 +81,8 @@ class SymbolEncoder(Estimator):
 
 
 def _as_set(O, name):
+    if isinstance(O, Sequences):                             # checked already: trusted
+        return O
     if hasattr(O, "columns") and hasattr(O, "finished"):     # a Run: the data, not yet its symbols
         raise TypeError(f"{name} is a run, not a symbol sequence: compare two runs with "
                         "hcs_lib.experiments.compare.run_similarity(run_a, run_b) (the book's encoding), "
@@ -101,6 +103,11 @@ def _check_rho(rho):
     return rho
 
 
+def _checked(O, name) -> Sequences:
+    """One side of a comparison, validated once (a :class:`~hcs_lib.validation.hmm.Sequences` passes as it is)."""
+    return check_sequences(_as_set(O, name), name=name)
+
+
 def data_seed(sequences) -> int:
     """A seed that is a function of a set of sequences alone (their symbols and lengths).
 
@@ -108,10 +115,10 @@ def data_seed(sequences) -> int:
     that a fitted HMM, and every sigma computed from it, is a deterministic function
     of the data: the same on every call, and the same whichever argument the set is.
     """
-    obs, lengths = check_sequences(_as_set(sequences, "sequences"))
+    seqs = _checked(sequences, "sequences")
     h = hashlib.blake2b(digest_size=8, person=b"hcs-hmm-seed")
-    h.update(lengths.astype("<i8").tobytes())
-    h.update(obs.astype("<i8").tobytes())
+    h.update(seqs.lengths.astype("<i8").tobytes())
+    h.update(seqs.obs.astype("<i8").tobytes())
     return int.from_bytes(h.digest(), "little") >> 1
 
 
@@ -122,13 +129,17 @@ def fit_hmm(sequences, n_states: int = 8, n_symbols: int | None = None, rho: flo
     Without ``random_state`` the initialisation is seeded by :func:`data_seed` of the set, so the
     model is a deterministic function of the data.
     """
-    seqs = _as_set(sequences, "sequences")
-    obs, _ = check_sequences(seqs)
+    seqs = _checked(sequences, "sequences")
     _check_rho(rho)
-    L = int(obs.max()) + 1 if n_symbols is None else check_int("n_symbols", n_symbols)
+    L = seqs.max_symbol + 1 if n_symbols is None else check_int("n_symbols", n_symbols)
+    return _fit_hmm(seqs, n_states, L, rho, random_state, kw)
+
+
+def _fit_hmm(seqs: Sequences, n_states, n_symbols, rho, random_state, kw) -> DiscreteHMM:
+    # fit_hmm on checked arguments
     if random_state is None:
         random_state = data_seed(seqs)
-    m = DiscreteHMM(n_states, L, random_state=random_state, **kw).fit(seqs)
+    m = DiscreteHMM(n_states, n_symbols, random_state=random_state, **kw).fit(seqs)
     if rho is not None:
         m.floor(rho)
     return m
@@ -156,22 +167,22 @@ def fit_hmms(sets, n_states: int = 8, n_symbols: int | None = None, rho: float |
     premise of sigma <= 1 (eqs 6-20..6-22; a documented deviation: the thesis trains each
     model from one random start).  It changes nothing where that already holds.
     """
-    sets = [_as_set(S, "sets") for S in sets]
+    sets = [_checked(S, f"sets[{i}]") for i, S in enumerate(sets)]
     if not sets:
         raise ValueError("sets is empty: give at least one set of sequences")
     n_jobs = check_int("n_jobs", n_jobs)
     _check_rho(rho)
     if n_symbols is None:
-        n_symbols = max(int(check_sequences(S)[0].max()) for S in sets) + 1
+        n_symbols = max(S.max_symbol for S in sets) + 1
     n_symbols = check_int("n_symbols", n_symbols)
     if random_state is None:
         seeds = [data_seed(S) for S in sets]
     else:
         seeds = np.random.default_rng(random_state).integers(2**31, size=len(sets))
-    job = lambda a: fit_hmm(a[0], n_states, n_symbols, rho, int(a[1]), **kw)  # noqa: E731
+    job = lambda a: _fit_hmm(a[0], n_states, n_symbols, rho, int(a[1]), kw)  # noqa: E731
     models = _map(job, list(zip(sets, seeds)), n_jobs)
     if cross_init and len(sets) > 1:
-        models = cross_initialise(sets, models, rho=rho, n_jobs=n_jobs, **kw)
+        models = _cross_initialise(sets, models, rho, n_jobs, _MAX_ROUNDS, kw)
     return models
 
 
@@ -188,8 +199,12 @@ def cross_log_probabilities(sets, models, zero_ok: bool = False) -> np.ndarray:
     A set of probability zero under a model raises :class:`ZeroProbabilityError`, or gives
     ``-inf`` with ``zero_ok``.
     """
-    models = _check_models(models)
-    sets = [_as_set(S, "sets") for S in sets]
+    return _cross_log_probabilities([_checked(S, f"sets[{i}]") for i, S in enumerate(sets)],
+                                    _check_models(models), zero_ok)
+
+
+def _cross_log_probabilities(sets, models, zero_ok):
+    # cross_log_probabilities on checked sets and models
     out = np.empty((len(sets), len(models)))
     for i, S in enumerate(sets):
         T = sum(len(x) for x in S)
@@ -211,7 +226,11 @@ def _param_key(m) -> bytes:
     return h.digest()
 
 
-def cross_initialise(sets, models, rho: float | None = 1e-4, n_jobs: int = 2, max_rounds: int = 10,
+#: The rounds of :func:`cross_initialise`'s repair at most.
+_MAX_ROUNDS = 10
+
+
+def cross_initialise(sets, models, rho: float | None = 1e-4, n_jobs: int = 2, max_rounds: int = _MAX_ROUNDS,
                      **hmm_kw) -> list:
     """Give each data set the model that fits it best among its own and continuations from the others.
 
@@ -239,7 +258,7 @@ def cross_initialise(sets, models, rho: float | None = 1e-4, n_jobs: int = 2, ma
     ``n_iter_`` are those of the continued Baum-Welch run; rarely another set's model
     as it stands (identical data, or flooring costing more than the continued run gained).
     """
-    sets = [_as_set(S, "sets") for S in sets]
+    sets = [_checked(S, f"sets[{i}]") for i, S in enumerate(sets)]
     models = _check_models(models)
     if len(models) != len(sets):
         raise ValueError(f"give one model per set: {len(sets)} sets, {len(models)} models")
@@ -248,14 +267,19 @@ def cross_initialise(sets, models, rho: float | None = 1e-4, n_jobs: int = 2, ma
     _check_rho(rho)
     n_jobs = check_int("n_jobs", n_jobs)
     max_rounds = check_int("max_rounds", max_rounds, low=0)
+    return _cross_initialise(sets, models, rho, n_jobs, max_rounds, hmm_kw)
+
+
+def _cross_initialise(sets, models, rho, n_jobs, max_rounds, hmm_kw):
+    # cross_initialise on checked arguments
     n = len(sets)
     n_states, n_symbols = models[0].n_states, models[0].n_symbols
     # sets with identical data count as one: a model trained on either is trained on both
-    keys = [tuple(a.tobytes() for a in check_sequences(S)[::-1]) for S in sets]
+    keys = [(S.lengths.tobytes(), S.obs.tobytes()) for S in sets]
     group = [keys.index(k) for k in keys]
     pool = list(models)
     trained_on = list(group)                    # the data each pool model's last Baum-Welch run used
-    LL = cross_log_probabilities(sets, pool, zero_ok=True)    # LL[i, p] = log P(O_i | pool[p]) / T_i
+    LL = _cross_log_probabilities(sets, pool, True)         # LL[i, p] = log P(O_i | pool[p]) / T_i
 
     def best(i):
         # highest likelihood on set i; ties: the set's own model, then one trained on it, then by parameters
@@ -281,7 +305,7 @@ def cross_initialise(sets, models, rho: float | None = 1e-4, n_jobs: int = 2, ma
         new = _map(continued, todo, n_jobs)
         pool += new
         trained_on += [group[a[0]] for a in todo]
-        LL = np.concatenate([LL, cross_log_probabilities(sets, new, zero_ok=True)], axis=1)
+        LL = np.concatenate([LL, _cross_log_probabilities(sets, new, True)], axis=1)
     choice = [best(i) for i in range(n)]
     out, used = [], set()
     for p in choice:
@@ -294,7 +318,7 @@ def cross_initialise(sets, models, rho: float | None = 1e-4, n_jobs: int = 2, ma
 
 def normalized_probability(model: DiscreteHMM, sequences) -> float:
     """P(O-bar | lambda)^(1/T-bar) of eq 6-14, computed in logs (footnote 1 of section 6.2.2)."""
-    seqs = _as_set(sequences, "sequences")
+    seqs = _checked(sequences, "sequences")
     lls = model.log_likelihood(seqs)
     T = sum(len(s) for s in seqs)
     return float(np.exp(lls.sum() / T))
@@ -410,20 +434,18 @@ def similarity(O1, O2, n_states: int = 8, n_symbols: int | None = None, rho: flo
     **hmm_kw
         Passed to :class:`hcs_lib.validation.hmm.DiscreteHMM` (``max_iter``, ``tol``, ...).
     """
-    S1, S2 = _as_set(O1, "O1"), _as_set(O2, "O2")
-    o1, _ = check_sequences(S1, name="O1")
-    o2, _ = check_sequences(S2, name="O2")
+    S1, S2 = _checked(O1, "O1"), _checked(O2, "O2")
     _check_rho(rho)
-    L = int(max(o1.max(), o2.max())) + 1 if n_symbols is None else check_int("n_symbols", n_symbols)
+    L = max(S1.max_symbol, S2.max_symbol) + 1 if n_symbols is None else check_int("n_symbols", n_symbols)
     if models is None:
         if random_state is None:
             seeds = [data_seed(S1), data_seed(S2)]
         else:
             seeds = np.random.default_rng(random_state).integers(2**31, size=2)
-        m1 = fit_hmm(S1, n_states, L, rho, int(seeds[0]), **hmm_kw)
-        m2 = fit_hmm(S2, n_states, L, rho, int(seeds[1]), **hmm_kw)
+        m1 = _fit_hmm(S1, n_states, L, rho, int(seeds[0]), hmm_kw)
+        m2 = _fit_hmm(S2, n_states, L, rho, int(seeds[1]), hmm_kw)
         if cross_init:
-            m1, m2 = cross_initialise([S1, S2], [m1, m2], rho=rho, n_jobs=1, **hmm_kw)
+            m1, m2 = _cross_initialise([S1, S2], [m1, m2], rho, 1, _MAX_ROUNDS, hmm_kw)
     else:
         if not (isinstance(models, (tuple, list)) and len(models) == 2
                 and all(isinstance(m, DiscreteHMM) for m in models)):
@@ -432,7 +454,7 @@ def similarity(O1, O2, n_states: int = 8, n_symbols: int | None = None, rho: flo
         if m1.n_states != m2.n_states:
             raise ValueError("both HMMs must have the same number of states (eq 6-16)")
     sets = (S1, S2)
-    logP = cross_log_probabilities(sets, (m1, m2))
+    logP = _cross_log_probabilities(sets, (m1, m2), False)
     P = np.array([[normalized_probability(m, S) for m in (m1, m2)] for S in sets])
     own_best = logP[0, 0] >= logP[0, 1] and logP[1, 1] >= logP[1, 0]
     if models is not None and not own_best:
@@ -451,6 +473,7 @@ def similarity(O1, O2, n_states: int = 8, n_symbols: int | None = None, rho: flo
 def cross_probabilities(sets, models) -> np.ndarray:
     """P[i, j] = P(O-bar_i | lambda_j)^(1/T-bar_i) for every set of sequences and every model."""
     models = _check_models(models)
+    sets = [_checked(S, f"sets[{i}]") for i, S in enumerate(sets)]
     return np.array([[normalized_probability(m, S) for m in models] for S in sets])
 
 
