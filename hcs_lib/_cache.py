@@ -93,7 +93,10 @@ def _strip(tree: ast.AST) -> ast.AST:
     return tree
 
 
+@lru_cache(maxsize=1024)
 def _source_code_hash(source: str, filename: str = "<source>") -> str:
+    # memoised on the source text itself: a file is parsed once per process however many
+    # closures hold it, and an edited file (new text) is hashed afresh
     tree = _strip(ast.parse(source, filename=filename))
     return hashlib.sha256(ast.dump(tree, annotate_fields=True, include_attributes=False).encode()).hexdigest()
 
@@ -134,8 +137,14 @@ def _direct_imports(name: str) -> set:
     """
     f = _module_file(name)
     package = name if f.name == "__init__.py" else name.rpartition(".")[0]
+    return {m for m in _imported_names(f.read_text(), str(f), package) if _is_module(m) and m != name}
+
+
+@lru_cache(maxsize=1024)
+def _imported_names(source: str, filename: str, package: str) -> frozenset:
+    # every dotted name the source imports, with its parents (memoised on the text, as above)
     found = set()
-    for node in ast.walk(ast.parse(f.read_text(), filename=str(f))):
+    for node in ast.walk(ast.parse(source, filename=filename)):
         if isinstance(node, ast.Import):
             targets = [a.name for a in node.names]
         elif isinstance(node, ast.ImportFrom):
@@ -146,7 +155,7 @@ def _direct_imports(name: str) -> set:
         for t in targets:
             parts = t.split(".")
             found.update(".".join(parts[:i]) for i in range(1, len(parts) + 1))
-    return {m for m in found if _is_module(m) and m != name}
+    return frozenset(found)
 
 
 def module_closure(name: str) -> list:

@@ -98,7 +98,8 @@ def test_semicontinuous_tends_to_discrete():
 
 def test_million_symbols_do_not_underflow():
     m = DiscreteHMM(3, 8, random_state=0).init_random()
-    s = m.sample(1_000_000, random_state=1)[0]
+    s = np.tile(m.sample(20_000, random_state=1)[0], 50)      # a million symbols, drawn fast
+    assert s.size == 1_000_000
     ll = m.log_likelihood([s])[0]
     assert np.isfinite(ll) and ll < -1e5
 
