@@ -8,7 +8,7 @@ import matplotlib as mpl
 import matplotlib.pyplot as plt
 import numpy as np
 
-__all__ = ["style", "Table", "subject_colors", "plot_run", "glue", "number_or"]
+__all__ = ["style", "Table", "best_in_row", "subject_colors", "plot_run", "glue", "number_or"]
 
 SUBJECT_COLORS = {"Larry": "#1f77b4", "Curly": "#ff7f0e", "Moe": "#2ca02c",
                   "Groucho": "#d62728", "Harpo": "#9467bd", "Zeppo": "#8c564b"}
@@ -38,7 +38,7 @@ class Table:
     of words left-aligned and wrapped (the book's stylesheet, ``_static/hcs-tables.css``).
     """
 
-    def __init__(self, columns, rows, caption: str = "", fmt=".3g", highlight=(), thesis=None):
+    def __init__(self, columns, rows, caption: str = "", fmt=".3g", highlight=(), thesis=None, thesis_fmt=None):
         self.columns = list(columns)
         self.rows = [list(r) for r in rows]
         if any(len(r) != len(self.columns) for r in self.rows):
@@ -49,13 +49,18 @@ class Table:
             raise ValueError("fmt must be one format spec or one per column")
         self.highlight = set(highlight)
         self.thesis = None if thesis is None else [list(r) for r in thesis]
+        self.thesis_fmt = None if thesis_fmt is None else list(thesis_fmt) if isinstance(thesis_fmt, (list, tuple)) \
+            else [thesis_fmt] * len(self.columns)
+        if self.thesis_fmt is not None and len(self.thesis_fmt) != len(self.columns):
+            raise ValueError("thesis_fmt must be one format spec or one per column")
         if self.thesis is not None and (len(self.thesis) != len(self.rows)
                                         or any(len(t) != len(r) for t, r in zip(self.thesis, self.rows))):
             raise ValueError("thesis must have one value (or None) per cell of rows")
 
-    def _cell(self, v, j, escape: bool = True):
+    def _cell(self, v, j, escape: bool = True, fmt=None):
         if isinstance(v, (float, np.floating)):
-            spec = ".3g" if self.fmt[j] == "s" else self.fmt[j]     # a number in a column of text
+            spec = (fmt or self.fmt)[j]
+            spec = ".3g" if spec == "s" else spec                   # a number in a column of text
             return "—" if not np.isfinite(v) else format(float(v), spec)
         return html.escape(str(v)) if escape else str(v)
 
@@ -66,7 +71,7 @@ class Table:
         t = self.thesis[i][j]
         if t is None or (isinstance(t, (float, np.floating)) and not np.isfinite(t)):
             return ""
-        return self._cell(t, j)
+        return self._cell(t, j, fmt=self.thesis_fmt)
 
     def _numeric(self, j) -> bool:
         """Whether column ``j`` holds numbers (a number, or its text such as "0.43 ± 0.02")."""
@@ -110,6 +115,30 @@ _NUMBER = re.compile(r"[-+−]?[\d.,]+(e[-+]?\d+)?\s*(%|[a-zA-Z/]{1,5})?"
                      r"(\s*(±|of|/|to|–)\s*[-+−]?[\d.,]+(e[-+]?\d+)?\s*(%|[a-zA-Z/]{1,5})?)?"
                      r"(\s*\[[-+−]?[\d.,]+(e[-+]?\d+)?,\s*[-+−]?[\d.,]+(e[-+]?\d+)?\]\s*(%|[a-zA-Z/]{1,5})?)?"
                      r"(\s*\(\w{1,8}\))?")
+
+
+def best_in_row(values, rows, columns, caption: str = "", fmt: str = ".3f", larger_is_better: bool = True,
+                thesis=None, corner: str = "", thesis_fmt: str = ".3f") -> Table:
+    """A (rows x columns) table of numbers with each row's best cell in bold (Chapter 7's tables).
+
+    ``rows``, ``columns``: the labels; ``thesis``: the thesis's value of each cell, the same shape as
+    ``values`` (shown beside ours in the cell, as :class:`Table` does); ``corner``: the label of the
+    label column; ``thesis_fmt``: how the thesis's values print (its tables have three decimals).
+    """
+    values = np.asarray(values, dtype=float)
+    if values.shape != (len(rows), len(columns)):
+        raise ValueError(f"values must be ({len(rows)}, {len(columns)}), one per row and column label, "
+                         f"got shape {values.shape}")
+    best = values.argmax(axis=1) if larger_is_better else values.argmin(axis=1)
+    th = None
+    if thesis is not None:
+        thesis = np.asarray(thesis, dtype=float)
+        if thesis.shape != values.shape:
+            raise ValueError(f"thesis must have the values' shape {values.shape}, got {thesis.shape}")
+        th = [[None] + list(r) for r in thesis]
+    return Table([corner] + list(columns), [[lab] + list(v) for lab, v in zip(rows, values)], caption=caption,
+                 fmt=["s"] + [fmt] * len(columns), highlight={(r, int(b) + 1) for r, b in enumerate(best)},
+                 thesis=th, thesis_fmt=None if th is None else ["s"] + [thesis_fmt] * len(columns))
 
 
 def number_or(value, fmt: str, words: str) -> str:

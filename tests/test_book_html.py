@@ -122,3 +122,19 @@ def test_a_number_in_a_column_of_text_is_formatted_not_refused():
     t = Table(["what", "σ"], [["Larry", 0.5123]], fmt="s", thesis=[[None, 0.25]])
     assert '<td class="num">0.512 <span class="thesis">(0.25)</span></td>' in t._repr_html_()
     assert "0.512 (0.25)" in repr(t)
+
+
+def test_best_in_row_bolds_each_rows_best_and_sets_the_thesis_beneath():
+    from hcs_lib.plotting import best_in_row
+
+    v = np.array([[0.9, 0.1, 0.2], [0.3, 0.25, 0.8]])
+    t = best_in_row(v, ["r1", "r2"], ["a", "b", "c"], fmt=".6f", thesis=[[0.5, 0.6, 0.7], [0.1, 0.2, 0.3]])
+    h = t._repr_html_()
+    assert "<b>0.900000</b>" in h and "<b>0.800000</b>" in h and h.count("<b>") == 2
+    assert '<span class="thesis">(0.600)</span>' in h          # the thesis's three decimals, not ours
+    low = best_in_row(v, ["r1", "r2"], ["a", "b", "c"], larger_is_better=False)._repr_html_()
+    assert "<b>0.100</b>" in low and "<b>0.250</b>" in low
+    with pytest.raises(ValueError, match=r"values must be \(2, 2\)"):
+        best_in_row(v, ["r1", "r2"], ["a", "b"])
+    with pytest.raises(ValueError, match="thesis must have the values' shape"):
+        best_in_row(v, ["r1", "r2"], ["a", "b", "c"], thesis=[[1, 2, 3]])

@@ -31,7 +31,7 @@ def test_count_correct_and_discrimination():
     delta, D = C.discrimination(t)
     assert delta[0, 0] == pytest.approx(0.95 / 0.9)
     assert delta[1, 0] == pytest.approx(0.1 / 0.9)
-    assert D == pytest.approx(-np.log(delta.mean()))
+    assert D == pytest.approx(-np.log10(delta.mean()))              # eq 7-36, base 10 (deviation 24)
 
 
 def brute_dtw(a, b):
@@ -92,3 +92,21 @@ def test_similarity_tables_shape_and_cache():
     assert np.all(np.isfinite(t["sigma"])) and np.all(t["sigma"] > 0)
     again = C.similarity_tables(trial=0, seed=0, columns=("phi",), n_symbols=8, n_states=2)
     np.testing.assert_array_equal(again["sigma"], t["sigma"])
+
+
+def test_the_transcribed_chapter_7_tables_give_the_counts_the_thesis_states():
+    """Tables 7-1..7-9 and 7-17..7-19 as transcribed into hcs_lib.thesis classify as many runs
+    correctly as the thesis's text says they do, and span its stated sigma_s range; their
+    Delta_sigma (eq 7-36, base-10 log) is the thesis's 0.345 to the three digits printed."""
+    from hcs_lib import thesis
+    from hcs_lib.experiments import ch07
+
+    tables = {m: np.array([thesis.CH7_TABLES[m][k] for k in (1, 2, 3)]) for m in thesis.CH7_TABLES}
+    assert all(t.shape == (3, 12, 6) for t in tables.values())
+    counts = {"sigma": "sigma (Tables 7-1..7-3)", "zeta": "Bayes, zeta (Tables 7-4..7-6)",
+              "sigma_s": "spectral (Tables 7-7..7-9)", "one_sided": "one-sided (Tables 7-17..7-19)"}
+    for m, key in counts.items():
+        assert ch07.count_correct(tables[m]) == thesis.CH7_COUNTS[key][0], m
+    assert (tables["sigma_s"].min(), tables["sigma_s"].max()) == thesis.CH7_SIGMA_S_RANGE
+    ds = ch07.discrimination(tables["sigma"])[1]
+    assert abs(ds - thesis.CH7_DELTA_SIGMA["preprocessed (7-6)"]) < 0.005, ds

@@ -157,3 +157,12 @@ def test_the_rule_is_symmetric_in_the_side():
         x = np.array(signs, float) * np.arange(1, 7)
         a, b = decide(x, 0.0, ">"), decide(-x, 0.0, "<")
         assert a == b
+
+
+def test_a_count_with_ties_says_how_many_fall_on_each_side():
+    from hcs_lib.experiments.verdicts import judge_replicates
+
+    v = judge_replicates([-1.0] * 17 + [1.0] * 10 + [0.0] * 81, 0.0, "<", what="x", quick=False)
+    assert "17 of 108 replicates below 0, 10 above it and 81 equal to it" in v.text, v.text
+    w = judge_replicates([-0.3, 0.2, 0.7, 0.5, 0.4, 0.6], 0.0, ">", what="d", quick=False)
+    assert "−" in w.text and "-" not in w.text.split("d ", 1)[1], w.text     # the typographic minus

@@ -71,7 +71,7 @@ def fit_hybrid(subject: str, eps_s: float | None = None, n_codes: int = N_CODES,
     ``k``: the input space {x^k, u^k, z^10} of eq 5-14 (and of the Ck steering model); None for the
     k Chapter 4 selected for the run (Table 4-1); Chapter 8 varies it (Fig. 8-3).
 
-    ``eps_s=None`` chooses eps_s on road #4 (deviation 44); 0 switches the modification off.
+    ``eps_s=None`` chooses eps_s on road #4 (deviation 45); 0 switches the modification off.
     ``pedal="mlp"``: the behaviour-cloning baseline (a softmax classifier over the actions, :data:`BC`)
     in place of the thesis's code-based pedal model, all else the same; ``pedal="switched"``: the
     alternative architecture of Fig. 5-13 (see :class:`~hcs_lib.learning.hybrid.HybridModel`).

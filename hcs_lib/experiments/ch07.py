@@ -35,7 +35,7 @@ from .protocol import SIGNALS, TRANSFORMS, check_columns, run_signals
 __all__ = ["SIGNALS", "TRANSFORMS", "run_signals", "row_index", "similarity_tables", "bayes_tables",
            "spectral_tables", "dtw_tables", "count_correct", "discrimination", "sigma_matrix",
            "maneuver_segments", "dtw_distance", "task_tables", "drift_tables", "vowels_tables",
-           "protocol_table", "compute_tables", "chapter_tables", "TRIALS", "SEEDS", "N_STATES",
+           "compute_tables", "chapter_tables", "TRIALS", "SEEDS", "N_STATES",
            "KAPPAS", "REPLICATE_SEEDS", "PLAIN_FRAMES"]
 
 ROADS = (1, 2, 3)
@@ -179,14 +179,19 @@ def count_correct(table, larger_is_better: bool = True) -> int:
 
 
 def discrimination(table):
-    """delta_sigma of eq 7-34 per row (3, 12) and Delta_sigma of eq 7-36."""
+    """delta_sigma of eq 7-34 per row (3, 12) and Delta_sigma of eq 7-36, whose logarithm is to base 10.
+
+    Eq 7-36 writes "log"; the thesis's own Delta_sigma = 0.345 for Tables 7-1..7-3 is what -log10
+    of their mean delta_sigma gives (0.343 from the printed three digits; the natural log would
+    give 0.791), so base 10 is what it used (book/deviations.md).
+    """
     table = np.asarray(table)
     delta = np.empty(table.shape[:2])
     for kk, k in enumerate(ROADS):
         for r, (i, _) in enumerate(row_index(k)):
             others = np.delete(table[kk, r], i)
             delta[kk, r] = others.max() / table[kk, r, i]
-    return delta, float(-np.log(delta.mean()))
+    return delta, float(-np.log10(delta.mean()))
 
 
 def maneuver_segments(run, road, min_len: int = 16):
@@ -328,21 +333,6 @@ def vowels_tables(seed: int = 0, n_symbols: int = 64, n_states: int = 8, n_jobs:
                 "pred_bayes": pred_bayes, "y_test": yte}
 
     return cached("ch07_vowels", params, compute, deps=__name__)
-
-
-def protocol_table(values, k: int, caption: str = "", fmt: str = ".3f", larger_is_better: bool = True,
-                   row_label: str = "O({i},{j},{k})", col_label: str = "O({l},{k},{k})"):
-    """One road's (12, 6) table as a :class:`hcs_lib.plotting.Table`, each row's best cell in bold."""
-    from ..plotting import Table
-
-    values = np.asarray(values)
-    rows, hl = [], set()
-    for r, (i, j) in enumerate(row_index(k)):
-        best = int(values[r].argmax() if larger_is_better else values[r].argmin())
-        hl.add((r, best + 1))
-        rows.append([row_label.format(i=i + 1, j=j, k=k)] + list(values[r]))
-    cols = [""] + [col_label.format(l=l + 1, k=k) for l in range(N_SUBJ)]
-    return Table(cols, rows, caption=caption, fmt=["s"] + [fmt] * N_SUBJ, highlight=hl)
 
 
 _TABLES = {"similarity": similarity_tables, "bayes": bayes_tables, "spectral": spectral_tables,

@@ -26,7 +26,7 @@ Two task-based modifications (section 5.1.5) stabilise the controller:
   drive, per car.
 
 Codes an action's data never visited get the floor ``rho`` (Chapter 6's flooring,
-section 6.2.7), so that no code makes an observed action impossible (deviation 42).
+section 6.2.7), so that no code makes an observed action impossible (deviation 43).
 """
 from __future__ import annotations
 

@@ -384,11 +384,11 @@ class Estimate:
         s = self.scale
         if not np.isfinite(self.spread):
             dec, med = round_to_spread(s * self.median, 0.0)
-            body = f"{med} ({spell(self.n)} replicates: too few for an interval)"
+            body = f"{_minus(med)} ({spell(self.n)} replicates: too few for an interval)"
         else:
             dec, med = round_to_spread(s * self.median, s * self.spread)
             lo, hi = _fmt_at(s * self.lo, dec), _fmt_at(s * self.hi, dec)
-            body = f"{med} [{lo}, {hi}]" if lo != hi else med
+            body = f"{_minus(med)} [{_minus(lo)}, {_minus(hi)}]" if lo != hi else _minus(med)
         return f"{body} {self.unit}" if self.unit else body
 
     def __str__(self) -> str:
@@ -420,6 +420,11 @@ def estimate(values, scale: float = 1.0, unit: str = "") -> Estimate:
     return Estimate(tuple(float(v) for v in x), float(np.median(x)), lo, hi, cov, float(scale), unit)
 
 
+def _minus(number: str) -> str:
+    """A printed number with the typographic minus sign (−), as the book's prose writes it."""
+    return number.replace("-", "\u2212")
+
+
 def _threshold_text(side: str, threshold: float, scale: float, unit: str) -> str:
     t = f"{scale * threshold:g}"
     return f"{'above' if side == '>' else 'below'} {t}" + (f" {unit}" if unit else "")
@@ -440,8 +445,12 @@ def judge_replicates(values, threshold: float = 0.0, side: str = ">", *, what: s
         return not_judged(**figures)
     outcome = decide(est.values, threshold, side)
     n_used = t["n_for"] + t["n_against"]
-    count = (f"{t['n_for']} of {n_used} replicates {_threshold_text(side, threshold, scale, unit)}"
-             + (f", {t['n_ties']} equal to it" if t["n_ties"] else ""))
+    where = _threshold_text(side, threshold, scale, unit)
+    if t["n_ties"]:          # every replicate counted: those for, against, and on the threshold
+        count = (f"{t['n_for']} of {n_used + t['n_ties']} replicates {where}, {t['n_against']} "
+                 f"{'below' if side == '>' else 'above'} it and {t['n_ties']} equal to it")
+    else:
+        count = f"{t['n_for']} of {n_used} replicates {where}"
     return Verdict(f"{outcome}: {what} {est}, {count}", figures=figures, outcome=outcome)
 
 
