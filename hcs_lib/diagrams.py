@@ -113,7 +113,7 @@ def hcs_model(space, title: str = "Fig. 2-4"):
     _arrow(b, model, car_b, "δ, φ\n(k+1)", offset=(0, 0.03))
     _arrow(b, (0.9, 0.5), (0.2, 0.22), None, rad=-0.35)
     b.text(0.55, 0.04, "each step, delays z⁻¹ turn the state and the controls into the next step's history",
-           fontsize=8.5, ha="center", transform=b.transAxes, color="0.3")
+           fontsize=9.5, ha="center", transform=b.transAxes, color="0.3")
     b.set_title(f"(b) a model of the input space {pretty_space(space)} replaces him", fontsize=10)
     fig.suptitle(f"{title}: from a human controller to an HCS model", fontsize=10)
     fig.tight_layout()
@@ -144,13 +144,13 @@ def body_view(road, state, n_r: int, horizon: float | None = None, title: str = 
     pts = np.outer(rx, right) + np.outer(ry, fwd) + [x, y]
     a.plot(pts[:, 0], pts[:, 1], "o", ms=4, color="C0", label=f"the {n_r} points of z")
     a.set_aspect("equal", adjustable="datalim")
-    a.legend(fontsize=8.5, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2)
+    a.legend(fontsize=9.5, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2)
     a.set_title("world frame (m)", fontsize=10)
     b.axhline(0, color="0.8", lw=0.6)
     b.axvline(0, color="0.8", lw=0.6)
     b.plot(rx, ry, "o-", ms=4, color="C0")
     for i in range(n_r):
-        b.annotate(f"{i + 1}", (rx[i], ry[i]), textcoords="offset points", xytext=(4, 0), fontsize=8)
+        b.annotate(f"{i + 1}", (rx[i], ry[i]), textcoords="offset points", xytext=(4, 0), fontsize=9.5)
     b.plot(0, 0, marker="^", ms=10, color="C3")
     b.set_xlabel("r_x: to the right (m)")
     b.set_ylabel("r_y: ahead (m)")
@@ -192,15 +192,15 @@ def cascade(net, stages=None, max_inputs: int = 6, title: str = "Fig. 3-1"):
             ax.plot([0, nc + k], [yk, yk], color="0.3", lw=0.8)
             ax.plot(xs[:nc + k], np.full(nc + k, yk), "s", ms=4, color="0.2")
             ax.add_patch(Circle((nc + k, yk), 0.28, facecolor=_FILL["model"], edgecolor="0.2", zorder=3))
-            ax.text(nc + k, yk, str(k + 1), ha="center", va="center", fontsize=8.5, zorder=4)
-            ax.text(nc + k + 0.35, yk - 0.3, acts[k], fontsize=8, color="0.3")
+            ax.text(nc + k, yk, str(k + 1), ha="center", va="center", fontsize=9.5, zorder=4)
+            ax.text(nc + k + 0.35, yk - 0.3, acts[k], fontsize=9.5, color="0.3")
             ax.plot([nc + k, nc + k], [yk + 0.28, top + 0.3], color="C1", lw=0.9)
         for o in range(n_o):                # output units: every line, weights retrained each stage
             yo = top + 0.3 + 0.5 * o
             ax.plot([0, nc + h], [yo, yo], color="C0", lw=0.9)
             ax.plot(xs[:nc + h], np.full(nc + h, yo), "x", ms=5, color="C0")
             ax.add_patch(Circle((nc + h + 0.2, yo), 0.25, facecolor=_FILL["data"], edgecolor="C0", zorder=3))
-            ax.text(nc + h + 0.2, yo, f"y{o + 1}" if n_o > 1 else "y", ha="center", va="center", fontsize=8.5,
+            ax.text(nc + h + 0.2, yo, f"y{o + 1}" if n_o > 1 else "y", ha="center", va="center", fontsize=9.5,
                     zorder=4)
         ax.set_xlim(-0.8, nc + h + 1.2)
         ax.set_ylim(-1.0, top + 0.6 + 0.5 * n_o)
@@ -264,13 +264,13 @@ def hybrid_controller(model, title: str | None = None):
     if pedal == "switched":
         _arrow(ax, gas, pedal_box)
         _arrow(ax, brake, pedal_box)
-    ax.text(0.88, mid - 0.17, increments, ha="center", fontsize=8.5, transform=ax.transAxes, color="0.3")
+    ax.text(0.88, mid - 0.17, increments, ha="center", fontsize=9.5, transform=ax.transAxes, color="0.3")
     if getattr(model, "v_min_", None) is not None:
         ax.text(0.88, mid - 0.24, f"rule 5-27: no braking below\nv_min = {model.v_min_ * MPS_TO_MPH:.1f} mi/h",
-                ha="center", va="top", fontsize=8.5, transform=ax.transAxes, color="0.3")
+                ha="center", va="top", fontsize=9.5, transform=ax.transAxes, color="0.3")
         drawn["v_min"] = float(model.v_min_)
     ax.text(0.11, 0.2 if pedal != "switched" else 0.08, "the car (eqs 2-1..2-19) gives\nx(k+1); the road z(k+1)",
-            ha="center", fontsize=8.5, transform=ax.transAxes, color="0.3")
+            ha="center", fontsize=9.5, transform=ax.transAxes, color="0.3")
     ax.set_title(f"{title}: the hybrid controller — continuous steering, "
                  f"{'switched' if pedal == 'switched' else 'stochastic'} pedal", fontsize=10)
     fig.schematic = drawn
@@ -299,7 +299,7 @@ def hmm(model, top: int = 2, title: str = "Fig. 6-3"):
                                             connectionstyle="arc3,rad=0.18", shrinkA=14, shrinkB=14))
     for i in range(n):
         a.add_patch(Circle(pos[i], 0.2, facecolor=_FILL["model"], edgecolor="0.2", zorder=3))
-        a.text(*pos[i], f"q{i + 1}\n{A[i, i]:.2f}", ha="center", va="center", fontsize=8.5, zorder=4)
+        a.text(*pos[i], f"q{i + 1}\n{A[i, i]:.2f}", ha="center", va="center", fontsize=9.5, zorder=4)
     a.set_xlim(-1.5, 1.5)
     a.set_ylim(-1.5, 1.5)
     a.set_aspect("equal")
@@ -334,15 +334,15 @@ def similarity(result, names=("O₁", "O₂"), title: str = "Fig. 6-4"):
     _arrow(ax, o2, l2)
     _arrow(ax, o1, l2)
     _arrow(ax, o2, l1)
-    ax.text(0.28, 0.84, f"trains; P₁₁ = {P[0, 0]:.3g}", fontsize=9, transform=ax.transAxes, ha="center")
-    ax.text(0.28, 0.12, f"trains; P₂₂ = {P[1, 1]:.3g}", fontsize=9, transform=ax.transAxes, ha="center")
-    ax.text(0.2, 0.5, f"P₁₂ = {P[0, 1]:.3g}", fontsize=9, transform=ax.transAxes, ha="right", va="center")
-    ax.text(0.36, 0.5, f"P₂₁ = {P[1, 0]:.3g}", fontsize=9, transform=ax.transAxes, ha="left", va="center")
+    ax.text(0.28, 0.84, f"trains; P₁₁ = {P[0, 0]:.3g}", fontsize=9.5, transform=ax.transAxes, ha="center")
+    ax.text(0.28, 0.12, f"trains; P₂₂ = {P[1, 1]:.3g}", fontsize=9.5, transform=ax.transAxes, ha="center")
+    ax.text(0.2, 0.5, f"P₁₂ = {P[0, 1]:.3g}", fontsize=9.5, transform=ax.transAxes, ha="right", va="center")
+    ax.text(0.36, 0.5, f"P₂₁ = {P[1, 0]:.3g}", fontsize=9.5, transform=ax.transAxes, ha="left", va="center")
     sig = _box(ax, 0.83, 0.5, 0.28, 0.3, "σ = √(P₁₂ P₂₁ / (P₁₁ P₂₂))\n(eq 6-15)\n" + f"= {sigma:.3g}", "out", 10)
     _arrow(ax, l1, sig)
     _arrow(ax, l2, sig)
     ax.text(0.5, -0.02, "P_ij = P(O_i | λ_j)^(1/T_i), the probability per symbol (eq 6-14)", ha="center",
-            fontsize=9, transform=ax.transAxes, color="0.3")
+            fontsize=9.5, transform=ax.transAxes, color="0.3")
     ax.set_title(f"{title}: four normalised probabilities make up the similarity measure", fontsize=10)
     fig.schematic = {"P": P.copy(), "sigma": sigma, "n_states": (m1.n_states, m2.n_states)}
     return fig
@@ -371,7 +371,7 @@ def symbol_conversion(encoder, X, signals=None, title: str = "Fig. 6-7"):
         axes[0].plot(X[:, d], lw=0.6, label=signals[d])
         axes[1].plot(U[:, d], lw=0.6)
     axes[0].set_title("(1) the data set X: one column per signal", fontsize=10)
-    axes[0].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))   # beside the traces, not on them
+    axes[0].legend(fontsize=9.5, loc="upper left", bbox_to_anchor=(1.01, 1.0))   # beside the traces, not on them
     axes[1].set_title("(2) normalised by the scale vector s (eq 6-40)", fontsize=10)
     shown = np.log10(F.T + 1e-6 * max(float(F.max()), 1e-300))      # spectra span decades: a log scale
     im = axes[2].imshow(shown, aspect="auto", cmap="magma", interpolation="nearest")
@@ -382,7 +382,7 @@ def symbol_conversion(encoder, X, signals=None, title: str = "Fig. 6-7"):
     edges = np.cumsum([0] + widths)
     for e in edges[1:-1]:
         axes[2].axhline(e - 0.5, color="w", lw=0.6)
-    axes[2].set_yticks((edges[:-1] + edges[1:]) / 2 - 0.5, [f"{s} ({t})" for s, t in zip(signals, tr)], fontsize=8)
+    axes[2].set_yticks((edges[:-1] + edges[1:]) / 2 - 0.5, [f"{s} ({t})" for s, t in zip(signals, tr)], fontsize=9.5)
     axes[2].set_title(f"(3) spectra of frames of κ₁ = {encoder.kappa1} samples every κ₂ = {encoder.kappa2}: "
                       f"{F.shape[1]} features per frame (log₁₀)", fontsize=10)
     fig.colorbar(im, ax=axes[2], fraction=0.03)
@@ -408,7 +408,7 @@ def walsh(k: int, sample=None, sample_label: str = "φ", n_shown: int = 8, title
     a = axes[0]
     for p, row in enumerate(W):
         a.step(np.arange(k + 1), np.r_[row, row[-1]] * 0.4 - 1.2 * p, where="post", lw=1)
-        a.text(-0.5, -1.2 * p, f"wal({p})", ha="right", va="center", fontsize=8.5)
+        a.text(-0.5, -1.2 * p, f"wal({p})", ha="right", va="center", fontsize=9.5)
     a.set_xlim(-4, k)
     a.set_axis_off()
     a.set_title(f"(a) the first {len(W)} Walsh functions, k = {k}", fontsize=10)

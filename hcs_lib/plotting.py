@@ -23,7 +23,7 @@ def style() -> None:
     mpl.rcParams.update({
         "figure.figsize": (7.5, 3.6), "figure.dpi": 100, "savefig.dpi": 120,
         "axes.grid": True, "grid.alpha": 0.3, "axes.spines.top": False, "axes.spines.right": False,
-        "font.size": 10, "axes.titlesize": 10, "legend.fontsize": 8, "legend.frameon": False,
+        "font.size": 10, "axes.titlesize": 10, "legend.fontsize": 9.5, "legend.frameon": False,
     })
 
 
@@ -93,8 +93,11 @@ class Table:
                     txt += f' <span class="thesis">({th})</span>'
                 cells.append(f"<td{cls[j]}>{txt}</td>")
             body.append("<tr>" + "".join(cells) + "</tr>")
-        cap = f"<caption>{html.escape(self.caption)}</caption>" if self.caption else ""
-        return f"<table>{cap}<thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody></table>"
+        # the caption above the table at the width of the text, not squeezed to a narrow table's; the
+        # figure scrolls sideways when the table is wider than the page
+        cap = f"<figcaption>{html.escape(self.caption)}</figcaption>" if self.caption else ""
+        return (f'<figure class="hcs-table">{cap}<table><thead><tr>{head}</tr></thead>'
+                f"<tbody>{''.join(body)}</tbody></table></figure>")
 
     def __repr__(self):
         w = [max(len(str(c)), 8) for c in self.columns]

@@ -16,8 +16,9 @@ def test_table_html_has_caption_header_cells_and_bold_highlights():
     t = Table(["run", "σ", "n"], [["X(1,2) <Cq>", 0.12345, 7], ["X(3,1)", np.float64(np.nan), 8]],
               caption="A & B", fmt=["s", ".3f", "d"], highlight={(0, 1)})
     html = t._repr_html_()
-    assert html.startswith('<table><caption>A &amp; B</caption><thead><tr><th>run</th><th class="num">σ</th>'
-                           '<th class="num">n</th>')
+    assert html.startswith('<figure class="hcs-table"><figcaption>A &amp; B</figcaption><table><thead><tr>'
+                           '<th>run</th><th class="num">σ</th><th class="num">n</th>')
+    assert html.endswith("</table></figure>")
     # escaped, formatted, bold; words left-aligned, numbers marked for the right
     assert '<td>X(1,2) &lt;Cq&gt;</td><td class="num"><b>0.123</b></td><td class="num">7</td>' in html
     assert '<td class="num">—</td>' in html                                         # a missing value, never "nan"

@@ -166,3 +166,15 @@ def test_a_count_with_ties_says_how_many_fall_on_each_side():
     assert "17 of 108 replicates below 0, 10 above it and 81 equal to it" in v.text, v.text
     w = judge_replicates([-0.3, 0.2, 0.7, 0.5, 0.4, 0.6], 0.0, ">", what="d", quick=False)
     assert "−" in w.text and "-" not in w.text.split("d ", 1)[1], w.text     # the typographic minus
+
+
+def test_a_conjunction_names_each_part_with_its_outcome_as_a_verb():
+    from hcs_lib.experiments.verdicts import conjunction, judge_replicates
+
+    fast = judge_replicates([2.0] * 8, 1.0, ">", what="speed-up", quick=False)
+    steady = judge_replicates([0.1, -0.1] * 4, 0.0, "<", what="difference", quick=False)
+    v = conjunction({"faster": fast, "steadier": steady}, quick=False)
+    assert v.outcome == "partly"
+    assert v.text.startswith("partly — faster holds (speed-up 2, 8 of 8 replicates above 1); "
+                             "steadier is undecided (difference"), v.text
+    assert ": holds:" not in v.text and "faster:" not in v.text

@@ -514,8 +514,21 @@ def conjunction(parts: Mapping[str, Verdict], *, quick: bool | None = None) -> V
     if is_quick(quick) or any(v.outcome == "not judged" for v in parts.values()):
         return not_judged(**figures)
     outcome = combine({k: v.outcome for k, v in parts.items()})
-    return Verdict(f"{outcome} — " + "; ".join(f"{k}: {v.text}" for k, v in parts.items()), figures=figures,
+    return Verdict(f"{outcome} — " + "; ".join(_part_text(k, v) for k, v in parts.items()), figures=figures,
                    outcome=outcome)
+
+
+#: How a part of a claim reads with its outcome: "faster holds (…)", "steadier is undecided (…)".
+_PART_VERB = {"holds": "holds", "fails": "fails", "partly": "holds in part", "undecided": "is undecided"}
+
+
+def _part_text(name: str, v: Verdict) -> str:
+    """One part of a :func:`conjunction`: its name, its outcome as a verb, and its figures in brackets
+    (rather than a chain of colons, "faster: holds: ...")."""
+    lead = f"{v.outcome}: "
+    if v.text.startswith(lead):
+        return f"{name} {_PART_VERB[v.outcome]} ({v.text[len(lead):]})"
+    return f"{name}: {v.text}"
 
 
 __all__ += ["conjunction"]
