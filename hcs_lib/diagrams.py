@@ -15,6 +15,8 @@ with the object.
 - :func:`symbol_conversion`  Fig. 6-7: data to symbols, stage by stage, through a fitted encoder
 - :func:`walsh`              Fig. 6-8: the Walsh functions and a stretch of control data
 - :func:`lbg`                Fig. 6-10: the LBG algorithm with a fitted quantiser's codebook sizes
+- :func:`instructors`        Fig. 9-1: virtual instructors, from a model-by-human table of sigma
+- :func:`advice`             Fig. 9-2: an expert's model advising an apprentice, along his recorded run
 """
 from __future__ import annotations
 
@@ -25,7 +27,7 @@ from matplotlib.patches import Circle, FancyArrowPatch, FancyBboxPatch
 from .base import check_fitted
 
 __all__ = ["pretty_space", "hcs_model", "body_view", "cascade", "hybrid_controller", "hmm", "similarity",
-           "symbol_conversion", "walsh", "lbg"]
+           "symbol_conversion", "walsh", "lbg", "instructors", "advice"]
 
 _BOX = {"boxstyle": "round,pad=0.02,rounding_size=0.02", "linewidth": 1.0, "edgecolor": "0.25"}
 _FILL = {"data": "#eef3fb", "model": "#fdf1e0", "plant": "#e9f5e9", "human": "#f6e8f3", "out": "#ffffff"}
@@ -55,7 +57,7 @@ def _edge(b, toward):
     return x + t * dx, y + t * dy
 
 
-def _arrow(ax, a, b, text=None, rad=0.0, size=9, offset=(0.0, 0.02)):
+def _arrow(ax, a, b, text=None, rad=0.0, size=9.5, offset=(0.0, 0.02)):
     """An arrow from box (or point) ``a`` to box (or point) ``b``, labelled ``text`` at its middle."""
     pa = a[:2] if len(a) == 2 else _edge(a, b[:2])
     pb = b[:2] if len(b) == 2 else _edge(b, a[:2])
@@ -84,7 +86,7 @@ def pretty_space(space) -> str:
 def hcs_model(space, title: str = "Fig. 2-4"):
     """Fig. 2-4 from an :class:`~hcs_lib.plant.input_space.InputSpace`: (a) the human closes the loop;
     (b) a static HCS model does, fed the time-delayed histories and the road view that ``space`` holds."""
-    fig, (a, b) = plt.subplots(1, 2, figsize=(10.5, 3.8), gridspec_kw={"width_ratios": [1, 1.7]})
+    fig, (a, b) = plt.subplots(1, 2, figsize=(9.4, 3.9), gridspec_kw={"width_ratios": [1, 1.7]})
     for ax in (a, b):
         ax.set_axis_off()
     road = _box(a, 0.2, 0.82, 0.3, 0.14, "road ahead", "data")
@@ -102,12 +104,12 @@ def hcs_model(space, title: str = "Fig. 2-4"):
     inputs = []
     for (name, k), yy in zip(shown, y):
         taps = f"{name}(k), …, {name}(k−{k - 1})" if k > 1 else f"{name}(k)"
-        inputs.append(_box(b, 0.22, yy, 0.38, 0.075, f"{taps}  [{k}]", "data", 8.5))
+        inputs.append(_box(b, 0.22, yy, 0.38, 0.075, f"{taps}  [{k}]", "data", 9.5))
     if space.n_rx:
         inputs.append(_box(b, 0.22, y[len(shown)], 0.38, 0.075, f"road view z: r_x, r_y (1..{space.n_rx})  "
-                           f"[{space.n_rx + space.n_ry}]", "data", 8.5))
-    model = _box(b, 0.62, 0.6, 0.2, 0.3, f"HCS model Γ\n{space.n_in} inputs\n(a static map)", "model", 9)
-    car_b = _box(b, 0.9, 0.6, 0.15, 0.18, "car", "plant", 9)
+                           f"[{space.n_rx + space.n_ry}]", "data", 9.5))
+    model = _box(b, 0.62, 0.6, 0.2, 0.3, f"HCS model Γ\n{space.n_in} inputs\n(a static map)", "model", 9.5)
+    car_b = _box(b, 0.9, 0.6, 0.15, 0.18, "car", "plant", 9.5)
     for box in inputs:
         _arrow(b, box, model)
     _arrow(b, model, car_b, "δ, φ\n(k+1)", offset=(0, 0.03))
@@ -229,8 +231,8 @@ def hybrid_controller(model, title: str | None = None):
     space = model.space
     top, mid, low = 0.84, 0.5, 0.16
     zeta = _box(ax, 0.11, mid, 0.17, 0.3, f"input vector ζ(k)\n{pretty_space(space)}\n{space.n_in} inputs",
-                "data", 7.5)
-    steer = _box(ax, 0.46, top, 0.3, 0.14, f"steering: linear Ck\n({space.n_in} weights + bias)", "model", 9)
+                "data", 9.5)
+    steer = _box(ax, 0.46, top, 0.3, 0.14, f"steering: linear Ck\n({space.n_in} weights + bias)", "model", 9.5)
     out_d = _box(ax, 0.88, top, 0.16, 0.1, "δ(k+1)", "out")
     _arrow(ax, zeta, steer)
     _arrow(ax, steer, out_d)
@@ -240,26 +242,26 @@ def hybrid_controller(model, title: str | None = None):
     increments = f"Δφ_g = {model.dphi_g_:.0f} N, Δφ_b = {model.dphi_b_:.0f} N"
     if pedal == "mlp":
         last = _box(ax, 0.46, mid, 0.3, 0.16, f"behaviour-cloning MLP\nP(A_i | ζ) over the {N_ACTIONS} actions",
-                    "model", 7.5)
+                    "model", 9.5)
         _arrow(ax, zeta, last)
     else:
-        vq = _box(ax, 0.35, mid, 0.16, 0.16, f"vector quantiser\n{n_codes} codes:\ncode S_l", "model", 9)
+        vq = _box(ax, 0.35, mid, 0.16, 0.16, f"vector quantiser\n{n_codes} codes:\ncode S_l", "model", 9.5)
         _arrow(ax, zeta, vq)
         if pedal == "switched":
             last = _box(ax, 0.6, mid, 0.22, 0.18, "switch gas ↔ brake?\n(the one discrete event,\nfrom the code)",
-                        "model", 7.5)
+                        "model", 9.5)
             _arrow(ax, vq, last)
-            gas = _box(ax, 0.36, low, 0.21, 0.12, "φ ≥ 0: least-squares\npedal model", "model", 9)
-            brake = _box(ax, 0.61, low, 0.21, 0.12, "φ < 0: least-squares\npedal model", "model", 9)
+            gas = _box(ax, 0.36, low, 0.21, 0.12, "φ ≥ 0: least-squares\npedal model", "model", 9.5)
+            brake = _box(ax, 0.61, low, 0.21, 0.12, "φ < 0: least-squares\npedal model", "model", 9.5)
             _arrow(ax, last, gas)
             _arrow(ax, last, brake)
             drawn["pedal_models"] = len(model.pedal_models_)
         else:
             last = _box(ax, 0.6, mid, 0.22, 0.18, f"P(A_i | S_l), eq 5-19\n{N_ACTIONS} actions A_i, priors\n"
-                        f"ε_s = {model.eps_s_:g} ({model.modification_})", "model", 9)
+                        f"ε_s = {model.eps_s_:g} ({model.modification_})", "model", 9.5)
             _arrow(ax, vq, last)
     pedal_box = _box(ax, 0.88, mid, 0.16, 0.18, "φ(k+1):\nφ(k) ± Δφ\nor a switch" if pedal == "switched" else
-                     "φ(k+1) =\nφ(k) ± Δφ", "out", 9)
+                     "φ(k+1) =\nφ(k) ± Δφ", "out", 9.5)
     _arrow(ax, last, pedal_box, None)
     if pedal == "switched":
         _arrow(ax, gas, pedal_box)
@@ -328,8 +330,8 @@ def similarity(result, names=("O₁", "O₂"), title: str = "Fig. 6-4"):
     fig, ax = _canvas(9.0, 4.0)
     o1 = _box(ax, 0.11, 0.78, 0.17, 0.13, names[0], "data")
     o2 = _box(ax, 0.11, 0.22, 0.17, 0.13, names[1], "data")
-    l1 = _box(ax, 0.5, 0.78, 0.2, 0.17, f"λ₁\n{m1.n_states} states,\n{m1.n_symbols} symbols", "model", 9)
-    l2 = _box(ax, 0.5, 0.22, 0.2, 0.17, f"λ₂\n{m2.n_states} states,\n{m2.n_symbols} symbols", "model", 9)
+    l1 = _box(ax, 0.5, 0.78, 0.2, 0.17, f"λ₁\n{m1.n_states} states,\n{m1.n_symbols} symbols", "model", 9.5)
+    l2 = _box(ax, 0.5, 0.22, 0.2, 0.17, f"λ₂\n{m2.n_states} states,\n{m2.n_symbols} symbols", "model", 9.5)
     _arrow(ax, o1, l1)
     _arrow(ax, o2, l2)
     _arrow(ax, o1, l2)
@@ -446,11 +448,11 @@ def lbg(quantizer, title: str = "Fig. 6-10"):
     sizes, dist = sorted(last), [last[L] for L in sorted(last)]
     fig, (a, b) = plt.subplots(1, 2, figsize=(9.5, 3.6), gridspec_kw={"width_ratios": [1.2, 1]})
     a.set_axis_off()
-    s1 = _box(a, 0.5, 0.9, 0.8, 0.11, "#1 one codeword: the mean of the data (L = 1)", "model", 9)
+    s1 = _box(a, 0.5, 0.9, 0.8, 0.11, "#1 one codeword: the mean of the data (L = 1)", "model", 9.5)
     s2 = _box(a, 0.5, 0.7, 0.8, 0.11, f"#2 split each codeword q into q(1 ± ε), ε = {quantizer.split_offset:g}",
-              "model", 7.5)
-    s3 = _box(a, 0.5, 0.5, 0.8, 0.11, "#3 assign every vector to its nearest codeword", "model", 9)
-    s4 = _box(a, 0.5, 0.3, 0.8, 0.11, "#4 move each codeword to its cell's mean", "model", 9)
+              "model", 9.5)
+    s3 = _box(a, 0.5, 0.5, 0.8, 0.11, "#3 assign every vector to its nearest codeword", "model", 9.5)
+    s4 = _box(a, 0.5, 0.3, 0.8, 0.11, "#4 move each codeword to its cell's mean", "model", 9.5)
     s5 = _box(a, 0.5, 0.1, 0.8, 0.11, f"#5 distortion still falling by ≥ {quantizer.tol:g}? back to #3; "
               f"L < {quantizer.n_codes}? back to #2", "model", 10)
     for p, q in ((s1, s2), (s2, s3), (s3, s4), (s4, s5)):
@@ -467,4 +469,103 @@ def lbg(quantizer, title: str = "Fig. 6-10"):
     fig.tight_layout()
     fig.schematic = {"sizes": sizes, "distortion": dist, "split_offset": quantizer.split_offset,
                      "tol": quantizer.tol}
+    return fig
+
+
+def instructors(sigma, names, expert: str, apprentice: str, title: str = "Fig. 9-1"):
+    """Fig. 9-1 from a model-by-human table of sigma (Chapter 8's Table 8-2 or 8-3): (a) one expert's
+    model and every other human it could advise; (b) one apprentice and every other subject's model
+    that could advise him.  Each arrow carries the sigma between that model's drive and that human's
+    run, its width growing with it: how alike the two already drive, so 1 - sigma is how far the
+    apprentice has to come.
+
+    ``sigma`` (n, n): row i a subject's model, column j a human, in the order of ``names``.
+    """
+    S = np.asarray(sigma, dtype=float)
+    names = [str(n) for n in names]
+    if S.ndim != 2 or S.shape != (len(names), len(names)):
+        raise ValueError(f"sigma must be ({len(names)}, {len(names)}): one row per model and one column per "
+                         f"human of names, got shape {S.shape}")
+    if not np.all(np.isfinite(S)) or S.min() < 0 or S.max() > 1:
+        raise ValueError("sigma must hold similarities in [0, 1] (eq 6-15)")
+    for who, name in (("expert", expert), ("apprentice", apprentice)):
+        if name not in names:
+            raise ValueError(f"{who} must be one of {names}, got {name!r}")
+    e, p = names.index(expert), names.index(apprentice)
+    others_e = [j for j in range(len(names)) if j != e]
+    others_p = [i for i in range(len(names)) if i != p]
+    fig, (a, b) = plt.subplots(1, 2, figsize=(9.2, 3.9))
+    for ax in (a, b):
+        ax.set_axis_off()
+
+    def fan(ax, centre, kind_c, label_c, ends, kind_e, labels, values, outward):
+        c = _box(ax, 0.2 if outward else 0.8, 0.5, 0.3, 0.16, label_c, kind_c)
+        ys = np.linspace(0.88, 0.12, len(ends))
+        for y, lab, v in zip(ys, labels, values):
+            o = _box(ax, 0.8 if outward else 0.2, y, 0.3, 0.12, lab, kind_e)
+            src, dst = (c, o) if outward else (o, c)
+            pa, pb = _edge(src, dst[:2]), _edge(dst, src[:2])
+            ax.add_patch(FancyArrowPatch(pa, pb, arrowstyle="-|>", mutation_scale=11, color="0.25",
+                                         linewidth=0.6 + 4.0 * v, transform=ax.transAxes))
+            ax.text(0.5, (pa[1] + pb[1]) / 2 + 0.015, f"σ = {v:.2f}", ha="center", va="bottom",
+                    fontsize=9.5, transform=ax.transAxes, color="0.15",
+                    bbox={"facecolor": "white", "edgecolor": "none", "pad": 0.5})
+
+    fan(a, e, "model", f"{expert}'s model\n(the expert)", others_e, "human",
+        [f"{names[j]} (apprentice)" for j in others_e], [S[e, j] for j in others_e], True)
+    a.set_title("(a) one expert can teach many apprentices", fontsize=10)
+    fan(b, p, "human", f"{apprentice}\n(the apprentice)", others_p, "model",
+        [f"{names[i]}'s model" for i in others_p], [S[i, p] for i in others_p], False)
+    b.set_title("(b) many experts can teach one apprentice", fontsize=10)
+    fig.suptitle(f"{title}: virtual instructors, each arrow the σ between the model's drive and the human's run",
+                 fontsize=10)
+    fig.tight_layout()
+    fig.schematic = {"expert": expert, "apprentice": apprentice,
+                     "one_to_many": {names[j]: float(S[e, j]) for j in others_e},
+                     "many_to_one": {names[i]: float(S[i, p]) for i in others_p}}
+    return fig
+
+
+def advice(model, run, road, seconds: float = 60.0, start: float = 0.0, expert: str = "the expert",
+           apprentice: str = "the apprentice", title: str = "Fig. 9-2"):
+    """Fig. 9-2 from an expert's fitted :class:`~hcs_lib.learning.hcs_model.HCSModel` and an apprentice's
+    recorded run: (a) the augmented interface, in which the expert's model reads the same state and road
+    as the apprentice and shows its own command beside his; (b) that advice over a stretch of the run,
+    computed: at every step, the steering the expert's model would have given in the apprentice's place
+    (its input vectors built from his run, eq 2-26), beside the steering he gave."""
+    from .plant.input_space import input_vectors
+    from .plant.sim import DT
+
+    check_fitted(model, "network_", "fit(runs, roads)")
+    X, Y, k = input_vectors(run, road, model.space)
+    u = model.predict(X)
+    t = np.asarray(k, dtype=float) * DT
+    on = (t >= start) & (t <= start + seconds)
+    if not on.any():
+        raise ValueError(f"the run has no samples between {start:g} s and {start + seconds:g} s")
+    fig, (a, b) = plt.subplots(1, 2, figsize=(9.2, 3.7), gridspec_kw={"width_ratios": [1, 1.25]})
+    a.set_axis_off()
+    human = _box(a, 0.22, 0.72, 0.36, 0.16, f"{apprentice}\n(at the controls)", "human")
+    car = _box(a, 0.78, 0.72, 0.3, 0.16, "simulator\n(car and road)", "plant")
+    screen = _box(a, 0.5, 0.4, 0.44, 0.14, "screen: the road, and the\nexpert's δ beside his", "out")
+    expert_box = _box(a, 0.5, 0.1, 0.62, 0.14, f"{expert}'s HCS model\n{pretty_space(model.space)}, "
+                                                f"{model.space.n_in} inputs", "model", 9.5)
+    _arrow(a, human, car, "δ, φ")
+    _arrow(a, car, screen, None, rad=-0.2)
+    _arrow(a, screen, human, "what he sees", rad=-0.2, offset=(-0.1, 0.0))
+    _arrow(a, (0.9, 0.64), (0.81, 0.17), "state", rad=-0.3, offset=(0.08, 0.0))
+    _arrow(a, expert_box, screen, "advice δ̂", offset=(0.1, -0.03))
+    a.set_title("(a) the augmented interface", fontsize=10)
+    b.plot(t[on], Y[on, 0], color="0.35", lw=0.9, label=f"{apprentice}'s δ")
+    b.plot(t[on], u[on, 0], color="C3", lw=0.9, label=f"advice: {expert}'s model")
+    b.set_xlabel("time (s)")
+    b.set_ylabel("δ (rad)")
+    b.legend(loc="upper right", frameon=True, framealpha=0.9, edgecolor="none")
+    b.set_title("(b) the advice over his drive", fontsize=10)
+    fig.suptitle(f"{title}: an expert's model advising an apprentice as he drives", fontsize=10)
+    fig.tight_layout()
+    gap = u[on, 0] - Y[on, 0]
+    fig.schematic = {"n_in": model.space.n_in, "space": pretty_space(model.space), "n_steps": int(on.sum()),
+                     "advice": u[on, 0].copy(), "own": Y[on, 0].copy(),
+                     "rms_gap": float(np.sqrt(np.mean(gap ** 2)))}
     return fig

@@ -167,3 +167,36 @@ def test_unfitted_objects_and_wrong_data_are_refused_with_what_to_do():
     enc = SymbolEncoder(n_symbols=4).fit([np.random.default_rng(0).normal(size=(400, 5))])
     with pytest.raises(ValueError, match="one column per transform"):
         diagrams.symbol_conversion(enc, np.zeros((100, 3)))
+
+
+def test_fig_9_1_draws_the_tables_sigmas_for_the_chosen_expert_and_apprentice():
+    names = ["Larry", "Moe", "Groucho", "Harpo"]
+    S = np.array([[0.9, 0.2, 0.5, 0.1], [0.3, 0.8, 0.4, 0.2], [0.6, 0.1, 0.7, 0.3], [0.2, 0.4, 0.1, 0.95]])
+    fig = diagrams.instructors(S, names, expert="Groucho", apprentice="Moe")
+    assert fig.schematic["one_to_many"] == {"Larry": 0.6, "Moe": 0.1, "Harpo": 0.3}      # Groucho's row
+    assert fig.schematic["many_to_one"] == {"Larry": 0.2, "Groucho": 0.1, "Harpo": 0.4}  # Moe's column
+    text = _texts(fig)
+    assert "σ = 0.60" in text and "Groucho's model" in text and "Moe\n(the apprentice)" in text
+    other = diagrams.instructors(S, names, expert="Larry", apprentice="Harpo")
+    assert other.schematic["one_to_many"]["Moe"] == 0.2 and other.schematic["many_to_one"]["Moe"] == 0.2
+    with pytest.raises(ValueError, match="expert must be one of"):
+        diagrams.instructors(S, names, expert="Zeppo", apprentice="Moe")
+    with pytest.raises(ValueError, match=r"sigma must be \(4, 4\)"):
+        diagrams.instructors(S[:3], names, expert="Larry", apprentice="Moe")
+
+
+def test_fig_9_2_plots_the_experts_models_own_commands_along_the_apprentices_run(drive):
+    from hcs_lib.learning.hybrid import linear_ck
+    from hcs_lib.plant.input_space import input_vectors
+
+    road, run = drive
+    expert = linear_ck(SPACE, 0).fit([subjects.drive_subject("Larry", road, seed=4)], [road])
+    fig = diagrams.advice(expert, run, road, seconds=30.0, expert="Larry", apprentice="Moe")
+    X, Y, k = input_vectors(run, road, SPACE)
+    on = k * 0.02 <= 30.0
+    assert fig.schematic["n_steps"] == on.sum() and fig.schematic["n_in"] == SPACE.n_in
+    np.testing.assert_array_equal(fig.schematic["advice"], expert.predict(X[on])[:, 0])
+    np.testing.assert_array_equal(fig.schematic["own"], Y[on, 0])
+    assert f"{SPACE.n_in} inputs" in _texts(fig)
+    with pytest.raises(ValueError, match="no samples between"):
+        diagrams.advice(expert, run, road, seconds=10.0, start=1e6)
