@@ -248,6 +248,12 @@ CH7_ONE_SIDED_EXAMPLE = (0.543, 0.466, 0.643, 0.722, 1.185, 0.644)
 #: Fig. 7-7: Delta_sigma levels off with n_s and declines from this n_s to the next.
 CH7_PEAK_STATES = 9
 
+#: Section 3.3: the bound the thesis states for the cost ratio rho of Fig. 3-2 where n_h > 20 and
+#: n_in < 400; eq 3-36's example: Ck epochs and the units they grow to.
+CH3_COST_BOUND = 100
+CH3_EPOCH_EXAMPLE = (140, 15)
+#: Section 3.4.3 (problem C): Ck reaches Cq's final error with this many hidden units, against Cq's.
+CH3_CK_UNITS_TO_CQ = (6, 15)
 #: Table 3-2: test RMS x 1e-3, mean (std); None where the thesis has no entry (Fq on A and C).
 TABLE_3_2 = {
     "A": {"Ck": (42.1, 4.2), "Fk": (127.1, 37.3), "Cq": (94.5, 6.2), "Fq": None},
