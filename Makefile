@@ -25,7 +25,8 @@ book: $(STAMP)
 	HCS_QUICK=0 HCS_PROGRESS=0 $(VENV)/bin/jupyter-book build . -W -n --keep-going --all 2>&1 | tee _build/book.log
 
 # All tests: lint (ruff), library unit/property tests and nbval over every chapter (quick mode) on
-# TEST_WORKERS processes (pytest-xdist: each test file on one worker, the chapters in order on one: conftest.py),
+# TEST_WORKERS processes (pytest-xdist: each test file on one worker; the chapters first, spread over the workers,
+# Chapters 4, 5, 8 in order on one and Chapter 9 after all the others: conftest.py),
 # then the strict quick-mode book build made from the chapters nbval executed (each chapter runs once).
 TEST_WORKERS ?= 2
 test: $(STAMP)

@@ -4,6 +4,7 @@ Quick mode is switched on here, before anything imports hcs_lib.  The kernel run
 in chapters/, as in the book build.
 """
 import os
+from pathlib import Path
 
 os.environ.setdefault("HCS_QUICK", "1")
 
@@ -78,19 +79,100 @@ def pytest_runtest_makereport(item, call):
         rec["failed"] = True
 
 
+#: Chapters that read each other's cached results run in this order, on one worker (each would
+#: otherwise compute the others' results itself); every other chapter runs alone, on whichever worker
+#: is free, before the test files; Chapter 9, whose scoreboard reads the records every other chapter
+#: writes as it runs, waits until all of them have run.
+CHAIN = ("chapters/ch04_continuous_hcs.md", "chapters/ch05_discontinuous_hcs.md", "chapters/ch08_human_to_model.md")
+LAST = "chapters/ch09_conclusion.md"
+
+
+def _quick_seconds() -> dict:
+    """Each chapter's cell time in the last quick run (book/timings.json), for the order of the chapters."""
+    import json
+
+    try:
+        timings = json.loads((Path(__file__).parent / "book" / "timings.json").read_text())
+        return dict(timings["builds"]["quick"]["pages"])
+    except (OSError, ValueError, KeyError):
+        return {}
+
+
 def pytest_xdist_make_scheduler(config, log):
-    """With pytest-xdist (``make test`` runs ``pytest -n 2 --dist loadfile``): each test file on one worker
-    (its module fixtures are built once), and every chapter on one worker, in order, because Chapter 9's
-    scoreboard reads the records the earlier chapters write as they run."""
+    """With pytest-xdist (``make test`` runs ``pytest -n 2 --dist loadfile``): each test file on one
+    worker (its module fixtures are built once), the chapters spread over the workers as :data:`CHAIN`
+    and :data:`LAST` say, the chapters first (the longest work), then the test files."""
     from xdist.scheduler import LoadFileScheduling
 
-    class ChaptersInOrder(LoadFileScheduling):
+    class ChaptersFirst(LoadFileScheduling):
         def _split_scope(self, nodeid):
             path = nodeid.split("::", 1)[0]
-            return "chapters" if path.startswith("chapters/") else path
+            return "chapters/chain" if path in CHAIN else path
+
+        def _chapters_done(self, node) -> bool:
+            """Whether Chapter 9 may go to ``node``: every other chapter has run, or runs on ``node`` before
+            it (a worker runs what it is sent in order; it runs its last item only once it is sent more
+            work or told to stop, so a chapter pending on ``node`` itself must not hold Chapter 9 back)."""
+            if any(k.startswith("chapters/") and k != LAST for k in self.workqueue):
+                return False
+            return all(all(unit.values()) for other, work in self.assigned_work.items() if other is not node
+                       for scope, unit in work.items() if scope.startswith("chapters/"))
+
+        def _assign_work_unit(self, node):
+            for scope in self.workqueue:
+                if scope != LAST or self._chapters_done(node):
+                    break
+            else:
+                return                           # only Chapter 9 is left, and a chapter still runs
+            work_unit = self.workqueue.pop(scope)
+            self.assigned_work.setdefault(node, {})[scope] = work_unit
+            collection = self.registered_collections[node]
+            node.send_runtest_some([collection.index(n) for n, done in work_unit.items() if not done])
+
+        def _reschedule(self, node):
+            if node.shutting_down:
+                return
+            if not self.workqueue:
+                node.shutdown()
+                return
+            if self._pending_of(self.assigned_work[node]) <= 2:
+                self._assign_work_unit(node)
+
+        def mark_test_complete(self, node, item_index, duration=0):
+            super().mark_test_complete(node, item_index, duration)
+            for other in self.nodes:              # a worker left waiting for Chapter 9 may go on now
+                if other is not node:
+                    self._reschedule(other)
+
+        def schedule(self):
+            if self.collection is None and self._check_nodes_have_same_collection():
+                order = list(next(iter(self.registered_collections.values())))
+                scopes = {}
+                for nodeid in order:
+                    scopes.setdefault(self._split_scope(nodeid), {})[nodeid] = False
+                cost = _quick_seconds()
+
+                def rank(sc):          # the chain, the other chapters (longest first), the tests, Chapter 9
+                    if sc == "chapters/chain":
+                        return (0, 0.0)
+                    if sc == LAST:
+                        return (3, 0.0)
+                    if sc.startswith("chapters/"):
+                        return (1, -cost.get(Path(sc).stem, 0.0))
+                    return (2, 0.0)
+
+                for sc in sorted(scopes, key=rank):   # sorted is stable: the collection's order within a rank
+                    self.workqueue[sc] = scopes[sc]
+                self.collection = order
+                for node in self.nodes:
+                    self._assign_work_unit(node)
+                for node in self.nodes:
+                    self._reschedule(node)
+                return
+            super().schedule()
 
     if config.getoption("dist") == "loadfile":
-        return ChaptersInOrder(config, log)
+        return ChaptersFirst(config, log)
     return None
 
 

@@ -529,20 +529,38 @@ def instructors(sigma, names, expert: str, apprentice: str, title: str = "Fig. 9
 def advice(model, run, road, seconds: float = 60.0, start: float = 0.0, expert: str = "the expert",
            apprentice: str = "the apprentice", title: str = "Fig. 9-2"):
     """Fig. 9-2 from an expert's fitted :class:`~hcs_lib.learning.hcs_model.HCSModel` and an apprentice's
-    recorded run: (a) the augmented interface, in which the expert's model reads the same state and road
-    as the apprentice and shows its own command beside his; (b) that advice over a stretch of the run,
-    computed: at every step, the steering the expert's model would have given in the apprentice's place
-    (its input vectors built from his run, eq 2-26), beside the steering he gave."""
+    recorded run: (a) the augmented interface, in which the expert's model reads the same car and road
+    as the apprentice and shows its own command beside his; (b) that advice over a stretch of his run.
+
+    The advice is computed, as a *shadow* of the expert: from ``start`` on, at every step the expert's
+    model is given the apprentice's state and road view (eq 2-26) with its *own* earlier commands as its
+    control history (the apprentice's before ``start``), and its command, clipped to eqs 2-18/2-19, is
+    what the interface would show.  (Given the apprentice's own controls instead, a model of steering
+    smooth enough to drive at all mostly repeats them a step later, which advises nothing.)
+    """
     from .plant.input_space import input_vectors
-    from .plant.sim import DT
+    from .plant.sim import DT, VehicleParams
 
     check_fitted(model, "network_", "fit(runs, roads)")
     X, Y, k = input_vectors(run, road, model.space)
-    u = model.predict(X)
     t = np.asarray(k, dtype=float) * DT
     on = (t >= start) & (t <= start + seconds)
     if not on.any():
         raise ValueError(f"the run has no samples between {start:g} s and {start + seconds:g} s")
+    counts = model.space.counts[:5]
+    off = np.concatenate([[0], np.cumsum(counts)])
+    veh = VehicleParams()
+    lo, hi = np.array([-veh.delta_max, veh.phi_min]), np.array([veh.delta_max, veh.phi_max])
+    u_hist = {"delta": np.asarray(run["delta"], dtype=float).copy(), "phi": np.asarray(run["phi"], dtype=float).copy()}
+    shadow = np.empty((int(on.sum()), 2))
+    for n, r in enumerate(np.flatnonzero(on)):
+        x = X[r].copy()
+        for j, name in ((3, "delta"), (4, "phi")):            # the model's own control history
+            lags = np.arange(counts[j] - 1, -1, -1)
+            x[off[j]:off[j + 1]] = u_hist[name][k[r] - lags]
+        u = np.clip(model.predict(x[None])[0], lo, hi)
+        u_hist["delta"][k[r] + 1], u_hist["phi"][k[r] + 1] = u
+        shadow[n] = u
     fig, (a, b) = plt.subplots(1, 2, figsize=(9.2, 3.7), gridspec_kw={"width_ratios": [1, 1.25]})
     a.set_axis_off()
     human = _box(a, 0.22, 0.72, 0.36, 0.16, f"{apprentice}\n(at the controls)", "human")
@@ -557,15 +575,15 @@ def advice(model, run, road, seconds: float = 60.0, start: float = 0.0, expert: 
     _arrow(a, expert_box, screen, "advice δ̂", offset=(0.1, -0.03))
     a.set_title("(a) the augmented interface", fontsize=10)
     b.plot(t[on], Y[on, 0], color="0.35", lw=0.9, label=f"{apprentice}'s δ")
-    b.plot(t[on], u[on, 0], color="C3", lw=0.9, label=f"advice: {expert}'s model")
+    b.plot(t[on], shadow[:, 0], color="C3", lw=0.9, label=f"advice: {expert}'s model")
     b.set_xlabel("time (s)")
     b.set_ylabel("δ (rad)")
     b.legend(loc="upper right", frameon=True, framealpha=0.9, edgecolor="none")
     b.set_title("(b) the advice over his drive", fontsize=10)
     fig.suptitle(f"{title}: an expert's model advising an apprentice as he drives", fontsize=10)
     fig.tight_layout()
-    gap = u[on, 0] - Y[on, 0]
+    gap = shadow[:, 0] - Y[on, 0]
     fig.schematic = {"n_in": model.space.n_in, "space": pretty_space(model.space), "n_steps": int(on.sum()),
-                     "advice": u[on, 0].copy(), "own": Y[on, 0].copy(),
+                     "advice": shadow[:, 0].copy(), "own": Y[on, 0].copy(),
                      "rms_gap": float(np.sqrt(np.mean(gap ** 2)))}
     return fig

@@ -195,8 +195,11 @@ def test_fig_9_2_plots_the_experts_models_own_commands_along_the_apprentices_run
     X, Y, k = input_vectors(run, road, SPACE)
     on = k * 0.02 <= 30.0
     assert fig.schematic["n_steps"] == on.sum() and fig.schematic["n_in"] == SPACE.n_in
-    np.testing.assert_array_equal(fig.schematic["advice"], expert.predict(X[on])[:, 0])
     np.testing.assert_array_equal(fig.schematic["own"], Y[on, 0])
+    # the shadow: the first step is the model given the run's own inputs; later ones feed back its commands
+    adv = fig.schematic["advice"]
+    assert adv[0] == np.clip(expert.predict(X[:1])[0, 0], -0.2, 0.2)
+    assert np.all(np.abs(adv) <= 0.2) and not np.allclose(adv[5:], expert.predict(X[on])[5:, 0])
     assert f"{SPACE.n_in} inputs" in _texts(fig)
     with pytest.raises(ValueError, match="no samples between"):
         diagrams.advice(expert, run, road, seconds=10.0, start=1e6)
