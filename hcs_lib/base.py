@@ -23,11 +23,14 @@ hybrid controller, the Bayes rival, the monitor, ...) derives from :class:`Estim
   density model (as hmmlearn's), the mean sigma to the reference for the monitor; each class's
   docstring says which.  Errors in the thesis's units have their own names (``rms``).
 
-Where the contract departs from scikit-learn's, and why: a network's *validation data* is a
-``fit`` argument (``fit(X, y, X_val, y_val)``, as Keras's ``validation_data``), not a constructor
-parameter, because an HCS model splits its runs into training and test halves itself
-(``HCSModel(test_fraction=...)``, the split and the stopping rule are its parameters) and hands
-both halves to its network.
+Validation data: a network's is a ``fit`` argument (``fit(X, y, X_val, y_val)``), as in
+scikit-learn's own early-stopping estimators (``HistGradientBoostingRegressor.fit(X, y, ...,
+X_val=None, y_val=None)``), while how to split and when to stop are constructor parameters: an
+HCS model splits its runs into training and test halves itself (``HCSModel(test_fraction=...)``)
+and hands both halves to its network, whose stopping rule (``patience``, ``max_hidden``,
+``epochs``) is its own parameter.  Per-sample masks and a class count (``MLPClassifier.fit(...,
+allowed, allowed_val, n_classes)``) are data, like ``sample_weight`` and ``partial_fit``'s
+``classes``.
 
 ``tests/test_contract.py`` runs scikit-learn's structural checks on every estimator and the
 contract's own (``fit`` returns self, keeps its parameters, refits the same).
