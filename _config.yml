@@ -26,6 +26,7 @@ sphinx:
     - sphinx_exercise          # labelled exercises; gated solutions whose code cells the build executes
   local_extensions:
     chapter_numbers: _ext   # exercises numbered per chapter (8.1, 8.2, ...; A.1 in an appendix)
+    wide_figures: _ext      # a figure wider than the text uses the margin, and the contents sidebar steps aside
   config:
     nb_execution_raise_on_error: true
     nb_execution_show_tb: true

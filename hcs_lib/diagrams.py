@@ -57,7 +57,7 @@ def _edge(b, toward):
     return x + t * dx, y + t * dy
 
 
-def _arrow(ax, a, b, text=None, rad=0.0, size=9.5, offset=(0.0, 0.02)):
+def _arrow(ax, a, b, text=None, rad=0.0, size=9, offset=(0.0, 0.02)):
     """An arrow from box (or point) ``a`` to box (or point) ``b``, labelled ``text`` at its middle."""
     pa = a[:2] if len(a) == 2 else _edge(a, b[:2])
     pb = b[:2] if len(b) == 2 else _edge(b, a[:2])
@@ -86,7 +86,7 @@ def pretty_space(space) -> str:
 def hcs_model(space, title: str = "Fig. 2-4"):
     """Fig. 2-4 from an :class:`~hcs_lib.plant.input_space.InputSpace`: (a) the human closes the loop;
     (b) a static HCS model does, fed the time-delayed histories and the road view that ``space`` holds."""
-    fig, (a, b) = plt.subplots(1, 2, figsize=(9.4, 3.9), gridspec_kw={"width_ratios": [1, 1.7]})
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10.5, 3.8), gridspec_kw={"width_ratios": [1, 1.7]})
     for ax in (a, b):
         ax.set_axis_off()
     road = _box(a, 0.2, 0.82, 0.3, 0.14, "road ahead", "data")
@@ -104,18 +104,18 @@ def hcs_model(space, title: str = "Fig. 2-4"):
     inputs = []
     for (name, k), yy in zip(shown, y):
         taps = f"{name}(k), …, {name}(k−{k - 1})" if k > 1 else f"{name}(k)"
-        inputs.append(_box(b, 0.22, yy, 0.38, 0.075, f"{taps}  [{k}]", "data", 9.5))
+        inputs.append(_box(b, 0.22, yy, 0.38, 0.075, f"{taps}  [{k}]", "data", 8.5))
     if space.n_rx:
         inputs.append(_box(b, 0.22, y[len(shown)], 0.38, 0.075, f"road view z: r_x, r_y (1..{space.n_rx})  "
-                           f"[{space.n_rx + space.n_ry}]", "data", 9.5))
-    model = _box(b, 0.62, 0.6, 0.2, 0.3, f"HCS model Γ\n{space.n_in} inputs\n(a static map)", "model", 9.5)
-    car_b = _box(b, 0.9, 0.6, 0.15, 0.18, "car", "plant", 9.5)
+                           f"[{space.n_rx + space.n_ry}]", "data", 8.5))
+    model = _box(b, 0.62, 0.6, 0.2, 0.3, f"HCS model Γ\n{space.n_in} inputs\n(a static map)", "model", 9)
+    car_b = _box(b, 0.9, 0.6, 0.15, 0.18, "car", "plant", 9)
     for box in inputs:
         _arrow(b, box, model)
     _arrow(b, model, car_b, "δ, φ\n(k+1)", offset=(0, 0.03))
     _arrow(b, (0.9, 0.5), (0.2, 0.22), None, rad=-0.35)
     b.text(0.55, 0.04, "each step, delays z⁻¹ turn the state and the controls into the next step's history",
-           fontsize=9.5, ha="center", transform=b.transAxes, color="0.3")
+           fontsize=8.5, ha="center", transform=b.transAxes, color="0.3")
     b.set_title(f"(b) a model of the input space {pretty_space(space)} replaces him", fontsize=10)
     fig.suptitle(f"{title}: from a human controller to an HCS model", fontsize=10)
     fig.tight_layout()
@@ -146,13 +146,13 @@ def body_view(road, state, n_r: int, horizon: float | None = None, title: str = 
     pts = np.outer(rx, right) + np.outer(ry, fwd) + [x, y]
     a.plot(pts[:, 0], pts[:, 1], "o", ms=4, color="C0", label=f"the {n_r} points of z")
     a.set_aspect("equal", adjustable="datalim")
-    a.legend(fontsize=9.5, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2)
+    a.legend(fontsize=8.5, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2)
     a.set_title("world frame (m)", fontsize=10)
     b.axhline(0, color="0.8", lw=0.6)
     b.axvline(0, color="0.8", lw=0.6)
     b.plot(rx, ry, "o-", ms=4, color="C0")
     for i in range(n_r):
-        b.annotate(f"{i + 1}", (rx[i], ry[i]), textcoords="offset points", xytext=(4, 0), fontsize=9.5)
+        b.annotate(f"{i + 1}", (rx[i], ry[i]), textcoords="offset points", xytext=(4, 0), fontsize=8)
     b.plot(0, 0, marker="^", ms=10, color="C3")
     b.set_xlabel("r_x: to the right (m)")
     b.set_ylabel("r_y: ahead (m)")
@@ -194,15 +194,15 @@ def cascade(net, stages=None, max_inputs: int = 6, title: str = "Fig. 3-1"):
             ax.plot([0, nc + k], [yk, yk], color="0.3", lw=0.8)
             ax.plot(xs[:nc + k], np.full(nc + k, yk), "s", ms=4, color="0.2")
             ax.add_patch(Circle((nc + k, yk), 0.28, facecolor=_FILL["model"], edgecolor="0.2", zorder=3))
-            ax.text(nc + k, yk, str(k + 1), ha="center", va="center", fontsize=9.5, zorder=4)
-            ax.text(nc + k + 0.35, yk - 0.3, acts[k], fontsize=9.5, color="0.3")
+            ax.text(nc + k, yk, str(k + 1), ha="center", va="center", fontsize=8.5, zorder=4)
+            ax.text(nc + k + 0.35, yk - 0.3, acts[k], fontsize=8, color="0.3")
             ax.plot([nc + k, nc + k], [yk + 0.28, top + 0.3], color="C1", lw=0.9)
         for o in range(n_o):                # output units: every line, weights retrained each stage
             yo = top + 0.3 + 0.5 * o
             ax.plot([0, nc + h], [yo, yo], color="C0", lw=0.9)
             ax.plot(xs[:nc + h], np.full(nc + h, yo), "x", ms=5, color="C0")
             ax.add_patch(Circle((nc + h + 0.2, yo), 0.25, facecolor=_FILL["data"], edgecolor="C0", zorder=3))
-            ax.text(nc + h + 0.2, yo, f"y{o + 1}" if n_o > 1 else "y", ha="center", va="center", fontsize=9.5,
+            ax.text(nc + h + 0.2, yo, f"y{o + 1}" if n_o > 1 else "y", ha="center", va="center", fontsize=8.5,
                     zorder=4)
         ax.set_xlim(-0.8, nc + h + 1.2)
         ax.set_ylim(-1.0, top + 0.6 + 0.5 * n_o)
@@ -231,8 +231,8 @@ def hybrid_controller(model, title: str | None = None):
     space = model.space
     top, mid, low = 0.84, 0.5, 0.16
     zeta = _box(ax, 0.11, mid, 0.17, 0.3, f"input vector ζ(k)\n{pretty_space(space)}\n{space.n_in} inputs",
-                "data", 9.5)
-    steer = _box(ax, 0.46, top, 0.3, 0.14, f"steering: linear Ck\n({space.n_in} weights + bias)", "model", 9.5)
+                "data", 7.5)
+    steer = _box(ax, 0.46, top, 0.3, 0.14, f"steering: linear Ck\n({space.n_in} weights + bias)", "model", 9)
     out_d = _box(ax, 0.88, top, 0.16, 0.1, "δ(k+1)", "out")
     _arrow(ax, zeta, steer)
     _arrow(ax, steer, out_d)
@@ -242,37 +242,37 @@ def hybrid_controller(model, title: str | None = None):
     increments = f"Δφ_g = {model.dphi_g_:.0f} N, Δφ_b = {model.dphi_b_:.0f} N"
     if pedal == "mlp":
         last = _box(ax, 0.46, mid, 0.3, 0.16, f"behaviour-cloning MLP\nP(A_i | ζ) over the {N_ACTIONS} actions",
-                    "model", 9.5)
+                    "model", 7.5)
         _arrow(ax, zeta, last)
     else:
-        vq = _box(ax, 0.35, mid, 0.16, 0.16, f"vector quantiser\n{n_codes} codes:\ncode S_l", "model", 9.5)
+        vq = _box(ax, 0.35, mid, 0.16, 0.16, f"vector quantiser\n{n_codes} codes:\ncode S_l", "model", 9)
         _arrow(ax, zeta, vq)
         if pedal == "switched":
             last = _box(ax, 0.6, mid, 0.22, 0.18, "switch gas ↔ brake?\n(the one discrete event,\nfrom the code)",
-                        "model", 9.5)
+                        "model", 7.5)
             _arrow(ax, vq, last)
-            gas = _box(ax, 0.36, low, 0.21, 0.12, "φ ≥ 0: least-squares\npedal model", "model", 9.5)
-            brake = _box(ax, 0.61, low, 0.21, 0.12, "φ < 0: least-squares\npedal model", "model", 9.5)
+            gas = _box(ax, 0.36, low, 0.21, 0.12, "φ ≥ 0: least-squares\npedal model", "model", 9)
+            brake = _box(ax, 0.61, low, 0.21, 0.12, "φ < 0: least-squares\npedal model", "model", 9)
             _arrow(ax, last, gas)
             _arrow(ax, last, brake)
             drawn["pedal_models"] = len(model.pedal_models_)
         else:
             last = _box(ax, 0.6, mid, 0.22, 0.18, f"P(A_i | S_l), eq 5-19\n{N_ACTIONS} actions A_i, priors\n"
-                        f"ε_s = {model.eps_s_:g} ({model.modification_})", "model", 9.5)
+                        f"ε_s = {model.eps_s_:g} ({model.modification_})", "model", 9)
             _arrow(ax, vq, last)
     pedal_box = _box(ax, 0.88, mid, 0.16, 0.18, "φ(k+1):\nφ(k) ± Δφ\nor a switch" if pedal == "switched" else
-                     "φ(k+1) =\nφ(k) ± Δφ", "out", 9.5)
+                     "φ(k+1) =\nφ(k) ± Δφ", "out", 9)
     _arrow(ax, last, pedal_box, None)
     if pedal == "switched":
         _arrow(ax, gas, pedal_box)
         _arrow(ax, brake, pedal_box)
-    ax.text(0.88, mid - 0.17, increments, ha="center", fontsize=9.5, transform=ax.transAxes, color="0.3")
+    ax.text(0.88, mid - 0.17, increments, ha="center", fontsize=8.5, transform=ax.transAxes, color="0.3")
     if getattr(model, "v_min_", None) is not None:
         ax.text(0.88, mid - 0.24, f"rule 5-27: no braking below\nv_min = {model.v_min_ * MPS_TO_MPH:.1f} mi/h",
-                ha="center", va="top", fontsize=9.5, transform=ax.transAxes, color="0.3")
+                ha="center", va="top", fontsize=8.5, transform=ax.transAxes, color="0.3")
         drawn["v_min"] = float(model.v_min_)
     ax.text(0.11, 0.2 if pedal != "switched" else 0.08, "the car (eqs 2-1..2-19) gives\nx(k+1); the road z(k+1)",
-            ha="center", fontsize=9.5, transform=ax.transAxes, color="0.3")
+            ha="center", fontsize=8.5, transform=ax.transAxes, color="0.3")
     ax.set_title(f"{title}: the hybrid controller — continuous steering, "
                  f"{'switched' if pedal == 'switched' else 'stochastic'} pedal", fontsize=10)
     fig.schematic = drawn
@@ -301,7 +301,7 @@ def hmm(model, top: int = 2, title: str = "Fig. 6-3"):
                                             connectionstyle="arc3,rad=0.18", shrinkA=14, shrinkB=14))
     for i in range(n):
         a.add_patch(Circle(pos[i], 0.2, facecolor=_FILL["model"], edgecolor="0.2", zorder=3))
-        a.text(*pos[i], f"q{i + 1}\n{A[i, i]:.2f}", ha="center", va="center", fontsize=9.5, zorder=4)
+        a.text(*pos[i], f"q{i + 1}\n{A[i, i]:.2f}", ha="center", va="center", fontsize=8.5, zorder=4)
     a.set_xlim(-1.5, 1.5)
     a.set_ylim(-1.5, 1.5)
     a.set_aspect("equal")
@@ -330,21 +330,21 @@ def similarity(result, names=("O₁", "O₂"), title: str = "Fig. 6-4"):
     fig, ax = _canvas(9.0, 4.0)
     o1 = _box(ax, 0.11, 0.78, 0.17, 0.13, names[0], "data")
     o2 = _box(ax, 0.11, 0.22, 0.17, 0.13, names[1], "data")
-    l1 = _box(ax, 0.5, 0.78, 0.2, 0.17, f"λ₁\n{m1.n_states} states,\n{m1.n_symbols} symbols", "model", 9.5)
-    l2 = _box(ax, 0.5, 0.22, 0.2, 0.17, f"λ₂\n{m2.n_states} states,\n{m2.n_symbols} symbols", "model", 9.5)
+    l1 = _box(ax, 0.5, 0.78, 0.2, 0.17, f"λ₁\n{m1.n_states} states,\n{m1.n_symbols} symbols", "model", 9)
+    l2 = _box(ax, 0.5, 0.22, 0.2, 0.17, f"λ₂\n{m2.n_states} states,\n{m2.n_symbols} symbols", "model", 9)
     _arrow(ax, o1, l1)
     _arrow(ax, o2, l2)
     _arrow(ax, o1, l2)
     _arrow(ax, o2, l1)
-    ax.text(0.28, 0.84, f"trains; P₁₁ = {P[0, 0]:.3g}", fontsize=9.5, transform=ax.transAxes, ha="center")
-    ax.text(0.28, 0.12, f"trains; P₂₂ = {P[1, 1]:.3g}", fontsize=9.5, transform=ax.transAxes, ha="center")
-    ax.text(0.2, 0.5, f"P₁₂ = {P[0, 1]:.3g}", fontsize=9.5, transform=ax.transAxes, ha="right", va="center")
-    ax.text(0.36, 0.5, f"P₂₁ = {P[1, 0]:.3g}", fontsize=9.5, transform=ax.transAxes, ha="left", va="center")
+    ax.text(0.28, 0.84, f"trains; P₁₁ = {P[0, 0]:.3g}", fontsize=9, transform=ax.transAxes, ha="center")
+    ax.text(0.28, 0.12, f"trains; P₂₂ = {P[1, 1]:.3g}", fontsize=9, transform=ax.transAxes, ha="center")
+    ax.text(0.2, 0.5, f"P₁₂ = {P[0, 1]:.3g}", fontsize=9, transform=ax.transAxes, ha="right", va="center")
+    ax.text(0.36, 0.5, f"P₂₁ = {P[1, 0]:.3g}", fontsize=9, transform=ax.transAxes, ha="left", va="center")
     sig = _box(ax, 0.83, 0.5, 0.28, 0.3, "σ = √(P₁₂ P₂₁ / (P₁₁ P₂₂))\n(eq 6-15)\n" + f"= {sigma:.3g}", "out", 10)
     _arrow(ax, l1, sig)
     _arrow(ax, l2, sig)
     ax.text(0.5, -0.02, "P_ij = P(O_i | λ_j)^(1/T_i), the probability per symbol (eq 6-14)", ha="center",
-            fontsize=9.5, transform=ax.transAxes, color="0.3")
+            fontsize=9, transform=ax.transAxes, color="0.3")
     ax.set_title(f"{title}: four normalised probabilities make up the similarity measure", fontsize=10)
     fig.schematic = {"P": P.copy(), "sigma": sigma, "n_states": (m1.n_states, m2.n_states)}
     return fig
@@ -373,7 +373,7 @@ def symbol_conversion(encoder, X, signals=None, title: str = "Fig. 6-7"):
         axes[0].plot(X[:, d], lw=0.6, label=signals[d])
         axes[1].plot(U[:, d], lw=0.6)
     axes[0].set_title("(1) the data set X: one column per signal", fontsize=10)
-    axes[0].legend(fontsize=9.5, loc="upper left", bbox_to_anchor=(1.01, 1.0))   # beside the traces, not on them
+    axes[0].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))   # beside the traces, not on them
     axes[1].set_title("(2) normalised by the scale vector s (eq 6-40)", fontsize=10)
     shown = np.log10(F.T + 1e-6 * max(float(F.max()), 1e-300))      # spectra span decades: a log scale
     im = axes[2].imshow(shown, aspect="auto", cmap="magma", interpolation="nearest")
@@ -384,7 +384,7 @@ def symbol_conversion(encoder, X, signals=None, title: str = "Fig. 6-7"):
     edges = np.cumsum([0] + widths)
     for e in edges[1:-1]:
         axes[2].axhline(e - 0.5, color="w", lw=0.6)
-    axes[2].set_yticks((edges[:-1] + edges[1:]) / 2 - 0.5, [f"{s} ({t})" for s, t in zip(signals, tr)], fontsize=9.5)
+    axes[2].set_yticks((edges[:-1] + edges[1:]) / 2 - 0.5, [f"{s} ({t})" for s, t in zip(signals, tr)], fontsize=8)
     axes[2].set_title(f"(3) spectra of frames of κ₁ = {encoder.kappa1} samples every κ₂ = {encoder.kappa2}: "
                       f"{F.shape[1]} features per frame (log₁₀)", fontsize=10)
     fig.colorbar(im, ax=axes[2], fraction=0.03)
@@ -410,7 +410,7 @@ def walsh(k: int, sample=None, sample_label: str = "φ", n_shown: int = 8, title
     a = axes[0]
     for p, row in enumerate(W):
         a.step(np.arange(k + 1), np.r_[row, row[-1]] * 0.4 - 1.2 * p, where="post", lw=1)
-        a.text(-0.5, -1.2 * p, f"wal({p})", ha="right", va="center", fontsize=9.5)
+        a.text(-0.5, -1.2 * p, f"wal({p})", ha="right", va="center", fontsize=8.5)
     a.set_xlim(-4, k)
     a.set_axis_off()
     a.set_title(f"(a) the first {len(W)} Walsh functions, k = {k}", fontsize=10)
@@ -448,11 +448,11 @@ def lbg(quantizer, title: str = "Fig. 6-10"):
     sizes, dist = sorted(last), [last[L] for L in sorted(last)]
     fig, (a, b) = plt.subplots(1, 2, figsize=(9.5, 3.6), gridspec_kw={"width_ratios": [1.2, 1]})
     a.set_axis_off()
-    s1 = _box(a, 0.5, 0.9, 0.8, 0.11, "#1 one codeword: the mean of the data (L = 1)", "model", 9.5)
+    s1 = _box(a, 0.5, 0.9, 0.8, 0.11, "#1 one codeword: the mean of the data (L = 1)", "model", 9)
     s2 = _box(a, 0.5, 0.7, 0.8, 0.11, f"#2 split each codeword q into q(1 ± ε), ε = {quantizer.split_offset:g}",
-              "model", 9.5)
-    s3 = _box(a, 0.5, 0.5, 0.8, 0.11, "#3 assign every vector to its nearest codeword", "model", 9.5)
-    s4 = _box(a, 0.5, 0.3, 0.8, 0.11, "#4 move each codeword to its cell's mean", "model", 9.5)
+              "model", 7.5)
+    s3 = _box(a, 0.5, 0.5, 0.8, 0.11, "#3 assign every vector to its nearest codeword", "model", 9)
+    s4 = _box(a, 0.5, 0.3, 0.8, 0.11, "#4 move each codeword to its cell's mean", "model", 9)
     s5 = _box(a, 0.5, 0.1, 0.8, 0.11, f"#5 distortion still falling by ≥ {quantizer.tol:g}? back to #3; "
               f"L < {quantizer.n_codes}? back to #2", "model", 10)
     for p, q in ((s1, s2), (s2, s3), (s3, s4), (s4, s5)):
@@ -565,12 +565,13 @@ def advice(model, run, road, seconds: float = 60.0, start: float = 0.0, expert: 
     a.set_axis_off()
     human = _box(a, 0.22, 0.72, 0.36, 0.16, f"{apprentice}\n(at the controls)", "human")
     car = _box(a, 0.78, 0.72, 0.3, 0.16, "simulator\n(car and road)", "plant")
-    screen = _box(a, 0.5, 0.4, 0.44, 0.14, "screen: the road, and the\nexpert's δ beside his", "out")
+    screen = _box(a, 0.5, 0.4, 0.66, 0.15, "screen: the road, and\nthe expert's δ beside his", "out", 9.5)
     expert_box = _box(a, 0.5, 0.1, 0.62, 0.14, f"{expert}'s HCS model\n{pretty_space(model.space)}, "
                                                 f"{model.space.n_in} inputs", "model", 9.5)
     _arrow(a, human, car, "δ, φ")
     _arrow(a, car, screen, None, rad=-0.2)
-    _arrow(a, screen, human, "what he sees", rad=-0.2, offset=(-0.1, 0.0))
+    _arrow(a, screen, human, None, rad=-0.2)
+    a.text(0.03, 0.53, "what he\nsees", fontsize=9.5, ha="left", va="center", transform=a.transAxes, color="0.15")
     _arrow(a, (0.9, 0.64), (0.81, 0.17), "state", rad=-0.3, offset=(0.08, 0.0))
     _arrow(a, expert_box, screen, "advice δ̂", offset=(0.1, -0.03))
     a.set_title("(a) the augmented interface", fontsize=10)

@@ -96,8 +96,23 @@ class Table:
         # the caption above the table at the width of the text, not squeezed to a narrow table's; the
         # figure scrolls sideways when the table is wider than the page
         cap = f"<figcaption>{html.escape(self.caption)}</figcaption>" if self.caption else ""
-        return (f'<figure class="hcs-table">{cap}<table><thead><tr>{head}</tr></thead>'
+        wide = " full-width" if self.width_px() > TEXT_COLUMN_PX else ""
+        return (f'<figure class="hcs-table{wide}">{cap}<table><thead><tr>{head}</tr></thead>'
                 f"<tbody>{''.join(body)}</tbody></table></figure>")
+
+    def width_px(self) -> float:
+        """About how wide the table renders (px, the book's stylesheet): a wider one is marked
+        ``full-width`` and may use the margin, as the theme's full-width cells do."""
+        num = [self._numeric(j) for j in range(len(self.columns))]
+        total = 0.0
+        for j, c in enumerate(self.columns):
+            cells = [self._cell(r[j], j, escape=False) for r in self.rows]
+            cells += [self._thesis(i, j) for i in range(len(self.rows))]
+            longest = max([len(t) for t in cells] + [0])
+            if not num[j]:                     # words wrap: at most 28em, and no narrower than the header's longest word
+                longest = max(min(longest, 52), max((len(w) for w in str(c).split()), default=0))
+            total += longest * _CHAR_PX + _PAD_PX
+        return total
 
     def __repr__(self):
         w = [max(len(str(c)), 8) for c in self.columns]
@@ -110,6 +125,10 @@ class Table:
             lines.append("  ".join(t.rjust(n) for t, n in zip(txt, w)))
         return (self.caption + "\n" if self.caption else "") + "\n".join(lines)
 
+
+#: The text column's width (px) at 1280 px, the width of a character of a table (0.85 em) and a cell's
+#: padding: the estimate of :meth:`Table.width_px`.
+TEXT_COLUMN_PX, _CHAR_PX, _PAD_PX = 680, 7.4, 20
 
 #: The text of a number as a table shows it: a value, a signed one, a percentage, a mean ± spread,
 #: an interval, "n of m", with units of a few letters, and a count or label in brackets after it

@@ -13,6 +13,7 @@ Usage: ``python scripts/build_chapter.py CHAPTER [--quick] [--strict] [--out DIR
 from __future__ import annotations
 
 import argparse
+import re
 import os
 import subprocess
 import sys
@@ -37,7 +38,7 @@ def chapter_config(chapter: str, quick: bool) -> str:
     text = text.replace('suppress_warnings: ["mystnb.unknown_mime_type"]',
                         'suppress_warnings: ["mystnb.unknown_mime_type", "mystnb.glue"]', 1)
     # this config lives in _build/: a local extension's folder is read relative to it
-    text = text.replace("chapter_numbers: _ext", f"chapter_numbers: {ROOT / '_ext'}", 1)
+    text = re.sub(r"(?m)^(\s+\w+): _ext\b", lambda m: f"{m.group(1)}: {ROOT / '_ext'}", text)
     return text.replace("\nhtml:\n", f'\nhtml:\n  announcement: "{banner}"\n', 1)
 
 

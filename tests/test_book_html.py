@@ -139,3 +139,11 @@ def test_best_in_row_bolds_each_rows_best_and_sets_the_thesis_beneath():
         best_in_row(v, ["r1", "r2"], ["a", "b"])
     with pytest.raises(ValueError, match="thesis must have the values' shape"):
         best_in_row(v, ["r1", "r2"], ["a", "b", "c"], thesis=[[1, 2, 3]])
+
+
+def test_a_table_wider_than_the_text_is_marked_full_width():
+    narrow = Table(["who", "σ"], [["Larry", 0.5], ["Moe", 0.25]])
+    assert narrow.width_px() < 200 and 'class="hcs-table"' in narrow._repr_html_()
+    words = "a verdict sentence of some length that wraps in its column"
+    wide = Table(["claim", "outcome", "evidence", "more evidence"], [[words, words, words, words]])
+    assert wide.width_px() > 680 and 'class="hcs-table full-width"' in wide._repr_html_()

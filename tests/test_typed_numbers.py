@@ -90,7 +90,6 @@ ALLOWED = {
         '10': PROTO,  # re. implements ( , the default, checked against hmmlearn to 10⁻⁹ in th
         '6': PROTO,  # wo runs Several sequences of unequal length from one random 6-state, 1
         '16': PROTO,  # everal sequences of unequal length from one random 6-state, 16-symbol
-        '1/c': PROTO,  # is already built in ( ), and adding on top, or dropping the 1/c_t, bre
     },
     'appC_your_driving': {
         '2 cores': MACHINE,  # dels are, over test   and the s-curve grid of   Measured on 2 cores by
@@ -150,7 +149,6 @@ ALLOWED = {
     },
     'ch03_cascade_ndekf': {
         '2 cores': MACHINE,  # a network's size matters as much as the trainer Measured on 2 cores by
-        '2 units': PROTO,  # ning | |---|---|---| | Fq | fixed: two hidden layers of n_H/2 units, a
         '1000 training': PROTO,  # # The five problems ( ) - **(A)** the smooth map , on ( ): 1000 traini
         '1000 cross': PROTO,  # blems ( ) - **(A)** the smooth map , on ( ): 1000 training, 1000 cross
         '4000 evenly': PROTO,  # n,   test points. - **(B)** the non-smooth function of   on 4000 evenl
