@@ -109,8 +109,10 @@ class Table:
             cells = [self._cell(r[j], j, escape=False) for r in self.rows]
             cells += [self._thesis(i, j) for i in range(len(self.rows))]
             longest = max([len(t) for t in cells] + [0])
-            if not num[j]:                     # words wrap: at most 28em, and no narrower than the header's longest word
-                longest = max(min(longest, 52), max((len(w) for w in str(c).split()), default=0))
+            if not num[j]:                     # words wrap: at most 28em
+                longest = min(longest, 52)
+            # a header wraps between words, so its longest word is the column's least width (bold: a bit wider)
+            longest = max(longest, 1.1 * max((len(w) for w in str(c).split()), default=0))
             total += longest * _CHAR_PX + _PAD_PX
         return total
 
@@ -134,7 +136,7 @@ TEXT_COLUMN_PX, _CHAR_PX, _PAD_PX = 680, 7.4, 20
 #: an interval, "n of m", with units of a few letters, and a count or label in brackets after it
 #: ("0.000 (3)": the value and the subject or run it belongs to).
 _NUMBER = re.compile(r"[-+−]?[\d.,]+(e[-+]?\d+)?\s*(%|[a-zA-Z/]{1,5})?"
-                     r"(\s*(±|of|/|to|–)\s*[-+−]?[\d.,]+(e[-+]?\d+)?\s*(%|[a-zA-Z/]{1,5})?)?"
+                     r"(\s*(±|of|/|to|–)\s*[-+−]?[\d.,]+(e[-+]?\d+)?\s*(%|[a-zA-Z/]{1,5})?)*"
                      r"(\s*\[[-+−]?[\d.,]+(e[-+]?\d+)?,\s*[-+−]?[\d.,]+(e[-+]?\d+)?\]\s*(%|[a-zA-Z/]{1,5})?)?"
                      r"(\s*\(\w{1,8}\))?")
 
