@@ -13,8 +13,8 @@ Usage: ``python scripts/build_chapter.py CHAPTER [--quick] [--strict] [--out DIR
 from __future__ import annotations
 
 import argparse
-import re
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
