@@ -336,14 +336,16 @@ def similarity(result, names=("O₁", "O₂"), title: str = "Fig. 6-4"):
     _arrow(ax, o2, l2)
     _arrow(ax, o1, l2)
     _arrow(ax, o2, l1)
-    ax.text(0.28, 0.84, f"trains; P₁₁ = {P[0, 0]:.3g}", fontsize=9, transform=ax.transAxes, ha="center")
-    ax.text(0.28, 0.12, f"trains; P₂₂ = {P[1, 1]:.3g}", fontsize=9, transform=ax.transAxes, ha="center")
-    ax.text(0.2, 0.5, f"P₁₂ = {P[0, 1]:.3g}", fontsize=9, transform=ax.transAxes, ha="right", va="center")
-    ax.text(0.36, 0.5, f"P₂₁ = {P[1, 0]:.3g}", fontsize=9, transform=ax.transAxes, ha="left", va="center")
+    ax.text(0.27, 0.86, f"trains λ₁; P₁₁ = {P[0, 0]:.3f}", fontsize=9, transform=ax.transAxes, ha="center")
+    ax.text(0.27, 0.1, f"trains λ₂; P₂₂ = {P[1, 1]:.3f}", fontsize=9, transform=ax.transAxes, ha="center")
+    ax.text(0.21, 0.5, f"{names[0]} on λ₂:\nP₁₂ = {P[0, 1]:.3f}", fontsize=9, transform=ax.transAxes, ha="right",
+            va="center")
+    ax.text(0.39, 0.5, f"{names[1]} on λ₁:\nP₂₁ = {P[1, 0]:.3f}", fontsize=9, transform=ax.transAxes, ha="left",
+            va="center")
     sig = _box(ax, 0.83, 0.5, 0.28, 0.3, "σ = √(P₁₂ P₂₁ / (P₁₁ P₂₂))\n(eq 6-15)\n" + f"= {sigma:.3g}", "out", 10)
     _arrow(ax, l1, sig)
     _arrow(ax, l2, sig)
-    ax.text(0.5, -0.02, "P_ij = P(O_i | λ_j)^(1/T_i), the probability per symbol (eq 6-14)", ha="center",
+    ax.text(0.5, -0.02, "Pᵢⱼ = P(Oᵢ | λⱼ)^(1/Tᵢ), the probability per symbol (eq 6-14)", ha="center",
             fontsize=9, transform=ax.transAxes, color="0.3")
     ax.set_title(f"{title}: four normalised probabilities make up the similarity measure", fontsize=10)
     fig.schematic = {"P": P.copy(), "sigma": sigma, "n_states": (m1.n_states, m2.n_states)}
@@ -422,11 +424,11 @@ def walsh(k: int, sample=None, sample_label: str = "φ", n_shown: int = 8, title
         start = int(np.argmax(np.abs(np.diff(y)))) // k * k if y.size > k else 0
         start = min(start, max(y.size - k, 0))
         b.axvspan(start, start + k, color="C1", alpha=0.2)
-        b.set_title(f"(b) control data ({sample_label}), one frame marked", fontsize=10)
+        b.set_title(f"(b) {sample_label}, one frame marked", fontsize=10)
         frame = y[start:start + k]
         psd = walsh_psd(frame[None, :])[0]
         c.bar(np.arange(psd.size), psd / max(psd.sum(), 1e-300), color="C1")
-        c.set_title("the frame's Walsh spectrum (normalised)", fontsize=10)
+        c.set_title("(c) its Walsh spectrum (normalised)", fontsize=10)
         c.set_xlabel("sequency band")
         drawn["frame_start"] = start
     else:
