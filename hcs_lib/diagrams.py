@@ -57,15 +57,17 @@ def _edge(b, toward):
     return x + t * dx, y + t * dy
 
 
-def _arrow(ax, a, b, text=None, rad=0.0, size=9, offset=(0.0, 0.02)):
-    """An arrow from box (or point) ``a`` to box (or point) ``b``, labelled ``text`` at its middle."""
+def _arrow(ax, a, b, text=None, rad=0.0, size=9, offset=(0.0, 0.02), width=0.9, color="0.2"):
+    """An arrow from box (or point) ``a`` to box (or point) ``b``, labelled ``text`` at its middle;
+    returns its two ends."""
     pa = a[:2] if len(a) == 2 else _edge(a, b[:2])
     pb = b[:2] if len(b) == 2 else _edge(b, a[:2])
-    ax.add_patch(FancyArrowPatch(pa, pb, arrowstyle="-|>", mutation_scale=11, linewidth=0.9, color="0.2",
+    ax.add_patch(FancyArrowPatch(pa, pb, arrowstyle="-|>", mutation_scale=11, linewidth=width, color=color,
                                  connectionstyle=f"arc3,rad={rad}", transform=ax.transAxes))
     if text:
         ax.text((pa[0] + pb[0]) / 2 + offset[0], (pa[1] + pb[1]) / 2 + offset[1], text, ha="center",
                 va="bottom", fontsize=size, transform=ax.transAxes, color="0.15")
+    return pa, pb
 
 
 _SUP = str.maketrans("0123456789", "⁰¹²³⁴⁵⁶⁷⁸⁹")
@@ -500,23 +502,20 @@ def instructors(sigma, names, expert: str, apprentice: str, title: str = "Fig. 9
     for ax in (a, b):
         ax.set_axis_off()
 
-    def fan(ax, centre, kind_c, label_c, ends, kind_e, labels, values, outward):
+    def fan(ax, kind_c, label_c, kind_e, labels, values, outward):
         c = _box(ax, 0.2 if outward else 0.8, 0.5, 0.3, 0.16, label_c, kind_c)
-        ys = np.linspace(0.88, 0.12, len(ends))
-        for y, lab, v in zip(ys, labels, values):
+        for y, lab, v in zip(np.linspace(0.88, 0.12, len(labels)), labels, values):
             o = _box(ax, 0.8 if outward else 0.2, y, 0.3, 0.12, lab, kind_e)
             src, dst = (c, o) if outward else (o, c)
-            pa, pb = _edge(src, dst[:2]), _edge(dst, src[:2])
-            ax.add_patch(FancyArrowPatch(pa, pb, arrowstyle="-|>", mutation_scale=11, color="0.25",
-                                         linewidth=0.6 + 4.0 * v, transform=ax.transAxes))
+            pa, pb = _arrow(ax, src, dst, width=0.6 + 4.0 * v, color="0.25")
             ax.text(0.5, (pa[1] + pb[1]) / 2 + 0.015, f"σ = {v:.2f}", ha="center", va="bottom",
                     fontsize=9.5, transform=ax.transAxes, color="0.15",
                     bbox={"facecolor": "white", "edgecolor": "none", "pad": 0.5})
 
-    fan(a, e, "model", f"{expert}'s model\n(the expert)", others_e, "human",
+    fan(a, "model", f"{expert}'s model\n(the expert)", "human",
         [f"{names[j]} (apprentice)" for j in others_e], [S[e, j] for j in others_e], True)
     a.set_title("(a) one expert can teach many apprentices", fontsize=10)
-    fan(b, p, "human", f"{apprentice}\n(the apprentice)", others_p, "model",
+    fan(b, "human", f"{apprentice}\n(the apprentice)", "model",
         [f"{names[i]}'s model" for i in others_p], [S[i, p] for i in others_p], False)
     b.set_title("(b) many experts can teach one apprentice", fontsize=10)
     fig.suptitle(f"{title}: virtual instructors, each arrow the σ between the model's drive and the human's run",
