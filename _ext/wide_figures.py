@@ -32,7 +32,7 @@ def _image_file(app, node) -> Path | None:
     for uri in [node.get("uri", "")] + list((node.get("candidates") or {}).values()):
         if not uri:
             continue
-        for base in (Path(app.srcdir), Path(app.outdir), Path("/")):
+        for base in (Path(app.srcdir), Path(app.outdir)):     # an absolute uri replaces the base
             p = base / uri
             if p.is_file():
                 return p
