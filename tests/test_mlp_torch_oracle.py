@@ -1,8 +1,12 @@
-"""The MLP baseline's training loop against torch's own modules and optimizers, bit for bit.
+"""The MLP baseline's training loops against torch's own modules, autograd and optimizers.
 
-``hcs_lib.learning.mlp`` trains with a functional forward pass and its own transcription of
-``torch.optim.Adam``'s foreach step (to skip per-step bookkeeping).  These tests train the same
-network with ``torch.nn.Sequential`` and ``torch.optim.Adam`` / ``LBFGS`` and demand equal weights.
+``MLPRegressor`` trains by Adam in NumPy (forward pass, backpropagation and torch's Adam update on one
+flat parameter vector), over torch's seeded initial weights and mini-batch order; its L-BFGS is
+torch's own.  ``MLPClassifier`` trains with a functional
+forward pass and ``mlp._Adam``, a transcription of ``torch.optim.Adam``'s foreach step.  These tests
+train the same network with ``torch.nn.Sequential`` and ``torch.optim.Adam`` / ``LBFGS``: the
+classifier must give equal weights, bit for bit; the regressor's Adam the same weights to rounding
+(its products are summed in another order than torch's), the same checks and the same epoch kept.
 """
 import numpy as np
 import pytest
@@ -111,9 +115,62 @@ def test_regressor_fit_is_the_torch_module_loop(optimizer):
     m = mlp.MLPRegressor(hidden=(6, 6), optimizer=optimizer, lr=3e-3, batch_size=64, max_epochs=30, patience=5,
                          random_state=4).fit(X, Y, Xv, Yv)
     state, hist = _reference_fit(X, Y, Xv, Yv, (6, 6), optimizer, 4, 30, 5)
-    assert m.history_["val_rms"] == hist
+    assert len(m.history_["val_rms"]) == len(hist) and m.best_epoch_ == int(np.argmin(hist)) + 1
+    np.testing.assert_allclose(m.history_["val_rms"], hist, rtol=1e-12, atol=0)
     flat = [a for wb in m.weights_ for a in wb]
-    assert len(flat) == len(state) and all(np.array_equal(a, b) for a, b in zip(flat, state))
+    assert len(flat) == len(state)
+    for a, b in zip(flat, state):
+        assert a.shape == b.shape
+        # L-BFGS is torch's own: the same weights; NumPy's Adam's differ by rounding alone
+        np.testing.assert_allclose(a, b, rtol=0, atol=0 if optimizer == "lbfgs" else 1e-12)
+
+
+@pytest.mark.parametrize("sizes,batch", [((3, 7, 2), 64), ((3, 6, 5, 2), 37), ((3, 5, 4, 6, 1), 300)])
+def test_numpy_loss_and_gradient_are_autograds(sizes, batch):
+    X, Y = _data(300, k=sizes[-1], seed=3)
+    X, Y = X[:batch], Y[:batch]
+    torch.manual_seed(1)
+    params = mlp._tanh_net(sizes)
+    theta = mlp._flat(params)
+    grad = np.full_like(theta, np.nan)
+    layers = mlp._layers(theta, sizes)
+    loss = mlp._loss_grad(layers, mlp._layers(grad, sizes), X, Y)
+    ref = torch.nn.functional.mse_loss(mlp._forward(params, torch.from_numpy(X)), torch.from_numpy(Y))
+    ref.backward()
+    np.testing.assert_allclose(loss, ref.item(), rtol=1e-13)
+    np.testing.assert_allclose(grad, np.concatenate([p.grad.numpy().ravel() for p in params]), rtol=1e-11,
+                               atol=1e-15)
+    assert mlp._mse(layers, X, Y) == loss
+    # the flat vector's views are the parameters, layer by layer
+    for (W, b), (p, q) in zip(layers, zip(params[::2], params[1::2])):
+        assert np.array_equal(W, p.detach().numpy()) and np.array_equal(b, q.detach().numpy())
+
+
+def test_numpy_adam_is_torch_adam():
+    X, Y = _data()
+    sizes = (3, 6, 5, 2)
+    torch.set_num_threads(1)
+    net = _sequential(sizes, 3)
+    opt = torch.optim.Adam(net.parameters(), lr=3e-3, foreach=True)
+    theta = mlp._flat(list(net.parameters()))
+    layers = mlp._layers(theta, sizes)
+    state = {"m": np.zeros_like(theta), "v": np.zeros_like(theta), "t": 0}
+    Xt, Yt = torch.from_numpy(X), torch.from_numpy(Y)
+    gen = torch.Generator().manual_seed(5)
+    for _ in range(4):
+        perm = torch.randperm(len(Xt), generator=gen)
+        for i in range(0, len(Xt), 32):       # 300 rows: the last batch is short
+            idx = perm[i:i + 32]
+            opt.zero_grad()
+            torch.nn.functional.mse_loss(net(Xt[idx]), Yt[idx]).backward()
+            opt.step()
+        mlp._adam_numpy(theta, layers, X, Y, [perm.numpy()[i:i + 32] for i in range(0, 300, 32)], 3e-3, state)
+    assert state["t"] == 4 * 10
+    ref = mlp._flat(list(net.parameters()))
+    assert not np.allclose(ref, mlp._flat(list(_sequential(sizes, 3).parameters())))   # it moved
+    np.testing.assert_allclose(theta, ref, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(state["v"], np.concatenate([opt.state[p]["exp_avg_sq"].numpy().ravel()
+                                                           for p in net.parameters()]), rtol=1e-10)
 
 
 def test_classifier_fit_is_the_torch_module_loop():

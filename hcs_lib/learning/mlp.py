@@ -1,4 +1,4 @@
-"""The modern baseline: a multilayer perceptron trained in PyTorch by Adam or L-BFGS.
+"""The modern baseline: a multilayer perceptron trained by Adam or L-BFGS.
 
 :class:`MLPRegressor` has the estimator interface of :mod:`hcs_lib.learning.networks`
 (``fit(X, y, X_val, y_val)``, ``predict``), so an :class:`~hcs_lib.learning.hcs_model.HCSModel`
@@ -6,7 +6,14 @@ can hold it in place of a cascade network (behavioural cloning, Chapter 4) and
 Chapter 3 sets it beside the cascades.  Training: tanh hidden layers, mean squared
 error, float64; Adam with mini-batches, or full-batch L-BFGS with a strong-Wolfe line
 search; early stopping on the validation RMS (the best check's weights are kept).
-After ``fit`` the weights are copied to NumPy, so prediction inside the driving loop
+
+The initial weights are torch's (``torch.nn.Linear`` from the seeded generator), and so is the
+mini-batch order (``torch.randperm``).  Adam's steps run in NumPy on one flat weight vector
+(:func:`_adam_numpy`: backpropagation and torch's update): on networks of a few dozen units a torch
+step is mostly per-call overhead, and NumPy's vectorised tanh and BLAS products make the NumPy step
+about six times faster (``benchmarks/bench_mlp.py``), with the same weights to rounding.  L-BFGS is
+torch's own optimizer and line search on torch's products.  The classifier trains in torch
+(:class:`_Adam`).  After ``fit`` the weights are NumPy arrays, so prediction inside the driving loop
 costs a few matrix products and no PyTorch call.
 """
 from __future__ import annotations
@@ -100,14 +107,79 @@ def _forward(params, x):
     return x
 
 
-def _forward_np(weights, X):
-    """The fitted network's outputs in NumPy: ``weights`` the (W, b) of each layer, tanh between them."""
-    h = X
+def _activations(weights, X) -> list:
+    """Every layer's outputs for the rows of X in NumPy, X first: ``weights`` the (W, b) of each layer,
+    tanh between them, linear outputs."""
+    acts = [X]
     for i, (W, b) in enumerate(weights):
-        h = h @ W.T + b
+        z = acts[-1] @ W.T
+        z += b
         if i < len(weights) - 1:
-            h = np.tanh(h)
-    return h
+            np.tanh(z, out=z)
+        acts.append(z)
+    return acts
+
+
+def _forward_np(weights, X):
+    """The network's outputs in NumPy (the last of :func:`_activations`)."""
+    return _activations(weights, X)[-1]
+
+
+def _flat(params) -> np.ndarray:
+    """torch's parameters (W, b per layer) as one float64 vector in their order (the compiled kernels' layout)."""
+    return np.concatenate([p.detach().numpy().ravel() for p in params])
+
+
+def _layers(theta, sizes) -> list:
+    """(W, b) of each layer as views into the flat vector ``theta`` (the order of :func:`_flat`)."""
+    out, k = [], 0
+    for a, b in zip(sizes[:-1], sizes[1:]):
+        out.append((theta[k:k + a * b].reshape(b, a), theta[k + a * b:k + a * b + b]))
+        k += a * b + b
+    return out
+
+
+def _mse(layers, X, Y) -> float:
+    """The network's mean squared error on (X, Y): torch's ``mse_loss``, the mean over every output."""
+    e = _forward_np(layers, X) - Y
+    return float(np.vdot(e, e)) / e.size
+
+
+def _loss_grad(layers, grads, X, Y) -> float:
+    """The mean squared error on (X, Y) and, into ``grads`` (views as :func:`_layers` gives), its gradient
+    with respect to every W and b, by backpropagation through the tanh layers."""
+    acts = _activations(layers, X)
+    e = acts[-1] - Y
+    delta = e * (2.0 / e.size)
+    for i in range(len(layers) - 1, -1, -1):
+        gW, gb = grads[i]
+        np.matmul(delta.T, acts[i], out=gW)
+        delta.sum(axis=0, out=gb)
+        if i > 0:
+            delta = delta @ layers[i][0]
+            delta *= 1.0 - acts[i] * acts[i]
+    return float(np.vdot(e, e)) / e.size
+
+
+def _adam_numpy(theta, layers, X, Y, batches, lr, state, beta1=0.9, beta2=0.999, eps=1e-8):
+    """Adam steps on the flat weights ``theta`` (``layers`` its views), one per index array of ``batches``:
+    torch's update (bias-corrected moments, eps added to the corrected root of the second), whose moments
+    and step count ``state`` (m, v, t) carries from call to call.  In NumPy: for networks of a few dozen
+    units its products and its vectorised tanh are several times faster than a torch step."""
+    m, v = state["m"], state["v"]
+    grad = np.empty_like(theta)
+    grads = _layers(grad, [layers[0][0].shape[1]] + [W.shape[0] for W, _ in layers])
+    for idx in batches:
+        _loss_grad(layers, grads, X[idx], Y[idx])
+        state["t"] += 1
+        t = float(state["t"])
+        m += (1 - beta1) * (grad - m)
+        v *= beta2
+        v += (1 - beta2) * grad * grad
+        denom = np.sqrt(v)
+        denom /= (1 - beta2 ** t) ** 0.5
+        denom += eps
+        theta -= (lr / (1 - beta1 ** t)) * (m / denom)
 
 
 def _adam_epochs(params, lr, n, batch_size, max_epochs, seed, batch_loss, end_of_epoch) -> int:
@@ -211,20 +283,17 @@ class MLPRegressor(Regressor):
         torch.set_num_threads(1)
         torch.manual_seed(int(self.random_state))
         params = _tanh_net((X.shape[1], *(int(h) for h in self.hidden), Y.shape[1]))
-        lossf = torch.nn.functional.mse_loss
-        # torch takes no negative or odd strides (X[::-1]): contiguous copies where needed, the same values
-        Xt, Yt = torch.from_numpy(np.ascontiguousarray(X)), torch.from_numpy(np.ascontiguousarray(Y))
-        Xv, Yv = torch.from_numpy(np.ascontiguousarray(X_val)), torch.from_numpy(np.ascontiguousarray(Y_val))
+        sizes = [X.shape[1], *(int(h) for h in self.hidden), Y.shape[1]]
+        theta = _flat(params)
+        layers = _layers(theta, sizes)
         hist = {"train_rms": [], "val_rms": []}
         best = {"val": np.inf, "state": None, "since": 0}
-        with torch.no_grad():
-            start = max(float(torch.sqrt(lossf(_forward(params, Xt), Yt))), float(np.sqrt(np.mean(Y ** 2))))
+        start = max(float(np.sqrt(_mse(layers, X, Y))), float(np.sqrt(np.mean(Y ** 2))))
 
-        def check(patience):
+        def check(layers, patience):
             """Record the errors; keep the best weights; True once patience has run out."""
-            with torch.no_grad():
-                tr = float(torch.sqrt(lossf(_forward(params, Xt), Yt)))
-                va = float(torch.sqrt(lossf(_forward(params, Xv), Yv)))
+            tr = float(np.sqrt(_mse(layers, X, Y)))
+            va = float(np.sqrt(_mse(layers, X_val, Y_val)))
             n = len(hist["train_rms"]) + 1
             if not np.isfinite(tr):
                 raise DivergenceError(f"training diverged at check {n}: the training error is not finite ({tr}); "
@@ -235,17 +304,29 @@ class MLPRegressor(Regressor):
             hist["train_rms"].append(tr)
             hist["val_rms"].append(va)
             if va < best["val"]:
-                best.update(val=va, since=0, state=[p.detach().numpy().copy() for p in params])
+                best.update(val=va, since=0, state=[a.copy() for wb in layers for a in wb])
                 self.best_epoch_ = len(hist["val_rms"])
             else:
                 best["since"] += 1
             return best["since"] >= patience
 
         if self.optimizer == "adam":
-            _adam_epochs(params, self.lr, len(Xt), self.batch_size, self.max_epochs, self.random_state,
-                         lambda idx: lossf(_forward(params, Xt[idx]), Yt[idx]), lambda: check(self.patience))
+            # Adam in NumPy (torch's update) over torch's seeded mini-batch order
+            state = {"m": np.zeros_like(theta), "v": np.zeros_like(theta), "t": 0}
+            gen = torch.Generator().manual_seed(int(self.random_state))
+            bs = int(self.batch_size)
+            for _ in range(int(self.max_epochs)):
+                perm = torch.randperm(len(X), generator=gen).numpy()
+                _adam_numpy(theta, layers, X, Y, [perm[i:i + bs] for i in range(0, len(X), bs)], float(self.lr),
+                            state)
+                if check(layers, self.patience):
+                    break
             self.epochs_ = len(hist["val_rms"])
         else:
+            # torch's own L-BFGS and strong-Wolfe line search, on torch's products (full batch)
+            lossf = torch.nn.functional.mse_loss
+            # torch takes no negative or odd strides (X[::-1]): contiguous copies where needed, the same values
+            Xt, Yt = torch.from_numpy(np.ascontiguousarray(X)), torch.from_numpy(np.ascontiguousarray(Y))
             opt = torch.optim.LBFGS(params, lr=1.0, max_iter=20, history_size=50, line_search_fn="strong_wolfe")
 
             def closure():
@@ -256,7 +337,7 @@ class MLPRegressor(Regressor):
 
             for _ in range(max(1, self.max_epochs // 10)):
                 opt.step(closure)
-                if check(max(1, self.patience // 10)):
+                if check(_layers(_flat(params), sizes), max(1, self.patience // 10)):
                     break
             self.epochs_ = 20 * len(hist["val_rms"])
         best_state = best["state"]
