@@ -1,4 +1,4 @@
-"""The MLP baseline's Adam loop: torch's modules and optimizer against the library's NumPy loop.
+"""The MLP baseline's Adam and L-BFGS loops: torch's modules and optimizers against the library's NumPy.
 
 One Chapter 3 Adam trial's work (problem C: 2,500 patterns, two tanh layers of 12 units; and
 problem B: 968 patterns, two layers of 36), mini-batches of 64, learning rate 3e-3, trained for the
@@ -9,7 +9,10 @@ same epochs from the same initial weights and mini-batch order, two ways in the 
   torch's Adam update in NumPy on one flat weight vector).
 
 Both must end with the same weights to rounding (the products are summed in another order); the
-ratio is the library's speed-up.
+ratio is the library's speed-up.  Then L-BFGS (problem D: 500 patterns, two layers of 36): five
+steps of 20 iterations of ``torch.optim.LBFGS`` (strong Wolfe, history 50) with torch's autograd,
+against :class:`hcs_lib.learning.lbfgs.LBFGS` on :func:`hcs_lib.learning.mlp._loss_grad`; both must
+take the same evaluations and end near the same weights (a line search amplifies rounding).
 
 Run: .venv/bin/python benchmarks/bench_mlp.py
 """
@@ -52,6 +55,37 @@ def _train(X, Y, sizes, epochs, library: bool):
     return seconds, theta if library else mlp._flat(params)
 
 
+def _lbfgs(X, Y, sizes, steps, library: bool):
+    from hcs_lib.learning.lbfgs import LBFGS
+
+    torch.manual_seed(0)
+    params = mlp._tanh_net(sizes)
+    Xt, Yt = torch.from_numpy(X), torch.from_numpy(Y)
+    theta = mlp._flat(params)
+    t0 = time.perf_counter()
+    if library:
+        opt = LBFGS(lr=1.0, max_iter=20, history_size=50)
+
+        def fun(w):
+            grad = np.empty_like(w)
+            return mlp._loss_grad(mlp._layers(w, sizes), mlp._layers(grad, sizes), X, Y), grad
+
+        for _ in range(steps):
+            opt.step(theta, fun)
+        return time.perf_counter() - t0, theta, opt.func_evals
+    opt = torch.optim.LBFGS(params, lr=1.0, max_iter=20, history_size=50, line_search_fn="strong_wolfe")
+
+    def closure():
+        opt.zero_grad()
+        loss = torch.nn.functional.mse_loss(mlp._forward(params, Xt), Yt)
+        loss.backward()
+        return loss
+
+    for _ in range(steps):
+        opt.step(closure)
+    return time.perf_counter() - t0, mlp._flat(params), opt.state[params[0]]["func_evals"]
+
+
 def main(epochs=40):
     torch.set_num_threads(1)
     worst = 0.0
@@ -73,6 +107,20 @@ def main(epochs=40):
               f"ratio {t_base / t_lib:.2f}x; largest weight difference {diff:.1e}")
     if not worst < 1e-9:
         raise SystemExit("the library's Adam left other weights than torch's optimizer (beyond rounding)")
+    X, Y = PROBLEMS["D"](0)["train"]
+    X, Y = np.ascontiguousarray((X - X.mean(0)) / X.std(0)), np.ascontiguousarray((Y - Y.mean(0)) / Y.std(0))
+    sizes = (X.shape[1], 36, 36, Y.shape[1])
+    with threadpool_limits(1):
+        _lbfgs(X, Y, sizes, 1, True)
+        _lbfgs(X, Y, sizes, 1, False)
+        t_base, w_base, ev_base = _lbfgs(X, Y, sizes, 5, False)
+        t_lib, w_lib, ev_lib = _lbfgs(X, Y, sizes, 5, True)
+    diff = float(np.max(np.abs(w_base - w_lib)))
+    print(f"L-BFGS, problem D (36 units), 5 steps of 20 iterations: torch {t_base * 1e3:.0f} ms "
+          f"({ev_base} evaluations), library {t_lib * 1e3:.0f} ms ({ev_lib}), ratio {t_base / t_lib:.2f}x; "
+          f"largest weight difference {diff:.1e}")
+    if ev_base != ev_lib or not diff < 1e-6:
+        raise SystemExit("the library's L-BFGS took other steps than torch's optimizer")
 
 
 if __name__ == "__main__":

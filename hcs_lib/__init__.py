@@ -17,13 +17,14 @@
   - :mod:`~hcs_lib.learning.ndekf`      node-decoupled extended Kalman filtering
   - :mod:`~hcs_lib.learning.quickprop`  quickprop
   - :mod:`~hcs_lib.learning.networks`   cascade and fixed networks (Ck, Cq, Fk, Fq)
-  - :mod:`~hcs_lib.learning.mlp`        a PyTorch MLP trained by Adam or L-BFGS, the modern baseline
+  - :mod:`~hcs_lib.learning.mlp`        an MLP trained by Adam or L-BFGS (torch's initial weights), the modern baseline
+  - :mod:`~hcs_lib.learning.lbfgs`      L-BFGS with a strong-Wolfe line search (torch's, in NumPy)
   - :mod:`~hcs_lib.learning.problems`   the five learning problems of section 3.4.1
   - :mod:`~hcs_lib.learning.hcs_model`  HCS models: an input space plus a learned map
   - :mod:`~hcs_lib.learning.hybrid`     Chapter 5's hybrid controller: Ck steering, an HMM/VQ stochastic
     pedal, and the switched architecture of Fig. 5-13
   - :mod:`~hcs_lib.learning.spsa`       model optimisation by SPSA (section 9.2)
-  - :mod:`~hcs_lib.learning._kernels`   the learning part's compiled kernels (NDEKF, quickprop, the
+  - :mod:`~hcs_lib.learning._kernels`   the learning part's compiled kernels (NDEKF, quickprop, L-BFGS, the
     benchmark functions, the hybrid controller's loop)
 
 - :mod:`hcs_lib.validation`   validating models by stochastic similarity (Chapter 6, Appendix B)

@@ -116,13 +116,52 @@ def test_regressor_fit_is_the_torch_module_loop(optimizer):
                          random_state=4).fit(X, Y, Xv, Yv)
     state, hist = _reference_fit(X, Y, Xv, Yv, (6, 6), optimizer, 4, 30, 5)
     assert len(m.history_["val_rms"]) == len(hist) and m.best_epoch_ == int(np.argmin(hist)) + 1
-    np.testing.assert_allclose(m.history_["val_rms"], hist, rtol=1e-12, atol=0)
+    # rounding alone: Adam's steps keep it near 1e-15; L-BFGS's line searches amplify it over 60 iterations
+    tol = 1e-8 if optimizer == "lbfgs" else 1e-12
+    np.testing.assert_allclose(m.history_["val_rms"], hist, rtol=tol, atol=0)
     flat = [a for wb in m.weights_ for a in wb]
     assert len(flat) == len(state)
     for a, b in zip(flat, state):
         assert a.shape == b.shape
-        # L-BFGS is torch's own: the same weights; NumPy's Adam's differ by rounding alone
-        np.testing.assert_allclose(a, b, rtol=0, atol=0 if optimizer == "lbfgs" else 1e-12)
+        np.testing.assert_allclose(a, b, rtol=0, atol=tol)
+
+
+@pytest.mark.parametrize("history", [50, 4])
+def test_lbfgs_is_torch_lbfgs(history):
+    """On a smooth convex objective (a quadratic of condition 50 plus sum log cosh, so rounding is not
+    amplified), the NumPy transcription takes torch's iterations: the same iteration and evaluation
+    counts and the same point to rounding, step after step, with a full and with a wrapping history."""
+    from hcs_lib.learning.lbfgs import LBFGS
+
+    torch.set_num_threads(1)
+    rng = np.random.default_rng(0)
+    n = 30
+    Q, _ = np.linalg.qr(rng.normal(size=(n, n)))
+    A, b = Q @ np.diag(np.linspace(1, 50, n)) @ Q.T, rng.normal(size=n)
+
+    def fun(x):
+        return float(0.5 * x @ A @ x - b @ x + np.sum(np.log(np.cosh(x)))), A @ x - b + np.tanh(x)
+
+    p = torch.zeros(n, dtype=torch.float64, requires_grad=True)
+    At, bt = torch.from_numpy(A), torch.from_numpy(b)
+    opt = torch.optim.LBFGS([p], lr=1, max_iter=5, history_size=history, line_search_fn="strong_wolfe")
+
+    def closure():
+        opt.zero_grad()
+        loss = 0.5 * p @ At @ p - bt @ p + torch.sum(torch.log(torch.cosh(p)))
+        loss.backward()
+        return loss
+
+    x = np.zeros(n)
+    mine = LBFGS(lr=1, max_iter=5, history_size=history)
+    for _ in range(6):
+        opt.step(closure)
+        mine.step(x, fun)
+        st = opt.state[p]
+        assert (mine.n_iter, mine.func_evals) == (st["n_iter"], st["func_evals"])
+        assert len(mine.old_dirs) == len(st["old_dirs"]) <= history
+        np.testing.assert_allclose(x, p.detach().numpy(), rtol=0, atol=1e-10)
+    assert mine.n_iter > 20 and np.max(np.abs(fun(x)[1])) < 1e-3 * np.max(np.abs(b))      # it ran, and converged
 
 
 @pytest.mark.parametrize("sizes,batch", [((3, 7, 2), 64), ((3, 6, 5, 2), 37), ((3, 5, 4, 6, 1), 300)])

@@ -4,6 +4,7 @@
   the node-decoupled Kalman updates, and the training epochs of cascade learning (output units alone;
   one candidate plus the outputs) and of the fixed two-hidden-layer network;
 - quickprop's step (used by :mod:`.quickprop`);
+- the two-loop recursion of L-BFGS (used by :mod:`.lbfgs`);
 - the Mackey-Glass integrator of problems D and E (used by :mod:`.problems`);
 - the hybrid controller of Chapter 5 (used by :mod:`.hybrid`): the labelling of pedal actions, the linear
   Ck steering, the pedal's action probabilities and draw, one step of many cars, and the compiled drive
@@ -769,3 +770,31 @@ def drive_steps(k0, k1, sim, steer, pedal, rules, codes, vmin_count, rng):
         if n_now <= 0:
             return k, n_now, False
     return k1 - 1, n_now, False
+
+
+# ------------------------------------------------------------------ L-BFGS (lbfgs.py)
+@nb.njit(cache=True)
+def lbfgs_direction(g, Y, S, ro, H_diag):
+    """The L-BFGS direction -H g by the two-loop recursion (torch's order of operations): Y and S hold
+    the history's gradient differences and steps, one pair a row, oldest first; ro[i] = 1 / (y_i' s_i);
+    H_diag scales the initial inverse Hessian."""
+    k, n = ro.shape[0], g.shape[0]
+    q = -g
+    al = np.empty(k)
+    for i in range(k - 1, -1, -1):
+        a = 0.0
+        for j in range(n):
+            a += S[i, j] * q[j]
+        a *= ro[i]
+        al[i] = a
+        for j in range(n):
+            q[j] += -a * Y[i, j]
+    r = q * H_diag
+    for i in range(k):
+        b = 0.0
+        for j in range(n):
+            b += Y[i, j] * r[j]
+        b *= ro[i]
+        for j in range(n):
+            r[j] += (al[i] - b) * S[i, j]
+    return r

@@ -12,9 +12,10 @@ mini-batch order (``torch.randperm``).  Adam's steps run in NumPy on one flat we
 (:func:`_adam_numpy`: backpropagation and torch's update): on networks of a few dozen units a torch
 step is mostly per-call overhead, and NumPy's vectorised tanh and BLAS products make the NumPy step
 about six times faster (``benchmarks/bench_mlp.py``), with the same weights to rounding.  L-BFGS is
-torch's own optimizer and line search on torch's products.  The classifier trains in torch
-(:class:`_Adam`).  After ``fit`` the weights are NumPy arrays, so prediction inside the driving loop
-costs a few matrix products and no PyTorch call.
+:class:`~hcs_lib.learning.lbfgs.LBFGS`, torch's optimizer and line search transcribed to NumPy, on
+the same NumPy gradient.  The classifier trains in torch (:class:`_Adam`).  After ``fit`` the
+weights are NumPy arrays, so prediction inside the driving loop costs a few matrix products and no
+PyTorch call.
 """
 from __future__ import annotations
 
@@ -31,6 +32,7 @@ from ..base import (
     check_real,
     check_xy,
 )
+from .lbfgs import LBFGS
 from .quickprop import EXPLODE, DivergenceError
 
 __all__ = ["MLPRegressor", "MLPClassifier"]
@@ -126,7 +128,7 @@ def _forward_np(weights, X):
 
 
 def _flat(params) -> np.ndarray:
-    """torch's parameters (W, b per layer) as one float64 vector in their order (the compiled kernels' layout)."""
+    """torch's parameters (W, b per layer) as one float64 vector, in their order."""
     return np.concatenate([p.detach().numpy().ravel() for p in params])
 
 
@@ -323,21 +325,17 @@ class MLPRegressor(Regressor):
                     break
             self.epochs_ = len(hist["val_rms"])
         else:
-            # torch's own L-BFGS and strong-Wolfe line search, on torch's products (full batch)
-            lossf = torch.nn.functional.mse_loss
-            # torch takes no negative or odd strides (X[::-1]): contiguous copies where needed, the same values
-            Xt, Yt = torch.from_numpy(np.ascontiguousarray(X)), torch.from_numpy(np.ascontiguousarray(Y))
-            opt = torch.optim.LBFGS(params, lr=1.0, max_iter=20, history_size=50, line_search_fn="strong_wolfe")
+            # torch's L-BFGS and strong-Wolfe line search in NumPy (lbfgs.py), on the NumPy gradient
+            opt = LBFGS(lr=1.0, max_iter=20, history_size=50)
+            grad_sizes = sizes
 
-            def closure():
-                opt.zero_grad()
-                loss = lossf(_forward(params, Xt), Yt)
-                loss.backward()
-                return loss
+            def loss_grad(w):
+                grad = np.empty_like(w)
+                return _loss_grad(_layers(w, grad_sizes), _layers(grad, grad_sizes), X, Y), grad
 
             for _ in range(max(1, self.max_epochs // 10)):
-                opt.step(closure)
-                if check(_layers(_flat(params), sizes), max(1, self.patience // 10)):
+                opt.step(theta, loss_grad)
+                if check(layers, max(1, self.patience // 10)):
                     break
             self.epochs_ = 20 * len(hist["val_rms"])
         best_state = best["state"]
