@@ -123,8 +123,23 @@ def test_linear_steering_with_the_models_own_row_is_the_model(linear_model):
     ctrl = C9.LinearSteering(linear_model, C9.LinearSteering.steering_row(linear_model))
     a = drive(linear_model, road, 1500, v0=10.0)[0]
     b = drive(ctrl, road, 1500, v0=10.0)[0]
-    np.testing.assert_allclose(b["delta"], a["delta"], rtol=0, atol=1e-10)
-    np.testing.assert_allclose(b["phi"], a["phi"], rtol=0, atol=1e-6)
+    # both drive by the same compiled controls: the same run, bit for bit
+    for c in ("delta", "phi", "x", "y"):
+        np.testing.assert_array_equal(b[c], a[c])
+
+
+def test_linear_steering_drives_compiled_as_its_act(linear_model, monkeypatch):
+    """Rows per car: the compiled drive is the Python loop calling act with each car's row, bit for bit."""
+    th0 = C9.LinearSteering.steering_row(linear_model)
+    th = th0 + 0.02 * np.random.default_rng(0).normal(size=(3, th0.size))
+    road = roads.make_road(4, 2000.0)
+    fast = drive(C9.LinearSteering(linear_model, th), [road] * 3, 1200, v0=12.0, stop_offroad=C9.ch04.LOST)
+    monkeypatch.setattr(C9.LinearSteering, "compiled_steps", lambda self: None)
+    slow = drive(C9.LinearSteering(linear_model, th), [road] * 3, 1200, v0=12.0, stop_offroad=C9.ch04.LOST)
+    for a, b in zip(fast, slow):
+        for c in ("delta", "phi", "x", "y", "d_xi"):
+            np.testing.assert_array_equal(a[c], b[c])
+    assert not np.array_equal(fast[0]["delta"], fast[1]["delta"])       # each car its own row
 
 
 def test_tight_turning_gives_each_row_its_own_drive(linear_model):
@@ -132,7 +147,7 @@ def test_tight_turning_gives_each_row_its_own_drive(linear_model):
     off = th0.copy()
     off[0] += 0.5                                            # a steering bias: the car drifts off
     J = C9.tight_turning(linear_model, np.vstack([th0, off, th0]), radii=(60.0,), speeds_mph=(30.0,))
-    assert J[0] == pytest.approx(J[2], rel=1e-9)
+    assert J[0] == J[2]
     assert J[1] != J[0]
     assert np.all((J >= 0) & (J <= C9.ch04.LOST))
 

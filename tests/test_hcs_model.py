@@ -92,23 +92,62 @@ def test_excision_of_offroad_patterns():
     assert len(full) - len(X) == 111
 
 
-@pytest.mark.parametrize("trainer, hidden, scale", [("ndekf", 0, False), ("quickprop", 4, False), ("ndekf", 3, True)])
-def test_act_is_predict_bit_for_bit(trainer, hidden, scale):
-    """act (the drive's path, without predict's checks) gives predict's controls exactly, for every row
-    and alone or in a batch, whatever hidden units the cascade installed."""
+def _cascade_model(trainer, hidden, scale, n=2000):
     road = roads.make_road(3, 3000.0)
-    space, w, run = _linear_driver_run(road, n=2000)
+    space, w, run = _linear_driver_run(road, n=n)
     net = networks.CascadeNetwork(trainer=trainer, max_hidden=hidden, n_candidates=4, epochs_per_unit=10,
                                   patience=hidden + 1, scale_inputs=scale, random_state=3)
     model = HCSModel(space, net, random_state=1).fit([run], [road])
-    X, _ = model.training_data([run], [road])
     if hidden:
         assert model.network_.best_stage_ > 0 and len(model.network_.hidden_) > 0
+    return model, road, run
+
+
+@pytest.mark.parametrize("trainer, hidden, scale", [("ndekf", 0, False), ("quickprop", 4, False), ("ndekf", 3, True)])
+def test_act_is_predict_row_by_row(trainer, hidden, scale):
+    """act (the drive's path: the compiled controls, without predict's checks) gives predict's controls to
+    rounding, whatever hidden units the cascade installed, and each row's controls do not depend on the
+    batch (a row alone gives the same bits as in a batch of 300)."""
+    model, road, run = _cascade_model(trainer, hidden, scale)
+    X, _ = model.training_data([run], [road])
     zeta = np.ascontiguousarray(X[:300])
     got = model.act(zeta, 0)
     assert got.shape == (300, 2)
-    np.testing.assert_array_equal(got, model.predict(zeta))
-    np.testing.assert_array_equal(model.act(zeta[7:8].copy(), 0), model.predict(zeta[7:8]))
+    ref = model.predict(zeta)
+    assert np.all(np.abs(got - ref) <= 1e-12 * np.max(np.abs(ref), axis=0))
+    for i in (0, 7, 299):
+        np.testing.assert_array_equal(model.act(zeta[i:i + 1].copy(), 0), got[i:i + 1])
+    assert "_compiled" not in str(model.to_arrays()["__estimator__"])      # the compiled arrays are not stored
+
+
+@pytest.mark.parametrize("trainer, hidden, scale", [("ndekf", 0, True), ("quickprop", 4, False)])
+def test_compiled_drive_is_the_python_loop(trainer, hidden, scale, monkeypatch):
+    """A cascade model drives in compiled code (compiled_steps): the same runs, bit for bit, as drive's Python
+    loop calling act step by step, for a batch of cars of which some stop early."""
+    from hcs_lib.plant.control import drive
+
+    model, road, run = _cascade_model(trainer, hidden, scale)
+    assert model.compiled_steps() is not None
+    v0 = np.array([8.0, 15.0, 30.0, 45.0])
+    fast = drive(model, road, 1500, v0=v0, stop_offroad=3.0)
+    monkeypatch.setattr(HCSModel, "compiled_steps", lambda self: None)
+    slow = drive(model, road, 1500, v0=v0, stop_offroad=3.0)
+    assert len({len(r["t"]) for r in slow}) > 1          # cars stopped at different steps
+    for a, b in zip(fast, slow):
+        assert len(a["t"]) == len(b["t"])
+        for c in ("x", "y", "theta", "v_xi", "delta", "phi", "d_xi", "s"):
+            np.testing.assert_array_equal(a[c], b[c])
+
+
+def test_refit_rebuilds_the_compiled_controls():
+    model, road, run = _cascade_model("ndekf", 0, False)
+    X, _ = model.training_data([run], [road])
+    before = model.act(X[:5], 0)
+    model.network = networks.CascadeNetwork(trainer="quickprop", max_hidden=2, n_candidates=4, patience=3,
+                                            random_state=5)
+    model.fit([run], [road])
+    np.testing.assert_allclose(model.act(X[:5], 0), model.predict(X[:5]), rtol=1e-12, atol=1e-12)
+    assert not np.array_equal(model.act(X[:5], 0), before)
 
 
 def test_act_of_another_regressor_is_its_predict():

@@ -25,9 +25,8 @@ import numpy as np
 from .._cache import cached
 from .._config import QUICK, quick_or_full
 from .._executor import run_jobs
-from ..learning.hcs_model import HCSModel
+from ..learning.hcs_model import HCSModel, cascade_act, cascade_arrays, cascade_steps
 from ..learning.networks import CascadeNetwork
-from ..learning.networks import scaled_inputs as _scaled
 from ..learning.spsa import spsa_minimize
 from ..plant import subjects as _subjects
 from ..plant.control import Controller, SubjectController, drive, steps_to_drive
@@ -114,14 +113,18 @@ class LinearSteering(Controller):
     def reset(self, roads):
         if len(self.thetas) not in (1, len(roads)):
             raise ValueError(f"{len(self.thetas)} rows of steering weights for {len(roads)} cars")
+        # the network's output layer per car: that car's steering row over the model's pedal row
+        W = np.empty((len(self.thetas), 2, self.thetas.shape[1]))
+        W[:, 0] = self.thetas
+        W[:, 1] = self.pedal_row
+        self._arrays = cascade_arrays(self.model, W)
 
     def act(self, zeta, k, world):
-        z = _scaled(self.model.network_, self.model.in_norm_.transform(zeta))   # what the network sees
-        th = self.thetas[world["cars"] if len(self.thetas) > 1 else np.zeros(len(z), dtype=np.int64)]
-        out = np.empty((len(z), 2))
-        out[:, 0] = th[:, 0] + np.einsum("ij,ij->i", z, th[:, 1:])
-        out[:, 1] = self.pedal_row[0] + z @ self.pedal_row[1:]
-        return self.model.out_norm_.inverse_transform(out)
+        return cascade_act(self._arrays, zeta, world["cars"] if len(self.thetas) > 1 else None)
+
+    def compiled_steps(self):
+        """The drive in compiled code (:func:`~hcs_lib.learning.hcs_model.cascade_steps`): :meth:`act`'s controls."""
+        return cascade_steps(self._arrays)
 
 
 def _curves(radii, speeds):

@@ -9,7 +9,9 @@
 - the hybrid controller of Chapter 5 (used by :mod:`.hybrid`): the labelling of pedal actions, the linear
   Ck steering, the pedal's action probabilities and draw, one step of many cars, and the compiled drive
   loop, which calls the plant's kernels (:mod:`hcs_lib.plant._kernels`) and the vector quantiser's
-  (:mod:`hcs_lib.validation._kernels`) in the order of :func:`~hcs_lib.plant.control.drive`'s own loop.
+  (:mod:`hcs_lib.validation._kernels`) in the order of :func:`~hcs_lib.plant.control.drive`'s own loop;
+- an HCS model with a cascade network in the loop (used by :mod:`.hcs_model`): its controls, row by row,
+  and its compiled drive loop, in the same order.
 
 The modules named above import their kernels from here (and re-export those that were public there);
 this module imports nothing from them.
@@ -798,3 +800,74 @@ def lbfgs_direction(g, Y, S, ro, H_diag):
         for j in range(n):
             r[j] += (al[i] - b) * S[i, j]
     return r
+
+
+# ------------------------------------------------------------------ a cascade HCS model in the loop (hcs_model.py)
+@nb.njit(cache=True)
+def cascade_controls(zeta, cars, in_c, in_s, net_scaled, net_c, net_s, Hw, kinds, freqs, W, out_c, out_s):
+    """u(k+1) of each row of zeta(k) by an HCS model whose map is a cascade network, row by row.
+
+    The model's input normalisation ``(zeta - in_c) / in_s`` (and the network's own input scaling with
+    ``net_scaled``), the network's Z = [1, x, h_1 .. h_n] with hidden unit i of input weights
+    ``Hw[i, :1 + d + i]``, activation ``kinds[i]`` at frequency ``freqs[i]``, the linear outputs
+    ``sum_a Z_a W[o, a]`` and the output scaling ``* out_s + out_c``.  ``W`` is (n_w, n_o, nz): row c
+    uses ``W[cars[c]]`` when n_w > 1 (a map per car: Chapter 9's perturbed steering), ``W[0]`` otherwise.
+    Each row's sums run in the order of its inputs, so a car's controls do not depend on which other
+    cars share the batch; with no hidden unit the steering is :func:`linear_steer`'s, bit for bit.
+    """
+    n, d = zeta.shape
+    n_h = Hw.shape[0]
+    n_o = W.shape[1]
+    nz = 1 + d + n_h
+    out = np.empty((n, n_o))
+    z = np.empty(nz)
+    for c in range(n):
+        z[0] = 1.0
+        for a in range(d):
+            x = (zeta[c, a] - in_c[a]) / in_s[a]
+            if net_scaled:
+                x = (x - net_c[a]) / net_s[a]
+            z[1 + a] = x
+        for i in range(n_h):
+            net = 0.0
+            for a in range(1 + d + i):
+                net += z[a] * Hw[i, a]
+            z[1 + d + i] = value(kinds[i], freqs[i], net)
+        w = W[cars[c]] if W.shape[0] > 1 else W[0]
+        for o in range(n_o):
+            acc = 0.0
+            for a in range(nz):
+                acc += z[a] * w[o, a]
+            out[c, o] = acc * out_s[o] + out_c[o]
+    return out
+
+
+@nb.njit(cache=True)
+def cascade_drive_steps(k0, k1, sim, in_c, in_s, net_scaled, net_c, net_s, Hw, kinds, freqs, W, out_c, out_s):
+    """Steps ``k0 .. k1 - 1`` of :func:`~hcs_lib.plant.control.drive` with a cascade HCS model driving every car
+    (:func:`cascade_controls`), in compiled code: the drive's own kernels in its loop's order (``observe_drive``,
+    the controls of the cars still driving, the clip to eqs 2-18/2-19, ``advance_drive``), so the drive is the
+    Python loop's bit for bit.  Returns as :func:`drive_steps` does."""
+    active = sim.active
+    N = sim.states.shape[0]
+    n_now = 0
+    for k in range(k0, k1):
+        n = 0
+        for c in range(N):
+            if active[c]:
+                n += 1
+        cars = np.empty(n, dtype=np.int64)
+        i = 0
+        for c in range(N):
+            if active[c]:
+                cars[i] = c
+                i += 1
+        zeta = np.empty((n, sim.n_in))
+        observe_drive(sim, k, cars, sim.counts, zeta)
+        out = cascade_controls(zeta, cars, in_c, in_s, net_scaled, net_c, net_s, Hw, kinds, freqs, W, out_c, out_s)
+        if not store_controls(sim.u, cars, k, out, sim.lo, sim.hi):
+            return k, n, True
+        n_now = advance_drive(sim, k)
+        if n_now <= 0:
+            return k, n_now, False
+    return k1 - 1, n_now, False

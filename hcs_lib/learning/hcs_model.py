@@ -13,6 +13,7 @@ and the second before each are excised; every input and output is mapped onto
 from __future__ import annotations
 
 import time
+from typing import NamedTuple
 
 import numpy as np
 from sklearn.base import clone
@@ -21,9 +22,77 @@ from ..base import Estimator, check_fitted, check_real
 from ..plant.control import Controller, drive_policy, stability_profile
 from ..plant.input_space import DEFAULT_SPACE, InputSpace, Normalizer, input_vectors, offroad_keep_mask
 from ..plant.roads import OFFROAD_DXI, Road
-from .networks import CascadeNetwork, scaled_inputs
+from ._kernels import cascade_controls, cascade_drive_steps
+from .ndekf import ACTIVATIONS
+from .networks import CascadeNetwork
 
-__all__ = ["HCSModel"]
+__all__ = ["HCSModel", "CascadeArrays", "cascade_arrays", "cascade_act", "cascade_steps"]
+
+
+class CascadeArrays(NamedTuple):
+    """A cascade HCS model as the compiled controls read it (:func:`cascade_arrays`): the model's input
+    normalisation, the network's input scaling, its hidden units (input weights zero-padded to the widest,
+    activation codes, frequencies), its output layer per car or shared (n_w, n_o, nz) and the output scaling."""
+
+    in_c: np.ndarray
+    in_s: np.ndarray
+    net_scaled: bool
+    net_c: np.ndarray
+    net_s: np.ndarray
+    Hw: np.ndarray
+    kinds: np.ndarray
+    freqs: np.ndarray
+    W: np.ndarray
+    out_c: np.ndarray
+    out_s: np.ndarray
+
+
+def cascade_arrays(model: HCSModel, output_weights=None) -> CascadeArrays:
+    """The compiled controls' arrays of a fitted ``model`` whose network is a
+    :class:`~hcs_lib.learning.networks.CascadeNetwork`, at its selected stage (``best_stage_`` hidden units).
+
+    ``output_weights`` (n_w, n_o, nz), if given, replace that stage's output layer: car c of a drive then
+    uses ``output_weights[c]`` (n_w cars) or, with n_w = 1, every car the same.
+    """
+    net = getattr(model, "network_", None)
+    if not isinstance(net, CascadeNetwork):
+        raise TypeError("cascade_arrays needs a fitted HCSModel whose network is a CascadeNetwork")
+    f = np.float64
+    stage = net.best_stage_
+    units = net.hidden_[:stage]
+    d = net.n_inputs_
+    Hw = np.zeros((len(units), d + max(len(units), 1)))
+    for i, u in enumerate(units):
+        Hw[i, :1 + d + i] = u["w"]
+    W = net.stages_[stage][None] if output_weights is None else output_weights
+    W = np.ascontiguousarray(W, f)
+    if W.ndim != 3 or W.shape[1:] != net.stages_[stage].shape or not np.all(np.isfinite(W)):
+        raise ValueError(f"output_weights must be finite (n_w, {net.stages_[stage].shape[0]}, "
+                         f"{net.stages_[stage].shape[1]}) layers, got shape {W.shape}")
+    scaled = getattr(net, "input_center_", None) is not None
+    def flat(a):
+        return np.ascontiguousarray(a, f)
+
+    return CascadeArrays(flat(model.in_norm_.center_), flat(model.in_norm_.scale_), scaled,
+                         flat(net.input_center_ if scaled else np.zeros(d)),
+                         flat(net.input_scale_ if scaled else np.ones(d)), Hw,
+                         np.array([ACTIVATIONS[u["kind"]] for u in units], dtype=np.int64),
+                         np.array([float(u["freq"]) for u in units], dtype=f), W,
+                         flat(model.out_norm_.center_), flat(model.out_norm_.scale_))
+
+
+def cascade_act(arrays: CascadeArrays, zeta, cars=None) -> np.ndarray:
+    """u(k+1) (n, n_o) of the rows of a drive's zeta(k) (finite, (n, n_in)) by the compiled cascade controls;
+    ``cars`` (n,) names the car of each row, for output layers per car."""
+    zeta = np.ascontiguousarray(zeta, dtype=np.float64)
+    cars = np.zeros(len(zeta), dtype=np.int64) if cars is None else np.ascontiguousarray(cars, dtype=np.int64)
+    return cascade_controls(zeta, cars, *arrays)
+
+
+def cascade_steps(arrays: CascadeArrays):
+    """The compiled drive loop of the cascade controls, as
+    :meth:`~hcs_lib.plant.control.Controller.compiled_steps` hands it to :func:`~hcs_lib.plant.control.drive`."""
+    return lambda k0, k1, sim: cascade_drive_steps(k0, k1, sim, *arrays)
 
 
 class HCSModel(Estimator, Controller):
@@ -50,6 +119,8 @@ class HCSModel(Estimator, Controller):
 
     ``score`` is not defined: an HCS model is judged in the loop (Chapters 4 and 8), not by R^2.
     """
+
+    _transient = ("_compiled",)       # the compiled controls' arrays: derived from the fit, not stored
 
     def __init__(self, space: InputSpace = DEFAULT_SPACE, network=None, test_fraction: float = 0.5,
                  random_state=None):
@@ -127,19 +198,33 @@ class HCSModel(Estimator, Controller):
                              f"got shape {X.shape}; was the model fitted on another input space?")
         return self.out_norm_.inverse_transform(self._predict_norm(self.in_norm_.transform(X)))
 
+    def _cascade(self):
+        """The compiled controls' arrays (:func:`cascade_arrays`) when the network is a cascade, built once per
+        fitted network; None otherwise."""
+        net = getattr(self, "network_", None)
+        if type(net) is not CascadeNetwork:
+            return None
+        got = self.__dict__.get("_compiled")
+        if got is None or got[0] is not net:
+            got = self._compiled = (net, cascade_arrays(self))
+        return got[1]
+
     def act(self, zeta, k):
         """The controller interface of :mod:`hcs_lib.plant.control`: u(k+1) for each row of zeta(k).
 
         :func:`~hcs_lib.plant.control.drive` hands in its own finite (n, n_in) array, so a cascade
-        network's outputs are computed here without :meth:`predict`'s input checks, by the same
-        operations in the same order (bit for bit the same controls, at a third of the cost per step).
+        network's outputs are computed here without :meth:`predict`'s input checks, by the compiled
+        controls (:func:`cascade_act`: :meth:`predict`'s operations row by row, the same controls to
+        rounding), in one call a step.
         """
-        net = getattr(self, "network_", None)
-        if type(net) is not CascadeNetwork:
-            return self.predict(zeta)
-        X = scaled_inputs(net, (zeta - self.in_norm_.center_) / self.in_norm_.scale_)
-        Z = net._hidden_values(X, net.best_stage_)      # [1, x, h_1 .. h_stage], as predict
-        return (Z @ net.stages_[net.best_stage_].T) * self.out_norm_.scale_ + self.out_norm_.center_
+        arrays = self._cascade()
+        return self.predict(zeta) if arrays is None else cascade_act(arrays, zeta)
+
+    def compiled_steps(self):
+        """With a cascade network, the whole drive in compiled code (:func:`cascade_steps`: the controls of
+        :meth:`act` in the drive's own loop, bit for bit); None otherwise."""
+        arrays = self._cascade()
+        return None if arrays is None else cascade_steps(arrays)
 
     def drive(self, road: Road, n_steps: int, **kw) -> dict:
         """Drive one car over ``road`` in closed loop (1-D arrays); see :func:`hcs_lib.plant.control.drive`.
