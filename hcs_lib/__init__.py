@@ -25,7 +25,7 @@
     pedal, and the switched architecture of Fig. 5-13
   - :mod:`~hcs_lib.learning.spsa`       model optimisation by SPSA (section 9.2)
   - :mod:`~hcs_lib.learning._kernels`   the learning part's compiled kernels (NDEKF, quickprop, L-BFGS, the
-    benchmark functions, the hybrid controller's loop)
+    benchmark functions, a cascade HCS model's and the hybrid controller's drive loops)
 
 - :mod:`hcs_lib.validation`   validating models by stochastic similarity (Chapter 6, Appendix B)
 

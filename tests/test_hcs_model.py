@@ -139,6 +139,58 @@ def test_compiled_drive_is_the_python_loop(trainer, hidden, scale, monkeypatch):
             np.testing.assert_array_equal(a[c], b[c])
 
 
+def test_compiled_controls_refuse_what_they_cannot_read():
+    """The kernel reads its arrays unchecked inside: the shapes and car indices are checked first."""
+    from hcs_lib.learning.hcs_model import cascade_act, cascade_arrays
+
+    model, road, run = _cascade_model("ndekf", 0, False, n=800)
+    X, _ = model.training_data([run], [road])
+    arrays = cascade_arrays(model)
+    with pytest.raises(ValueError, match="inputs"):
+        cascade_act(arrays, np.ascontiguousarray(X[:3, :-1]))          # a column short
+    with pytest.raises(ValueError, match="inputs"):
+        cascade_act(arrays, np.hstack([X[:3], X[:3, :2]]))             # two too many
+    W = np.repeat(model.network_.stages_[0][None], 2, axis=0)
+    per_car = cascade_arrays(model, W)
+    np.testing.assert_array_equal(cascade_act(per_car, X[:2], [0, 1]), cascade_act(arrays, X[:2]))
+    with pytest.raises(ValueError, match="car index"):
+        cascade_act(per_car, X[:2], [0, 2])
+    with pytest.raises(ValueError, match="output_weights"):
+        cascade_arrays(model, W[:, :, :-1])
+
+
+def test_a_non_finite_control_stops_the_compiled_drive():
+    from hcs_lib.learning.hcs_model import cascade_arrays, cascade_steps
+    from hcs_lib.plant.control import Controller, drive
+
+    model, road, run = _cascade_model("ndekf", 0, False, n=800)
+    W = model.network_.stages_[0][None].copy()
+    W[0, 0] = 1e308                             # finite weights whose sum overflows to inf (or inf - inf)
+
+    class Overflowing(Controller):
+        space = model.space
+
+        def act(self, zeta, k):
+            raise AssertionError("the compiled loop drives")
+
+        def compiled_steps(self):
+            return cascade_steps(cascade_arrays(model, W))
+
+    with pytest.raises(ValueError, match="non-finite control at step 0"):
+        drive(Overflowing(), road, 50, v0=10.0)
+
+
+def test_compiled_controls_follow_a_new_stage():
+    """The arrays are a snapshot of the fit; selecting another stage (as Fig. 4-10's Ck+1 does) rebuilds them."""
+    model, road, run = _cascade_model("quickprop", 4, False)
+    X, _ = model.training_data([run], [road])
+    assert model.network_.best_stage_ > 0
+    with_units = model.act(X[:5], 0)
+    model.network_.best_stage_ = 0
+    np.testing.assert_allclose(model.act(X[:5], 0), model.predict(X[:5]), rtol=1e-12, atol=1e-12)
+    assert not np.array_equal(model.act(X[:5], 0), with_units)
+
+
 def test_refit_rebuilds_the_compiled_controls():
     model, road, run = _cascade_model("ndekf", 0, False)
     X, _ = model.training_data([run], [road])

@@ -1,12 +1,14 @@
 """The MLP baseline's training loops against torch's own modules, autograd and optimizers.
 
 ``MLPRegressor`` trains by Adam in NumPy (forward pass, backpropagation and torch's Adam update on one
-flat parameter vector), over torch's seeded initial weights and mini-batch order; its L-BFGS is
-torch's own.  ``MLPClassifier`` trains with a functional
-forward pass and ``mlp._Adam``, a transcription of ``torch.optim.Adam``'s foreach step.  These tests
-train the same network with ``torch.nn.Sequential`` and ``torch.optim.Adam`` / ``LBFGS``: the
-classifier must give equal weights, bit for bit; the regressor's Adam the same weights to rounding
-(its products are summed in another order than torch's), the same checks and the same epoch kept.
+flat parameter vector), over torch's seeded initial weights and mini-batch order, or by
+``learning.lbfgs.LBFGS`` (``torch.optim.LBFGS`` transcribed to NumPy) on the same gradient.
+``MLPClassifier`` trains with a functional forward pass and ``mlp._Adam``, a transcription of
+``torch.optim.Adam``'s foreach step.  These tests train the same network with ``torch.nn.Sequential``
+and ``torch.optim.Adam`` / ``LBFGS``: the classifier must give equal weights, bit for bit; the
+regressor the same checks, the same epoch kept and the same weights to rounding (its products are
+summed in another order than torch's: 1e-12 for Adam; 1e-8 for L-BFGS, whose line searches amplify
+it), and the L-BFGS transcription torch's iteration and evaluation counts.
 """
 import numpy as np
 import pytest
@@ -130,7 +132,8 @@ def test_regressor_fit_is_the_torch_module_loop(optimizer):
 def test_lbfgs_is_torch_lbfgs(history):
     """On a smooth convex objective (a quadratic of condition 50 plus sum log cosh, so rounding is not
     amplified), the NumPy transcription takes torch's iterations: the same iteration and evaluation
-    counts and the same point to rounding, step after step, with a full and with a wrapping history."""
+    counts and the same point to rounding, step after step, with a history of 50 (never full here) and
+    one of 4 (which drops its oldest pairs)."""
     from hcs_lib.learning.lbfgs import LBFGS
 
     torch.set_num_threads(1)
@@ -162,6 +165,49 @@ def test_lbfgs_is_torch_lbfgs(history):
         assert len(mine.old_dirs) == len(st["old_dirs"]) <= history
         np.testing.assert_allclose(x, p.detach().numpy(), rtol=0, atol=1e-10)
     assert mine.n_iter > 20 and np.max(np.abs(fun(x)[1])) < 1e-3 * np.max(np.abs(b))      # it ran, and converged
+
+
+_NONCONVEX = {"rosenbrock": lambda p: torch.sum(100 * (p[1:] - p[:-1] ** 2) ** 2 + (1 - p[:-1]) ** 2),
+              "wavy": lambda p: torch.sum(torch.sin(3 * p) + 0.1 * p ** 2)}
+
+
+@pytest.mark.parametrize("objective", sorted(_NONCONVEX))
+@pytest.mark.parametrize("lr", [1e-3, 8.0])
+@pytest.mark.parametrize("history", [3, 20])
+def test_lbfgs_line_search_branches_are_torchs(objective, lr, history):
+    """Non-convex objectives (Rosenbrock's valley and a wavy sum of sines) with a tiny and a large initial
+    step, so that the line search extrapolates, zooms from both sides, runs out of evaluations and meets the
+    stopping tests.  Both optimisers read the same objective (torch's values and gradients), so what is
+    compared is the transcription alone: torch's iteration and evaluation counts and its points to rounding,
+    step after step."""
+    from hcs_lib.learning.lbfgs import LBFGS
+
+    tfun = _NONCONVEX[objective]
+    torch.set_num_threads(1)
+
+    def fun(x):
+        q = torch.tensor(x.copy(), requires_grad=True)
+        loss = tfun(q)
+        loss.backward()
+        return loss.item(), q.grad.numpy().copy()
+
+    x0 = np.random.default_rng(1).normal(size=8) * 1.5
+    p = torch.tensor(x0.copy(), requires_grad=True)
+    opt = torch.optim.LBFGS([p], lr=lr, max_iter=20, history_size=history, line_search_fn="strong_wolfe")
+
+    def closure():
+        opt.zero_grad()
+        loss = tfun(p)
+        loss.backward()
+        return loss
+
+    x, mine = x0.copy(), LBFGS(lr=lr, max_iter=20, history_size=history)
+    for _ in range(6):
+        opt.step(closure)
+        mine.step(x, fun)
+        st = opt.state[p]
+        assert (mine.n_iter, mine.func_evals) == (st["n_iter"], st["func_evals"])
+        np.testing.assert_allclose(x, p.detach().numpy(), rtol=0, atol=1e-9)
 
 
 @pytest.mark.parametrize("sizes,batch", [((3, 7, 2), 64), ((3, 6, 5, 2), 37), ((3, 5, 4, 6, 1), 300)])

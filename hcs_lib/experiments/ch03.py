@@ -53,7 +53,7 @@ def _data(problem, noise, trial):
 
 
 def torch_mlp(d, n_hidden, select, optimizer="adam", seed=0, max_epochs=1000, patience=50):
-    """A PyTorch MLP (two tanh layers of ``n_hidden``), early-stopped on the selection set.
+    """The MLP baseline (two tanh layers of ``n_hidden``; torch's initial weights), early-stopped on the selection set.
 
     :class:`hcs_lib.learning.mlp.MLPRegressor` on inputs and targets standardised on the training
     set, as any practitioner would.  Adam: learning rate 3e-3, mini-batches of 64, at

@@ -819,6 +819,14 @@ def cascade_controls(zeta, cars, in_c, in_s, net_scaled, net_c, net_s, Hw, kinds
     n_h = Hw.shape[0]
     n_o = W.shape[1]
     nz = 1 + d + n_h
+    if (d != in_c.shape[0] or W.shape[2] != nz or Hw.shape[1] < d + n_h or cars.shape[0] != n
+            or kinds.shape[0] != n_h or freqs.shape[0] != n_h):
+        raise ValueError("cascade_controls: zeta (n, d) must have the model's d inputs, and Hw, kinds, freqs, W "
+                         "and cars agree with it")
+    if W.shape[0] > 1:
+        for c in range(n):
+            if cars[c] < 0 or cars[c] >= W.shape[0]:
+                raise ValueError("cascade_controls: a car index lies outside the output layers per car")
     out = np.empty((n, n_o))
     z = np.empty(nz)
     for c in range(n):
@@ -850,6 +858,8 @@ def cascade_drive_steps(k0, k1, sim, in_c, in_s, net_scaled, net_c, net_s, Hw, k
     Python loop's bit for bit.  Returns as :func:`drive_steps` does."""
     active = sim.active
     N = sim.states.shape[0]
+    if W.shape[0] != 1 and W.shape[0] != N:
+        raise ValueError("cascade_drive_steps: give one output layer for every car, or one for all")
     n_now = 0
     for k in range(k0, k1):
         n = 0

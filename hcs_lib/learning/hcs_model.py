@@ -52,7 +52,8 @@ def cascade_arrays(model: HCSModel, output_weights=None) -> CascadeArrays:
     :class:`~hcs_lib.learning.networks.CascadeNetwork`, at its selected stage (``best_stage_`` hidden units).
 
     ``output_weights`` (n_w, n_o, nz), if given, replace that stage's output layer: car c of a drive then
-    uses ``output_weights[c]`` (n_w cars) or, with n_w = 1, every car the same.
+    uses ``output_weights[c]`` (n_w cars) or, with n_w = 1, every car the same.  The arrays are copies: a
+    snapshot of the fitted model.
     """
     net = getattr(model, "network_", None)
     if not isinstance(net, CascadeNetwork):
@@ -64,14 +65,13 @@ def cascade_arrays(model: HCSModel, output_weights=None) -> CascadeArrays:
     Hw = np.zeros((len(units), d + max(len(units), 1)))
     for i, u in enumerate(units):
         Hw[i, :1 + d + i] = u["w"]
-    W = net.stages_[stage][None] if output_weights is None else output_weights
-    W = np.ascontiguousarray(W, f)
+    W = np.array(net.stages_[stage][None] if output_weights is None else output_weights, dtype=f)
     if W.ndim != 3 or W.shape[1:] != net.stages_[stage].shape or not np.all(np.isfinite(W)):
         raise ValueError(f"output_weights must be finite (n_w, {net.stages_[stage].shape[0]}, "
                          f"{net.stages_[stage].shape[1]}) layers, got shape {W.shape}")
     scaled = getattr(net, "input_center_", None) is not None
     def flat(a):
-        return np.ascontiguousarray(a, f)
+        return np.array(a, dtype=f)       # a copy, C-contiguous
 
     return CascadeArrays(flat(model.in_norm_.center_), flat(model.in_norm_.scale_), scaled,
                          flat(net.input_center_ if scaled else np.zeros(d)),
@@ -83,7 +83,8 @@ def cascade_arrays(model: HCSModel, output_weights=None) -> CascadeArrays:
 
 def cascade_act(arrays: CascadeArrays, zeta, cars=None) -> np.ndarray:
     """u(k+1) (n, n_o) of the rows of a drive's zeta(k) (finite, (n, n_in)) by the compiled cascade controls;
-    ``cars`` (n,) names the car of each row, for output layers per car."""
+    ``cars`` (n,) names the car of each row, for output layers per car.  The kernel checks the shapes and the
+    car indices (a ValueError)."""
     zeta = np.ascontiguousarray(zeta, dtype=np.float64)
     cars = np.zeros(len(zeta), dtype=np.int64) if cars is None else np.ascontiguousarray(cars, dtype=np.int64)
     return cascade_controls(zeta, cars, *arrays)
@@ -200,14 +201,15 @@ class HCSModel(Estimator, Controller):
 
     def _cascade(self):
         """The compiled controls' arrays (:func:`cascade_arrays`) when the network is a cascade, built once per
-        fitted network; None otherwise."""
+        fit (rebuilt when the network, its selected stage or a normaliser is another); None otherwise."""
         net = getattr(self, "network_", None)
         if type(net) is not CascadeNetwork:
             return None
+        objects, stage = (net, self.in_norm_, self.out_norm_), (net.best_stage_, len(net.hidden_))
         got = self.__dict__.get("_compiled")
-        if got is None or got[0] is not net:
-            got = self._compiled = (net, cascade_arrays(self))
-        return got[1]
+        if got is None or got[1] != stage or any(a is not b for a, b in zip(got[0], objects)):
+            got = self._compiled = (objects, stage, cascade_arrays(self))
+        return got[2]
 
     def act(self, zeta, k):
         """The controller interface of :mod:`hcs_lib.plant.control`: u(k+1) for each row of zeta(k).

@@ -85,8 +85,9 @@ def _tanh_net(sizes):
     """The parameters, in order, of torch's tanh MLP (Linear, Tanh, ..., Linear) in float64.
 
     Built as ``torch.nn.Sequential`` so that the initial weights are torch's own from the seeded
-    global generator; training calls :func:`_forward` on the parameters, the same kernels as the
-    modules' ``forward`` without their call overhead.
+    global generator.  The regressor copies them into one flat NumPy vector (:func:`_flat`); the
+    classifier trains them in torch, calling :func:`_forward` on the parameters (the modules'
+    ``forward`` kernels without their call overhead).
     """
     import torch
 
@@ -222,8 +223,9 @@ class MLPRegressor(Regressor):
         Checks without a lower validation RMS that end training: one check per epoch
         (Adam), or per L-BFGS step with patience ``max(1, patience // 10)``.
     random_state : int
-        Seeds the weights and the mini-batch order (torch runs single-threaded, so a
-        seed gives the same network).
+        Seeds torch's initial weights and its mini-batch order; the training's products run
+        in NumPy, so a seed gives the same network on one machine (the book's results are
+        computed on one BLAS thread).
 
     Raises
     ------

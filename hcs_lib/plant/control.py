@@ -15,7 +15,8 @@ zeta, the road view, the RK4 step, the projection onto the road) in compiled
 kernels (:mod:`hcs_lib.plant._kernels`, on the drive's arrays as one
 :class:`~hcs_lib.plant._kernels.DriveState`), so that the Python loop does one call of each
 controller per step.  A controller that drives every car of a drive may take over the loop itself in compiled code
-(:meth:`Controller.compiled_steps`, as the hybrid controller of Chapter 5 does), with the same result.
+(:meth:`Controller.compiled_steps`, as the hybrid controller of Chapter 5 and an HCS model with a cascade
+network do), with the same result.
 Controls are clipped to eqs 2-18/2-19; as in the recorded runs, u(k) acts from k to
 k+1 and the answer u(k+1) acts on the next step.  A car may start anywhere on its road
 (``state0``): its arc length is found by a global search of the road, then tracked.  A

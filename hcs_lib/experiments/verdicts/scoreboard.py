@@ -98,7 +98,7 @@ CLAIMS = (
                                              "without false alarms"),
     Claim("appB.baum_welch", _CB, "eqs B-30..B-35", "The printed multi-sequence Baum-Welch equations need the "
                                                     "correction; the corrected ones never lower the likelihood"),
-    Claim("ch3.modern", _C3, "Table 3-2", "A PyTorch MLP (Adam, L-BFGS) against Ck on the benchmark functions",
+    Claim("ch3.modern", _C3, "Table 3-2", "An MLP (Adam, L-BFGS) against Ck on the benchmark functions",
           "modern"),
     Claim("ch4.mlp", _C4, "section 4.5", "A behaviour-cloning MLP against Ck/Cq as a driver model "
                                          "(test RMS)", "modern"),
