@@ -357,33 +357,68 @@ def layer_forward(W, z_in, z_out, deriv, kind, freq):
 
 
 @nb.njit(cache=True, inline="always")
-def gain_into_M(P, z, phi, psi, M):
-    """phi = P z; add (z' phi) psi psi' to M (a node's term of eq 3-5); P stored transposed."""
-    cov_matvec(P, z, phi)
-    s = 0.0
-    for a in range(z.shape[0]):
-        s += z[a] * phi[a]
-    n_o = psi.shape[0]
-    for r in range(n_o):
-        for c in range(n_o):
-            M[r, c] += s * psi[r] * psi[c]
+def layer_gains(PT, z, phi, s):
+    """phi[:, i] = P_i z and s[i] = z' phi[:, i] for every node i of a layer, which all see the same inputs z.
+
+    The layer's covariances are kept node-last, ``PT[b, a, i] = P_i[a, b]`` (transposed, as
+    :func:`cov_matvec` keeps one), so the innermost loops run over the layer's nodes along contiguous
+    memory and vectorise; each element is summed in :func:`cov_matvec`'s order, so the results are its
+    bit for bit.
+    """
+    n, h = phi.shape
+    for a in range(n):
+        for i in range(h):
+            phi[a, i] = 0.0
+    for b in range(n):
+        zb = z[b]
+        for a in range(n):
+            for i in range(h):
+                phi[a, i] += PT[b, a, i] * zb
+    for i in range(h):
+        s[i] = 0.0
+    for a in range(n):
+        za = z[a]
+        for i in range(h):
+            s[i] += za * phi[a, i]
 
 
 @nb.njit(cache=True, inline="always")
-def node_update(w, P, phi, psi, Minv, Axi, eta_q):
-    """Eqs 3-3 and 3-6 for one node: w += (psi' A xi) phi, P -= (psi' A psi) phi phi' - eta_Q I."""
-    n_o = psi.shape[0]
-    g = 0.0
-    cc = 0.0
-    for o in range(n_o):
-        ap = 0.0
+def layer_updates(W, PT, phi, psi, Minv, Axi, eta_q, g, cc):
+    """Eqs 3-3 and 3-6 for every node i of a layer (covariances node-last, see :func:`layer_gains`):
+    w_i += (psi_i' A xi) phi_i, P_i -= (psi_i' A psi_i) phi_i phi_i' - eta_Q I, each element as
+    :func:`rank1_update` updates it."""
+    n, h = phi.shape
+    n_o = psi.shape[1]
+    for i in range(h):
+        gi = 0.0
+        ci = 0.0
+        for o in range(n_o):
+            ap = 0.0
+            for r in range(n_o):
+                ap += Minv[o, r] * psi[i, r]
+            gi += psi[i, o] * Axi[o]
+            ci += psi[i, o] * ap
+        g[i] = gi
+        cc[i] = ci
+    for i in range(h):
+        for a in range(n):
+            W[i, a] += g[i] * phi[a, i]
+    for b in range(n):
+        for a in range(n):
+            for i in range(h):
+                PT[b, a, i] -= (cc[i] * phi[a, i]) * phi[b, i]
+        for i in range(h):
+            PT[b, b, i] += eta_q
+
+
+@nb.njit(cache=True, inline="always")
+def add_gains_to_M(s, psi, M):
+    """M += sum_i s[i] psi_i psi_i' (the layer's nodes' terms of eq 3-5), node after node."""
+    n_o = psi.shape[1]
+    for i in range(s.shape[0]):
         for r in range(n_o):
-            ap += Minv[o, r] * psi[r]
-        g += psi[o] * Axi[o]
-        cc += psi[o] * ap
-    for a in range(w.shape[0]):
-        w[a] += g * phi[a]
-    rank1_update(P, phi, cc, eta_q)
+            for c in range(n_o):
+                M[r, c] += s[i] * psi[i, r] * psi[i, c]
 
 
 @nb.njit(cache=True, nogil=True)
@@ -391,7 +426,9 @@ def fixed_epochs(X, Y, W1, W2, W3, kind, freq, perms, eta_q, eta_p):
     """Fk: NDEKF on a two-hidden-layer network, every node its own group, all weights at once.
 
     X (N, n_in); W1 (h1, n_in + 1), W2 (h2, h1 + 1), W3 (n_o, h2 + 1) (bias first), updated
-    in place; hidden units all of activation ``kind``; linear outputs.
+    in place; hidden units all of activation ``kind``; linear outputs.  A hidden layer's nodes
+    share their inputs, so their gains and updates run side by side (:func:`layer_gains`,
+    :func:`layer_updates`).
     """
     N, n_in = X.shape
     h1 = W1.shape[0]
@@ -402,15 +439,15 @@ def fixed_epochs(X, Y, W1, W2, W3, kind, freq, perms, eta_q, eta_p):
         raise ValueError("fixed_epochs needs X (N, n_in), Y (N, n_o), W1 (h1, n_in + 1), W2 (h2, h1 + 1) "
                          "and W3 (n_o, h2 + 1)")
     check_perms(perms, N)
-    P1 = np.zeros((h1, n_in + 1, n_in + 1))
-    P2 = np.zeros((h2, h1 + 1, h1 + 1))
+    P1 = np.zeros((n_in + 1, n_in + 1, h1))      # node-last (layer_gains)
+    P2 = np.zeros((h1 + 1, h1 + 1, h2))
     P3 = np.zeros((n_o, h2 + 1, h2 + 1))
-    for i in range(h1):
-        for a in range(n_in + 1):
-            P1[i, a, a] = 1.0 / eta_p
-    for i in range(h2):
-        for a in range(h1 + 1):
-            P2[i, a, a] = 1.0 / eta_p
+    for a in range(n_in + 1):
+        for i in range(h1):
+            P1[a, a, i] = 1.0 / eta_p
+    for a in range(h1 + 1):
+        for i in range(h2):
+            P2[a, a, i] = 1.0 / eta_p
     for i in range(n_o):
         for a in range(h2 + 1):
             P3[i, a, a] = 1.0 / eta_p
@@ -421,10 +458,11 @@ def fixed_epochs(X, Y, W1, W2, W3, kind, freq, perms, eta_q, eta_p):
     d2 = np.empty(h2)
     psi1 = np.empty((h1, n_o))
     psi2 = np.empty((h2, n_o))
-    phi1 = np.empty((h1, n_in + 1))
-    phi2 = np.empty((h2, h1 + 1))
+    phi1 = np.empty((n_in + 1, h1))
+    phi2 = np.empty((h1 + 1, h2))
     phi3 = np.empty((n_o, h2 + 1))
-    a3 = np.empty(n_o)
+    s1, g1, c1 = np.empty(h1), np.empty(h1), np.empty(h1)
+    s2, g2, c2 = np.empty(h2), np.empty(h2), np.empty(h2)
     xi = np.empty(n_o)
     Axi = np.empty(n_o)
     M = np.empty((n_o, n_o))
@@ -455,23 +493,20 @@ def fixed_epochs(X, Y, W1, W2, W3, kind, freq, perms, eta_q, eta_p):
                 for j in range(n_o):
                     M[i, j] = 0.0
                 M[i, i] = 1.0
-            for i in range(h1):
-                gain_into_M(P1[i], z1, phi1[i], psi1[i], M)
-            for i in range(h2):
-                gain_into_M(P2[i], z2, phi2[i], psi2[i], M)
+            layer_gains(P1, z1, phi1, s1)
+            layer_gains(P2, z2, phi2, s2)
+            add_gains_to_M(s1, psi1, M)
+            add_gains_to_M(s2, psi2, M)
             for o in range(n_o):
                 cov_matvec(P3[o], z3, phi3[o])
                 s = 0.0
                 for a in range(h2 + 1):
                     s += z3[a] * phi3[o, a]
-                a3[o] = s
                 M[o, o] += s
             Minv = inv_small(M)
             matvec(Minv, xi, Axi)
-            for i in range(h1):
-                node_update(W1[i], P1[i], phi1[i], psi1[i], Minv, Axi, eta_q)
-            for i in range(h2):
-                node_update(W2[i], P2[i], phi2[i], psi2[i], Minv, Axi, eta_q)
+            layer_updates(W1, P1, phi1, psi1, Minv, Axi, eta_q, g1, c1)
+            layer_updates(W2, P2, phi2, psi2, Minv, Axi, eta_q, g2, c2)
             for o in range(n_o):
                 for a in range(h2 + 1):
                     W3[o, a] += Axi[o] * phi3[o, a]
