@@ -765,6 +765,22 @@ def hybrid_step(zeta, steer, pedal, rules, hint, u, fired):
     return out, codes
 
 
+@nb.njit(cache=True, inline="always")
+def active_cars(active):
+    """The indices of the cars still driving (``active`` true), in ascending order: the drive loop's cars."""
+    n = 0
+    for c in range(active.shape[0]):
+        if active[c]:
+            n += 1
+    cars = np.empty(n, dtype=np.int64)
+    i = 0
+    for c in range(active.shape[0]):
+        if active[c]:
+            cars[i] = c
+            i += 1
+    return cars
+
+
 @nb.njit(cache=True)
 def drive_steps(k0, k1, sim, steer, pedal, rules, codes, vmin_count, rng):
     """Steps ``k0 .. k1 - 1`` of :func:`~hcs_lib.plant.control.drive` with the hybrid controller driving
@@ -777,22 +793,13 @@ def drive_steps(k0, k1, sim, steer, pedal, rules, codes, vmin_count, rng):
     taken, the cars still driving after it or ``advance``'s blow-up code, whether a control came out
     non-finite at that step).
     """
-    active = sim.active
-    N = sim.states.shape[0]
     n_now = 0
     for k in range(k0, k1):
-        n = 0
-        for c in range(N):
-            if active[c]:
-                n += 1
-        cars = np.empty(n, dtype=np.int64)
+        cars = active_cars(sim.active)
+        n = cars.shape[0]
         hint = np.empty(n, dtype=np.int64)
-        i = 0
-        for c in range(N):
-            if active[c]:
-                cars[i] = c
-                hint[i] = codes[c]
-                i += 1
+        for i in range(n):
+            hint[i] = codes[cars[i]]
         zeta = np.empty((n, sim.n_in))
         observe_drive(sim, k, cars, sim.counts, zeta)
         draws = rng.random(n)
@@ -891,22 +898,12 @@ def cascade_drive_steps(k0, k1, sim, in_c, in_s, net_scaled, net_c, net_s, Hw, k
     (:func:`cascade_controls`), in compiled code: the drive's own kernels in its loop's order (``observe_drive``,
     the controls of the cars still driving, the clip to eqs 2-18/2-19, ``advance_drive``), so the drive is the
     Python loop's bit for bit.  Returns as :func:`drive_steps` does."""
-    active = sim.active
-    N = sim.states.shape[0]
-    if W.shape[0] != 1 and W.shape[0] != N:
+    if W.shape[0] != 1 and W.shape[0] != sim.states.shape[0]:
         raise ValueError("cascade_drive_steps: give one output layer for every car, or one for all")
     n_now = 0
     for k in range(k0, k1):
-        n = 0
-        for c in range(N):
-            if active[c]:
-                n += 1
-        cars = np.empty(n, dtype=np.int64)
-        i = 0
-        for c in range(N):
-            if active[c]:
-                cars[i] = c
-                i += 1
+        cars = active_cars(sim.active)
+        n = cars.shape[0]
         zeta = np.empty((n, sim.n_in))
         observe_drive(sim, k, cars, sim.counts, zeta)
         out = cascade_controls(zeta, cars, in_c, in_s, net_scaled, net_c, net_s, Hw, kinds, freqs, W, out_c, out_s)
