@@ -5,7 +5,7 @@ problem B: 968 patterns, two layers of 36), mini-batches of 64, learning rate 3e
 same epochs from the same initial weights and mini-batch order, two ways in the same process:
 
 * baseline: ``torch.nn.Sequential`` called as a module, ``torch.optim.Adam(foreach=True)``;
-* library: ``MLPRegressor``'s route, :func:`hcs_lib.learning.mlp._adam_numpy` (backpropagation and
+* library: ``MLPRegressor``'s route, :class:`hcs_lib.learning.mlp._NumpyAdam` (backpropagation and
   torch's Adam update in NumPy on one flat weight vector).
 
 Both must end with the same weights to rounding (the products are summed in another order); the
@@ -36,7 +36,7 @@ def _train(X, Y, sizes, epochs, library: bool):
     Xt, Yt = torch.from_numpy(X), torch.from_numpy(Y)
     theta = mlp._flat(params)
     views = mlp._layers(theta, sizes)
-    state = {"m": np.zeros_like(theta), "v": np.zeros_like(theta), "t": 0}
+    mine = mlp._NumpyAdam(theta, views, 3e-3)
     opt = torch.optim.Adam(params, lr=3e-3, foreach=True)
     gen = torch.Generator().manual_seed(0)
     t0 = time.perf_counter()
@@ -44,7 +44,8 @@ def _train(X, Y, sizes, epochs, library: bool):
         perm = torch.randperm(len(X), generator=gen)
         if library:
             p = perm.numpy()
-            mlp._adam_numpy(theta, views, X, Y, [p[i:i + 64] for i in range(0, len(X), 64)], 3e-3, state)
+            for i in range(0, len(X), 64):
+                mine.step(X[p[i:i + 64]], Y[p[i:i + 64]])
             continue
         for i in range(0, len(X), 64):
             idx = perm[i:i + 64]

@@ -239,7 +239,7 @@ def test_numpy_adam_is_torch_adam():
     opt = torch.optim.Adam(net.parameters(), lr=3e-3, foreach=True)
     theta = mlp._flat(list(net.parameters()))
     layers = mlp._layers(theta, sizes)
-    state = {"m": np.zeros_like(theta), "v": np.zeros_like(theta), "t": 0}
+    mine = mlp._NumpyAdam(theta, layers, 3e-3)
     Xt, Yt = torch.from_numpy(X), torch.from_numpy(Y)
     gen = torch.Generator().manual_seed(5)
     for _ in range(4):
@@ -249,13 +249,13 @@ def test_numpy_adam_is_torch_adam():
             opt.zero_grad()
             torch.nn.functional.mse_loss(net(Xt[idx]), Yt[idx]).backward()
             opt.step()
-        mlp._adam_numpy(theta, layers, X, Y, [perm.numpy()[i:i + 32] for i in range(0, 300, 32)], 3e-3, state)
-    assert state["t"] == 4 * 10
+            mine.step(X[idx.numpy()], Y[idx.numpy()])
+    assert mine.t == 4 * 10
     ref = mlp._flat(list(net.parameters()))
     assert not np.allclose(ref, mlp._flat(list(_sequential(sizes, 3).parameters())))   # it moved
     np.testing.assert_allclose(theta, ref, rtol=0, atol=1e-13)
-    np.testing.assert_allclose(state["v"], np.concatenate([opt.state[p]["exp_avg_sq"].numpy().ravel()
-                                                           for p in net.parameters()]), rtol=1e-10)
+    np.testing.assert_allclose(mine.v, np.concatenate([opt.state[p]["exp_avg_sq"].numpy().ravel()
+                                                       for p in net.parameters()]), rtol=1e-10)
 
 
 def test_classifier_fit_is_the_torch_module_loop():

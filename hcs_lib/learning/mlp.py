@@ -9,7 +9,7 @@ search; early stopping on the validation RMS (the best check's weights are kept)
 
 The initial weights are torch's (``torch.nn.Linear`` from the seeded generator), and so is the
 mini-batch order (``torch.randperm``).  Adam's steps run in NumPy on one flat weight vector
-(:func:`_adam_numpy`: backpropagation and torch's update): on networks of a few dozen units a torch
+(:class:`_NumpyAdam`: backpropagation and torch's update): on networks of a few dozen units a torch
 step is mostly per-call overhead, and NumPy's vectorised tanh and BLAS products make the NumPy step
 about six times faster (``benchmarks/bench_mlp.py``), with the same weights to rounding.  L-BFGS is
 :class:`~hcs_lib.learning.lbfgs.LBFGS`, torch's optimizer and line search transcribed to NumPy, on
@@ -164,42 +164,45 @@ def _loss_grad(layers, grads, X, Y) -> float:
     return float(np.vdot(e, e)) / e.size
 
 
-def _adam_numpy(theta, layers, X, Y, batches, lr, state, beta1=0.9, beta2=0.999, eps=1e-8):
-    """Adam steps on the flat weights ``theta`` (``layers`` its views), one per index array of ``batches``:
-    torch's update (bias-corrected moments, eps added to the corrected root of the second), whose moments
-    and step count ``state`` (m, v, t) carries from call to call.  In NumPy: for networks of a few dozen
-    units its products and its vectorised tanh are several times faster than a torch step."""
-    m, v = state["m"], state["v"]
-    grad = np.empty_like(theta)
-    grads = _layers(grad, [layers[0][0].shape[1]] + [W.shape[0] for W, _ in layers])
-    for idx in batches:
-        _loss_grad(layers, grads, X[idx], Y[idx])
-        state["t"] += 1
-        t = float(state["t"])
-        m += (1 - beta1) * (grad - m)
-        v *= beta2
-        v += (1 - beta2) * grad * grad
+class _NumpyAdam:
+    """Adam on the flat weights ``theta`` (``layers`` its views, :func:`_layers`): :class:`_Adam`'s update
+    (torch's: bias-corrected moments, eps added to the corrected root of the second) in NumPy, on
+    :func:`_loss_grad`'s gradient.  For networks of a few dozen units its products and its vectorised
+    tanh are several times faster than a torch step."""
+
+    def __init__(self, theta, layers, lr, betas=(0.9, 0.999), eps=1e-8):
+        self.theta, self.layers = theta, layers
+        self.lr, self.beta1, self.beta2, self.eps = float(lr), float(betas[0]), float(betas[1]), float(eps)
+        self.m, self.v = np.zeros_like(theta), np.zeros_like(theta)
+        self.t = 0
+        self.grad = np.empty_like(theta)
+        self._grads = _layers(self.grad, [layers[0][0].shape[1]] + [W.shape[0] for W, _ in layers])
+
+    def step(self, X, Y):
+        """One step on the batch (X, Y)."""
+        _loss_grad(self.layers, self._grads, X, Y)
+        self.t += 1
+        t, grad, m, v = float(self.t), self.grad, self.m, self.v
+        m += (1 - self.beta1) * (grad - m)
+        v *= self.beta2
+        v += (1 - self.beta2) * grad * grad
         denom = np.sqrt(v)
-        denom /= (1 - beta2 ** t) ** 0.5
-        denom += eps
-        theta -= (lr / (1 - beta1 ** t)) * (m / denom)
+        denom /= (1 - self.beta2 ** t) ** 0.5
+        denom += self.eps
+        self.theta -= (self.lr / (1 - self.beta1 ** t)) * (m / denom)
 
 
-def _adam_epochs(params, lr, n, batch_size, max_epochs, seed, batch_loss, end_of_epoch) -> int:
-    """Adam (:class:`_Adam`) over mini-batches of ``batch_size`` of a seeded permutation of the ``n`` samples
-    each epoch; ``batch_loss(idx)`` is the loss of the samples ``idx``, ``end_of_epoch()`` runs after each
-    epoch and returns True to stop.  Returns the epochs run."""
+def _adam_epochs(n, batch_size, max_epochs, seed, step, end_of_epoch) -> int:
+    """Epochs over mini-batches of ``batch_size`` of a seeded torch permutation of the ``n`` samples:
+    ``step(idx)`` takes one optimiser step on the samples ``idx`` (a torch index tensor), ``end_of_epoch()``
+    runs after each epoch and returns True to stop.  Returns the epochs run."""
     import torch
 
-    opt = _Adam(params, lr=lr)
     gen = torch.Generator().manual_seed(int(seed))
     for epoch in range(max_epochs):
         perm = torch.randperm(n, generator=gen)
         for i in range(0, n, batch_size):
-            idx = perm[i:i + batch_size]
-            opt.zero_grad()
-            batch_loss(idx).backward()
-            opt.step()
+            step(perm[i:i + batch_size])
         if end_of_epoch():
             return epoch + 1
     return max_epochs
@@ -316,15 +319,14 @@ class MLPRegressor(Regressor):
 
         if self.optimizer == "adam":
             # Adam in NumPy (torch's update) over torch's seeded mini-batch order
-            state = {"m": np.zeros_like(theta), "v": np.zeros_like(theta), "t": 0}
-            gen = torch.Generator().manual_seed(int(self.random_state))
-            bs = int(self.batch_size)
-            for _ in range(int(self.max_epochs)):
-                perm = torch.randperm(len(X), generator=gen).numpy()
-                _adam_numpy(theta, layers, X, Y, [perm[i:i + bs] for i in range(0, len(X), bs)], float(self.lr),
-                            state)
-                if check(layers, self.patience):
-                    break
+            opt = _NumpyAdam(theta, layers, self.lr)
+
+            def step(idx):
+                idx = idx.numpy()
+                opt.step(X[idx], Y[idx])
+
+            _adam_epochs(len(X), int(self.batch_size), int(self.max_epochs), self.random_state, step,
+                         lambda: check(layers, self.patience))
             self.epochs_ = len(hist["val_rms"])
         else:
             # torch's L-BFGS and strong-Wolfe line search in NumPy (lbfgs.py), on the NumPy gradient
@@ -444,8 +446,14 @@ class MLPClassifier(Estimator):
             best["since"] += 1
             return best["since"] >= int(self.patience)
 
-        _adam_epochs(params, self.lr, len(X), int(self.batch_size), int(self.max_epochs), self.random_state,
-                     lambda idx: loss(T["X"][idx], T["y"][idx], T["A"][idx]), end_of_epoch)
+        opt = _Adam(params, lr=self.lr)
+
+        def step(idx):
+            opt.zero_grad()
+            loss(T["X"][idx], T["y"][idx], T["A"][idx]).backward()
+            opt.step()
+
+        _adam_epochs(len(X), int(self.batch_size), int(self.max_epochs), self.random_state, step, end_of_epoch)
         state = best["state"]
         self.weights_ = [(state[i], state[i + 1]) for i in range(0, len(state), 2)]
         self.n_classes_ = C
