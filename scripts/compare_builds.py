@@ -12,13 +12,16 @@ every glued number moves by less than its own stated spread.  Read from each bui
   outcome, and each of its estimates must move by less than its spread; a glued estimate
   (``hcs_estimate``) likewise.  The spread is half the width of the before build's interval of the
   median (an unbounded interval, too few replicates, accepts any move; a zero one, replicates all
-  equal, accepts none).  A glued number with no spread must print the same at the precision its
-  chapter prints it (the format spec of its ``{glue:text}`` role); any other glued text must be equal;
+  equal, accepts none); a count's is its exact binomial interval.  Labelled estimates glued as one
+  (``hcs_estimates``: a range, a listing) are weighed item by item and must keep their labels.  A
+  glued number with no spread must print the same at the precision its chapter prints it (the
+  format spec of its ``{glue:text}`` role); any other glued text must be equal;
 * every verdict record of the scoreboard (``.hcs_cache/scoreboard/full``): outcomes and estimates as above.
 
-Glued wall-clock times (:data:`TIME_GLUE`: how long a page, a fit or a drive took) are not results and are
-not compared.  Each number that moved is printed with its spread; the exit status is 1 on a changed outcome, a move
-beyond its spread, a changed number without a spread, or a changed text, and 0 otherwise.
+Glued wall-clock times (:data:`TIME_GLUE`: how long a page, a fit or a drive took, and the work a time
+covered) are not results and are not compared.  Each number that moved is printed with its spread; the
+exit status is 1 on a changed outcome, a move beyond its spread, a changed number without a spread, or a
+changed text, and 0 otherwise.
 
 **Strict mode** (``--strict``): (1) every cached result: the files of each repository's
 ``.hcs_cache`` are matched by the kind and parameters each records (``hcs_lib._cache.read_meta``) and
@@ -198,10 +201,11 @@ def _records(repo: Path, mode: str = "full", cache: Path | None = None) -> dict:
     return out
 
 
-#: Glued values that are wall-clock times (how long a page, a fit or a drive took), not results: reported,
+#: Glued values that are wall-clock times (how long a page, a fit or a drive took), or the work such a time
+#: covered (``drive_steps``: the simulation steps behind Chapter 4's drive time), not results: reported,
 #: never counted (the chapters' glue of time.perf_counter() and fit_seconds_; simulated times are results).
 TIME_GLUE = re.compile(r"^(run_time|ch\d_minutes|t_(total|sweep|drive|h20|profile|repeats)|fit_(cq|mlp)|f[kq]_share"
-                       r"|rec_steps_per_s|total_minutes)$")
+                       r"|rec_steps_per_s|total_minutes|drive_steps)$")
 
 
 def spread_rule(before: Path, after: Path, records=("full", "full"), caches=(None, None),
@@ -240,6 +244,14 @@ def spread_rule(before: Path, after: Path, records=("full", "full"), caches=(Non
         elif "hcs_estimate" in ja and "hcs_estimate" in jb:
             n_estimates += 1
             bad += _check_estimate(where, ja["hcs_estimate"], jb["hcs_estimate"], report)
+        elif "hcs_estimates" in ja and "hcs_estimates" in jb:        # labelled estimates glued as one
+            ea, eb = ja["hcs_estimates"], jb["hcs_estimates"]
+            if list(ea) != list(eb):
+                report.append(f"{where}: LABELS CHANGED {list(ea)} -> {list(eb)}")
+                bad += 1
+                continue
+            n_estimates += len(ea)
+            bad += sum(_check_estimate(f"{where} [{lab}]", ea[lab], eb[lab], report) for lab in ea)
         elif a == b:
             n_texts += 1
         else:

@@ -159,3 +159,43 @@ def test_strict_mode_reads_the_cache_folders_it_is_given(tmp_path):
     r = _run(a, b, "--strict", "--common-only", "--cache-before", str(cur))
     assert r.returncode == 0, r.stdout + r.stderr
     assert "cache entries compared: 1" in r.stdout
+
+
+def _labelled(values_by_label):
+    from hcs_lib.experiments.verdicts import estimates
+    return estimates({lab: estimate(v) for lab, v in values_by_label.items()})
+
+
+def _pair_of_labelled(tmp_path, before, after):
+    md = "ranges {glue:md}`r`"
+    a = _build(tmp_path / "a", {"r": _glue_of(_labelled(before))}, {}, md)
+    b = _build(tmp_path / "b", {"r": _glue_of(_labelled(after))}, {}, md)
+    return a, b
+
+
+def test_labelled_estimates_are_weighed_item_by_item(tmp_path):
+    lo = list(np.array(BASE) - 0.1)
+    a, b = _pair_of_labelled(tmp_path, {"lowest": lo, "highest": BASE},
+                             {"lowest": list(np.array(lo) + 0.004), "highest": BASE})
+    r = _run(a, b)
+    assert r.returncode == 0, r.stdout
+    assert "[lowest]" in r.stdout and "(within)" in r.stdout and "2 glued estimates" in r.stdout
+    # one item beyond its own spread fails, though the other did not move
+    a, b = _pair_of_labelled(tmp_path / "x", {"lowest": lo, "highest": BASE},
+                             {"lowest": lo, "highest": list(np.array(BASE) + 0.05)})
+    r = _run(a, b)
+    assert r.returncode == 1 and "[highest]" in r.stdout and "BEYOND ITS SPREAD" in r.stdout
+
+
+def test_labelled_estimates_must_keep_their_labels(tmp_path):
+    a, b = _pair_of_labelled(tmp_path, {"Cq": BASE, "Ck": BASE}, {"Cq": BASE, "MLP": BASE})
+    r = _run(a, b)
+    assert r.returncode == 1 and "LABELS CHANGED" in r.stdout
+
+
+def test_the_work_a_time_covered_is_not_compared(tmp_path):
+    md = "{glue:text}`drive_steps` steps"
+    a = _build(tmp_path / "a", {"drive_steps": {"text/plain": "284183"}}, {}, md)
+    b = _build(tmp_path / "b", {"drive_steps": {"text/plain": "284247"}}, {}, md)
+    r = _run(a, b)
+    assert r.returncode == 0 and "a wall-clock time, not compared" in r.stdout

@@ -178,3 +178,62 @@ def test_a_conjunction_names_each_part_with_its_outcome_as_a_verb():
     assert v.text.startswith("partly — faster holds (speed-up 2, 8 of 8 replicates above 1); "
                              "steadier is undecided (difference"), v.text
     assert ": holds:" not in v.text and "faster:" not in v.text
+
+
+def test_count_interval_is_clopper_pearson_against_binomial_tails():
+    from hcs_lib.experiments.verdicts import count
+    events = np.array([True] * 16 + [False] * 24)
+    e = count(events)
+    assert e.median == 16 and e.n == 40 and e.integer
+    p_lo, p_hi = e.lo / 40, e.hi / 40
+    # the exact interval's ends: P(K >= 16 | p_lo) = 0.025 and P(K <= 16 | p_hi) = 0.025
+    assert binom.sf(15, 40, p_lo) == pytest.approx(0.025)
+    assert binom.cdf(16, 40, p_hi) == pytest.approx(0.025)
+    # printed as whole numbers, the interval widened to the integers around it
+    assert str(e) == f"16 [{int(np.floor(e.lo))}, {int(np.ceil(e.hi))}]"
+    none = count(np.zeros(40, dtype=bool))
+    assert none.lo == 0 and str(none).startswith("0 [0, ")
+    with pytest.raises(TypeError, match="booleans"):
+        count([0, 1, 1])
+    with pytest.raises(ValueError, match="empty"):
+        count(np.array([], dtype=bool))
+
+
+def test_extremes_are_the_per_replicate_lowest_and_highest_case():
+    from hcs_lib.experiments.verdicts import Estimates, extremes
+    rng = np.random.default_rng(3)
+    table = rng.normal(0.4, 0.02, size=(10, 4)) + np.array([0.0, 0.05, 0.1, 0.08])
+    ex = extremes(table)
+    assert isinstance(ex, Estimates)
+    assert ex["lowest"].values == tuple(table.min(axis=1)) and ex["highest"].values == tuple(table.max(axis=1))
+    assert str(ex) == f"{ex['lowest']} to {ex['highest']}"
+    # not the extremes of the means: the median of each replicate's own extreme
+    assert ex["highest"].median == pytest.approx(np.median(table.max(axis=1)))
+    with pytest.raises(ValueError, match="2-D"):
+        extremes(table[0])
+    with pytest.raises(ValueError, match="NaN"):
+        extremes(np.where(table > 0.45, np.nan, table))
+
+
+def test_labelled_estimates_carry_every_item_to_the_record():
+    import json
+
+    from hcs_lib.experiments.verdicts import RECORD_MIME, Estimates, estimates
+    e = estimates({"Cq": estimate([0.3, 0.31, 0.29, 0.3, 0.32, 0.28]), "Ck": estimate([0.5] * 6)})
+    assert str(e) == f"Cq {e['Cq']}, Ck 0.5"
+    rec = json.loads(e._repr_mimebundle_()[RECORD_MIME])["hcs_estimates"]
+    assert list(rec) == ["Cq", "Ck"] and rec["Ck"]["values"] == [0.5] * 6
+    with pytest.raises(ValueError, match="distinct"):
+        Estimates(())
+    with pytest.raises(TypeError, match="Estimate"):
+        Estimates((("a", 0.3),))
+
+
+def test_a_count_per_replicate_prints_whole_numbers():
+    e = estimate([3, 2, 2, 2, 3, 2, 3, 3, 2, 1], integer=True)
+    assert str(e) == "2 [2, 3]" and e.integer
+    assert str(estimate([3, 2, 2, 3, 3, 2, 3, 2], integer=True)).startswith("2.5 [")
+    assert str(estimate([3, 3, 3, 3, 3, 3], integer=True)) == "3"
+    assert "too few" in str(estimate([3, 2], integer=True))
+    with pytest.raises(ValueError, match="whole-number"):
+        estimate([2.5, 3.0], integer=True)

@@ -252,9 +252,64 @@ def test_dask_results_are_identical_to_the_local_run(cache, cluster, monkeypatch
     assert sorted(on_workers) == sorted(names)
 
 
-def test_dask_route_as_the_readme_gives_it(cluster, tmp_path):
+def _readme_worker_line():
+    """The README's worker command: (its environment assignments, its arguments after the address)."""
+    import shlex
+    readme = (Path(__file__).parents[1] / "README.md").read_text()
+    lines = [ln for ln in readme.splitlines() if "dask worker tcp://SCHEDULER:8786" in ln]
+    assert len(lines) == 1, lines
+    words = shlex.split(lines[0].split("#")[0])
+    i = next(k for k, w in enumerate(words) if w.endswith("/dask"))
+    assert words[i + 1:i + 3] == ["worker", "tcp://SCHEDULER:8786"], words
+    env = dict(w.split("=", 1) for w in words[:i])
+    return env, words[i + 3:]
+
+
+@pytest.fixture(scope="module")
+def readme_cluster(tmp_path_factory):
+    """A scheduler and two workers started exactly as the README's lines give them (its environment
+    settings and flags), each worker with its own cache; no client in this process."""
+    root = tmp_path_factory.mktemp("dask_readme")
+    sfile = root / "scheduler.json"
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("HCS_", "DASK_"))}
+    env.update(HCS_QUICK="1", HCS_PROGRESS="0")
+    procs = [subprocess.Popen([str(BIN / "dask"), "scheduler", "--host", "127.0.0.1", "--port", "0",
+                               "--no-dashboard", "--scheduler-file", str(sfile)], env=env, cwd=root,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    deadline = time.time() + 60
+    while not sfile.exists() and time.time() < deadline:
+        time.sleep(0.2)
+    address = json.loads(sfile.read_text())["address"]
+    wenv, wargs = _readme_worker_line()
+    for w in range(2):
+        procs.append(subprocess.Popen([str(BIN / "dask"), "worker", address, *wargs, "--no-dashboard",
+                                       "--local-directory", str(root / f"w{w}")],
+                                      env=dict(env, **wenv, HCS_CACHE_DIR=str(root / f"worker{w}_cache")),
+                                      cwd=root, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+    yield {"address": address, "root": root}
+    for p in procs:
+        p.kill()
+        p.wait()
+
+
+def test_the_readme_workers_run_without_the_profiler_and_one_thread(readme_cluster):
+    """The settings of the README's worker line take effect: Dask's 10-ms stack profiler off (it made
+    Chapter 3's trials take 1.2-1.6x their CPU time), one thread, one BLAS thread (the job's own limit)."""
+    from distributed import Client
+    with Client(readme_cluster["address"], timeout=60, set_as_default=False) as client:
+        client.wait_for_workers(2, timeout=60)
+        got = client.run(lambda dask_worker: (sorted(dask_worker.periodic_callbacks), dask_worker.state.nthreads))
+    assert len(got) == 2
+    for callbacks, nthreads in got.values():
+        assert nthreads == 1
+        assert not any(c.startswith("profile") for c in callbacks), callbacks
+
+
+def test_dask_route_as_the_readme_gives_it(readme_cluster, tmp_path):
     """Chapter 3's run_trials in a separate process with only HCS_DASK_SCHEDULER set (and the quick flag
-    and a cache folder), no Dask client of its own: the trials run on the workers and land here."""
+    and a cache folder), no Dask client of its own, on workers started by the README's command: the
+    trials run on the workers and land here."""
+    cluster = readme_cluster
     from distributed import default_client
     with pytest.raises(ValueError, match="No clients found"):
         default_client()                                 # the test process holds no default client either

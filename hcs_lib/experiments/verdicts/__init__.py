@@ -37,6 +37,11 @@ A glued number of a judged quantity is an :class:`Estimate`: it reads as its med
 interval, rounded to the interval's first significant digit (the second when that digit is 1 or
 2, the convention of metrology's GUM; :func:`round_to_spread`), and it carries its replicates
 to the build's record (display type :data:`RECORD_MIME`), where ``make compare`` reads them.
+Numbers the prose gives together are :class:`Estimates` (labelled, each weighed on its own): a
+range over the cases of each replicate is :func:`extremes`, a listing per kind is
+:func:`estimates`; a count of events (drives that lost the road) is :func:`count`, with its exact
+binomial interval.  A glued number without such an interval can only stay the same as printed, so
+every number the prose reads off replicated results carries one.
 
 This module imports nothing from the rest of the library but the quick flag, so that
 the experiment modules can use it without tying their cached results to anything else.
@@ -55,7 +60,8 @@ from ... import _config
 
 __all__ = ["NOT_JUDGED", "OUTCOMES", "LEVEL", "Verdict", "Estimate", "is_quick", "verdict", "not_judged", "relation",
            "listing", "spell", "compare", "tally", "median_interval", "rate_interval", "sign_test", "decide",
-           "combine", "judge_replicates", "judge_cases", "round_to_spread", "estimate"]
+           "combine", "judge_replicates", "judge_cases", "round_to_spread", "estimate", "Estimates", "estimates",
+           "extremes", "count"]
 
 #: The display type under which a glued verdict or estimate carries its record (JSON text) to the build.
 RECORD_MIME = "text/x-hcs-record+json"
@@ -370,6 +376,8 @@ class Estimate:
     coverage: float
     scale: float = 1.0
     unit: str = ""
+    #: a count (:func:`count`): printed as whole numbers, the interval widened to the integers around it
+    integer: bool = False
 
     @property
     def n(self) -> int:
@@ -382,6 +390,15 @@ class Estimate:
 
     def text(self) -> str:
         s = self.scale
+        if self.integer:
+            med = s * self.median
+            med = f"{med:.0f}" if med == round(med) else f"{med:.1f}"
+            if not np.isfinite(self.spread):
+                body = _minus(f"{med} ({spell(self.n)} replicates: too few for an interval)")
+            else:
+                lo, hi = f"{math.floor(s * self.lo + 1e-9):.0f}", f"{math.ceil(s * self.hi - 1e-9):.0f}"
+                body = _minus(f"{med} [{lo}, {hi}]" if (lo, hi) != (med, med) else med)
+            return f"{body} {self.unit}" if self.unit else body
         if not np.isfinite(self.spread):
             dec, med = round_to_spread(s * self.median, 0.0)
             body = f"{_minus(med)} ({spell(self.n)} replicates: too few for an interval)"
@@ -413,11 +430,88 @@ class Estimate:
         return float(self.median)
 
 
-def estimate(values, scale: float = 1.0, unit: str = "") -> Estimate:
-    """The :class:`Estimate` of ``values`` (one number per replicate)."""
+def estimate(values, scale: float = 1.0, unit: str = "", integer: bool = False) -> Estimate:
+    """The :class:`Estimate` of ``values`` (one number per replicate); ``integer``: the values are
+    counts, printed as whole numbers."""
     x = _values(values)
+    if integer and not np.all(x == np.round(x)):
+        raise ValueError("integer=True needs whole-number values (counts)")
     lo, hi, cov = median_interval(x)
-    return Estimate(tuple(float(v) for v in x), float(np.median(x)), lo, hi, cov, float(scale), unit)
+    return Estimate(tuple(float(v) for v in x), float(np.median(x)), lo, hi, cov, float(scale), unit, bool(integer))
+
+
+def count(events, level: float = LEVEL, unit: str = "") -> Estimate:
+    """How many of ``events`` (one yes/no per trial, e.g. "this drive lost the road") happened, as an
+    :class:`Estimate`: its centre is the count and its interval the exact binomial (Clopper-Pearson)
+    ``level`` interval of the count over ``len(events)`` trials, printed as whole numbers ("16 [9, 25]")."""
+    from scipy.stats import binomtest
+
+    x = np.asarray(events)
+    if x.dtype != bool:
+        raise TypeError(f"events must be booleans (one per trial), got dtype {x.dtype}")
+    x = x.ravel()
+    if x.size == 0:
+        raise ValueError("events is empty: a count needs at least one trial")
+    if not 0 < level < 1:
+        raise ValueError(f"level must lie in (0, 1), got {level!r}")
+    k, n = int(x.sum()), int(x.size)
+    ci = binomtest(k, n).proportion_ci(confidence_level=level, method="exact")
+    return Estimate(tuple(float(v) for v in x), float(k), float(n * ci.low), float(n * ci.high), float(level),
+                    1.0, unit, integer=True)
+
+
+@dataclass(frozen=True, repr=False)
+class Estimates:
+    """Several labelled :class:`Estimate` glued as one value: printed as ``form`` per item (with
+    ``{label}`` and ``{value}``) joined by ``sep``, e.g. "Cq 16 [9, 25], Ck 3 [1, 8]"; ``make
+    compare`` weighs each item against its own spread (display type :data:`RECORD_MIME`)."""
+
+    items: tuple
+    form: str = "{label} {value}"
+    sep: str = ", "
+
+    def __post_init__(self):
+        labels = [lab for lab, _ in self.items]
+        if not labels or len(set(labels)) != len(labels):
+            raise ValueError(f"Estimates needs one or more items with distinct labels, got {labels}")
+        bad = [lab for lab, e in self.items if not isinstance(e, Estimate)]
+        if bad:
+            raise TypeError(f"every item of Estimates must be an Estimate; not for {bad}")
+
+    def __getitem__(self, label: str) -> Estimate:
+        return dict(self.items)[label]
+
+    def text(self) -> str:
+        return self.sep.join(self.form.format(label=lab, value=e.text()) for lab, e in self.items)
+
+    __str__ = _repr_markdown_ = text
+
+    def __repr__(self) -> str:
+        return f"Estimates({self.text()})"
+
+    def record(self) -> dict:
+        return {lab: e.record() for lab, e in self.items}
+
+    def _repr_mimebundle_(self, include=None, exclude=None) -> dict:
+        return {RECORD_MIME: json.dumps({"hcs_estimates": self.record()})}
+
+
+def estimates(items: Mapping[str, Estimate], form: str = "{label} {value}", sep: str = ", ") -> Estimates:
+    """The :class:`Estimates` of ``items`` (label -> :class:`Estimate`, in order)."""
+    return Estimates(tuple(items.items()), form, sep)
+
+
+def extremes(table, scale: float = 1.0, unit: str = "") -> Estimates:
+    """The lowest and the highest entry of each replicate, over its cases: ``table`` (replicate,
+    case), e.g. each training seed's σ for four subjects.  Printed "0.39 [0.37, 0.41] to 0.48 [0.46,
+    0.50]": the median over the replicates of each one's lowest case, and of its highest."""
+    x = np.asarray(table, dtype=float)
+    if x.ndim != 2 or 0 in x.shape:
+        raise ValueError(f"table must be 2-D (replicate, case) and non-empty, got shape {x.shape}")
+    if not np.all(np.isfinite(x)):
+        raise ValueError("table holds a NaN or an infinity")
+    return Estimates((("lowest", estimate(x.min(axis=1), scale, unit)),
+                      ("highest", estimate(x.max(axis=1), scale, unit))), "{value}", " to ")
 
 
 def _minus(number: str) -> str:
