@@ -204,7 +204,7 @@ def _on_dask(fn, jobs, order, missing, address, desc):
             # this client is not the process's default (a build holds none): as_completed must be
             # given its loop, or it looks for a default client and fails with "No clients found"
             for fut in as_completed(futures, loop=client.loop):
-                i = futures[fut]
+                i = futures.pop(fut)     # held by nobody once stored: the cluster may drop its result
                 results = fut.result()             # a job that raised raises here, with its own error
 
                 def store(path, compute, got=results, i=i):
@@ -216,6 +216,7 @@ def _on_dask(fn, jobs, order, missing, address, desc):
 
                 with _cache.on_miss(store):
                     fn(*jobs[i])                  # stores the worker's arrays under this machine's keys
+                fut.release()
                 if bar is not None:
                     bar.update(1)
     finally:
