@@ -145,8 +145,18 @@ def _format_specs(repo: Path) -> dict:
     return out
 
 
+#: How an estimate is printed: a change of any of these is a change of the page, never a move within the spread
+#: (a build recorded before a key existed is not held to it).
+PRINTING = ("scale", "unit", "integer")
+
+
 def _check_estimate(where: str, a: dict, b: dict, report: list) -> int:
-    """0 when estimate ``b`` lies within the spread of ``a``; 1 (and a line in ``report``) when not."""
+    """0 when estimate ``b`` lies within the spread of ``a`` and is printed the same way; 1 (and a line
+    in ``report``) when not."""
+    changed = [f"{k} {a[k]!r} -> {b[k]!r}" for k in PRINTING if k in a and k in b and a[k] != b[k]]
+    if changed:
+        report.append(f"{where}: PRINTED DIFFERENTLY ({'; '.join(changed)})")
+        return 1
     lo, hi = float(a["lo"]), float(a["hi"])     # "inf" and "-inf" read as floats
     spread = (hi - lo) / 2
     move = abs(float(b["median"]) - float(a["median"]))
@@ -248,6 +258,10 @@ def spread_rule(before: Path, after: Path, records=("full", "full"), caches=(Non
             ea, eb = ja["hcs_estimates"], jb["hcs_estimates"]
             if list(ea) != list(eb):
                 report.append(f"{where}: LABELS CHANGED {list(ea)} -> {list(eb)}")
+                bad += 1
+                continue
+            if "form" in ja and "form" in jb and ja["form"] != jb["form"]:
+                report.append(f"{where}: PRINTED DIFFERENTLY (form {ja['form']!r} -> {jb['form']!r})")
                 bad += 1
                 continue
             n_estimates += len(ea)

@@ -193,6 +193,29 @@ def test_labelled_estimates_must_keep_their_labels(tmp_path):
     assert r.returncode == 1 and "LABELS CHANGED" in r.stdout
 
 
+def test_an_estimate_printed_differently_is_reported_though_its_number_stayed(tmp_path):
+    from hcs_lib.experiments.verdicts import extremes
+    table = np.array([BASE, list(np.array(BASE) + 0.1)]).T          # (replicate, case)
+    md = "share {glue:md}`s`, count {glue:md}`c`"
+    a = _build(tmp_path / "a", {"s": _glue_of(extremes(table, scale=100, unit="%")),
+                                "c": _glue_of(estimate([2, 3, 2, 2, 3, 2], integer=True))}, {}, md)
+    b = _build(tmp_path / "b", {"s": _glue_of(extremes(table)),
+                                "c": _glue_of(estimate([2, 3, 2, 2, 3, 2]))}, {}, md)
+    r = _run(a, b)
+    assert r.returncode == 1, r.stdout
+    assert "glue ch99_test:s [lowest]: PRINTED DIFFERENTLY (scale 100.0 -> 1.0; unit '%' -> '')" in r.stdout
+    assert "glue ch99_test:c: PRINTED DIFFERENTLY (integer True -> False)" in r.stdout
+    # the same estimates under another form (how the items are joined) are a change of the page too
+    from hcs_lib.experiments.verdicts import estimates
+    items = {"Cq": estimate(BASE), "Ck": estimate(BASE)}
+    a = _build(tmp_path / "x", {"r": _glue_of(estimates(items))}, {}, "{glue:md}`r`")
+    b = _build(tmp_path / "y", {"r": _glue_of(estimates(items, sep=" and "))}, {}, "{glue:md}`r`")
+    r = _run(a, b)
+    assert r.returncode == 1 and "PRINTED DIFFERENTLY (form" in r.stdout, r.stdout
+    r = _run(a, a)
+    assert r.returncode == 0, r.stdout
+
+
 def test_the_work_a_time_covered_is_not_compared(tmp_path):
     md = "{glue:text}`drive_steps` steps"
     a = _build(tmp_path / "a", {"drive_steps": {"text/plain": "284183"}}, {}, md)

@@ -211,6 +211,8 @@ def test_extremes_are_the_per_replicate_lowest_and_highest_case():
     assert ex["highest"].median == pytest.approx(np.median(table.max(axis=1)))
     with pytest.raises(ValueError, match="2-D"):
         extremes(table[0])
+    with pytest.raises(TypeError, match="real numbers"):
+        extremes(table + 1j)
     with pytest.raises(ValueError, match="NaN"):
         extremes(np.where(table > 0.45, np.nan, table))
 

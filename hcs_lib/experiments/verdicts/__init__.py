@@ -41,7 +41,10 @@ Numbers the prose gives together are :class:`Estimates` (labelled, each weighed 
 range over the cases of each replicate is :func:`extremes`, a listing per kind is
 :func:`estimates`; a count of events (drives that lost the road) is :func:`count`, with its exact
 binomial interval.  A glued number without such an interval can only stay the same as printed, so
-every number the prose reads off replicated results carries one.
+the ranges, counts and correlations the prose reads off replicated results carry one; what remains
+bare (a count of subjects read off a table's means) is held as printed.  ``make
+compare`` also holds each estimate's printing (scale, unit, whole numbers; an Estimates' form):
+a change there is reported, never passed as a number within its spread.
 
 This module imports nothing from the rest of the library but the quick flag, so that
 the experiment modules can use it without tying their cached results to anything else.
@@ -421,7 +424,8 @@ class Estimate:
         """The numbers ``make compare`` weighs: median, interval, coverage, replicates."""
         fin = lambda x: x if np.isfinite(x) else ("inf" if x > 0 else "-inf")   # noqa: E731  (JSON has no inf)
         return {"median": self.median, "lo": fin(self.lo), "hi": fin(self.hi), "coverage": self.coverage,
-                "n": self.n, "scale": self.scale, "values": list(self.values)}
+                "n": self.n, "scale": self.scale, "unit": self.unit, "integer": self.integer,
+                "values": list(self.values)}
 
     def _repr_mimebundle_(self, include=None, exclude=None) -> dict:
         return {RECORD_MIME: json.dumps({"hcs_estimate": self.record()})}
@@ -443,7 +447,8 @@ def estimate(values, scale: float = 1.0, unit: str = "", integer: bool = False) 
 def count(events, level: float = LEVEL, unit: str = "") -> Estimate:
     """How many of ``events`` (one yes/no per trial, e.g. "this drive lost the road") happened, as an
     :class:`Estimate`: its centre is the count and its interval the exact binomial (Clopper-Pearson)
-    ``level`` interval of the count over ``len(events)`` trials, printed as whole numbers ("16 [9, 25]")."""
+    ``level`` interval of the count over ``len(events)`` trials, printed as whole numbers (16 of 40
+    drives: "16 [9, 23]")."""
     from scipy.stats import binomtest
 
     x = np.asarray(events)
@@ -463,7 +468,7 @@ def count(events, level: float = LEVEL, unit: str = "") -> Estimate:
 @dataclass(frozen=True, repr=False)
 class Estimates:
     """Several labelled :class:`Estimate` glued as one value: printed as ``form`` per item (with
-    ``{label}`` and ``{value}``) joined by ``sep``, e.g. "Cq 16 [9, 25], Ck 3 [1, 8]"; ``make
+    ``{label}`` and ``{value}``) joined by ``sep``, e.g. "Cq 16 [9, 23], Ck 3 [0, 9]"; ``make
     compare`` weighs each item against its own spread (display type :data:`RECORD_MIME`)."""
 
     items: tuple
@@ -493,7 +498,7 @@ class Estimates:
         return {lab: e.record() for lab, e in self.items}
 
     def _repr_mimebundle_(self, include=None, exclude=None) -> dict:
-        return {RECORD_MIME: json.dumps({"hcs_estimates": self.record()})}
+        return {RECORD_MIME: json.dumps({"hcs_estimates": self.record(), "form": [self.form, self.sep]})}
 
 
 def estimates(items: Mapping[str, Estimate], form: str = "{label} {value}", sep: str = ", ") -> Estimates:
@@ -505,6 +510,8 @@ def extremes(table, scale: float = 1.0, unit: str = "") -> Estimates:
     """The lowest and the highest entry of each replicate, over its cases: ``table`` (replicate,
     case), e.g. each training seed's σ for four subjects.  Printed "0.39 [0.37, 0.41] to 0.48 [0.46,
     0.50]": the median over the replicates of each one's lowest case, and of its highest."""
+    if np.iscomplexobj(table):
+        raise TypeError("table must hold real numbers, got complex ones")
     x = np.asarray(table, dtype=float)
     if x.ndim != 2 or 0 in x.shape:
         raise ValueError(f"table must be 2-D (replicate, case) and non-empty, got shape {x.shape}")
