@@ -5,8 +5,8 @@ problem B: 968 patterns, two layers of 36), mini-batches of 64, learning rate 3e
 same epochs from the same initial weights and mini-batch order, two ways in the same process:
 
 * baseline: ``torch.nn.Sequential`` called as a module, ``torch.optim.Adam(foreach=True)``;
-* library: ``MLPRegressor``'s route, :class:`hcs_lib.learning.mlp._NumpyAdam` (backpropagation and
-  torch's Adam update in NumPy on one flat weight vector).
+* library: ``MLPRegressor``'s route, :class:`hcs_lib.learning.mlp._CompiledAdam` (backpropagation and
+  torch's Adam update compiled, on one flat weight vector, an epoch a call).
 
 Both must end with the same weights to rounding (the products are summed in another order); the
 ratio is the library's speed-up.  Then L-BFGS (problem D: 500 patterns, two layers of 36): five
@@ -35,17 +35,14 @@ def _train(X, Y, sizes, epochs, library: bool):
     params = list(net.parameters())
     Xt, Yt = torch.from_numpy(X), torch.from_numpy(Y)
     theta = mlp._flat(params)
-    views = mlp._layers(theta, sizes)
-    mine = mlp._NumpyAdam(theta, views, 3e-3)
+    mine = mlp._CompiledAdam(theta, sizes, 3e-3)
     opt = torch.optim.Adam(params, lr=3e-3, foreach=True)
     gen = torch.Generator().manual_seed(0)
     t0 = time.perf_counter()
     for _ in range(epochs):
         perm = torch.randperm(len(X), generator=gen)
         if library:
-            p = perm.numpy()
-            for i in range(0, len(X), 64):
-                mine.step(X[p[i:i + 64]], Y[p[i:i + 64]])
+            mine.epoch(X, Y, perm.numpy(), 64)
             continue
         for i in range(0, len(X), 64):
             idx = perm[i:i + 64]

@@ -238,8 +238,7 @@ def test_numpy_adam_is_torch_adam():
     net = _sequential(sizes, 3)
     opt = torch.optim.Adam(net.parameters(), lr=3e-3, foreach=True)
     theta = mlp._flat(list(net.parameters()))
-    layers = mlp._layers(theta, sizes)
-    mine = mlp._NumpyAdam(theta, layers, 3e-3)
+    mine = mlp._CompiledAdam(theta, sizes, 3e-3)
     Xt, Yt = torch.from_numpy(X), torch.from_numpy(Y)
     gen = torch.Generator().manual_seed(5)
     for _ in range(4):
@@ -249,13 +248,35 @@ def test_numpy_adam_is_torch_adam():
             opt.zero_grad()
             torch.nn.functional.mse_loss(net(Xt[idx]), Yt[idx]).backward()
             opt.step()
-            mine.step(X[idx.numpy()], Y[idx.numpy()])
+        mine.epoch(X, Y, perm.numpy(), 32)    # the same ten steps in one compiled call
     assert mine.t == 4 * 10
     ref = mlp._flat(list(net.parameters()))
     assert not np.allclose(ref, mlp._flat(list(_sequential(sizes, 3).parameters())))   # it moved
     np.testing.assert_allclose(theta, ref, rtol=0, atol=1e-13)
     np.testing.assert_allclose(mine.v, np.concatenate([opt.state[p]["exp_avg_sq"].numpy().ravel()
                                                        for p in net.parameters()]), rtol=1e-10)
+
+
+def test_an_adam_epoch_is_its_steps_one_by_one():
+    """The compiled epoch takes the steps of its mini-batches in order: the same as a step on each
+    gathered batch, bit for bit; a step moves the weights as the NumPy gradient says (first step of Adam:
+    lr times the sign of the gradient, up to eps)."""
+    X, Y = _data()
+    sizes = (3, 6, 5, 2)
+    theta0 = mlp._flat(list(_sequential(sizes, 4).parameters()))
+    perm = np.random.default_rng(1).permutation(len(X))
+    a = mlp._CompiledAdam(theta0.copy(), sizes, 1e-3)
+    a.epoch(X, Y, perm, 64)
+    b = mlp._CompiledAdam(theta0.copy(), sizes, 1e-3)
+    for i in range(0, len(X), 64):
+        b.step(X[perm[i:i + 64]], Y[perm[i:i + 64]])
+    assert a.t == b.t == 5 and np.array_equal(a.theta, b.theta) and np.array_equal(a.v, b.v)
+    c = mlp._CompiledAdam(theta0.copy(), sizes, 1e-3)
+    c.step(X, Y)
+    grad = np.empty_like(theta0)
+    mlp._loss_grad(mlp._layers(theta0.copy(), sizes), mlp._layers(grad, sizes), X, Y)
+    np.testing.assert_allclose(c.m, 0.1 * grad, rtol=1e-12, atol=1e-18)
+    np.testing.assert_allclose(theta0 - c.theta, 1e-3 * grad / (np.abs(grad) + 1e-8), rtol=1e-9, atol=1e-15)
 
 
 def test_classifier_fit_is_the_torch_module_loop():

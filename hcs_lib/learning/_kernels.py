@@ -4,7 +4,7 @@
   the node-decoupled Kalman updates, and the training epochs of cascade learning (output units alone;
   one candidate plus the outputs) and of the fixed two-hidden-layer network;
 - quickprop's step (used by :mod:`.quickprop`);
-- the two-loop recursion of L-BFGS (used by :mod:`.lbfgs`);
+- the two-loop recursion of L-BFGS (used by :mod:`.lbfgs`) and Adam's epoch on a tanh MLP (used by :mod:`.mlp`);
 - the Mackey-Glass integrator of problems D and E (used by :mod:`.problems`);
 - the hybrid controller of Chapter 5 (used by :mod:`.hybrid`): the labelling of pedal actions, the linear
   Ck steering, the pedal's action probabilities and draw, one step of many cars, and the compiled drive
@@ -814,6 +814,65 @@ def drive_steps(k0, k1, sim, steer, pedal, rules, codes, vmin_count, rng):
         if n_now <= 0:
             return k, n_now, False
     return k1 - 1, n_now, False
+
+
+# ------------------------------------------------------------------ Adam on a tanh MLP (mlp.py)
+@nb.njit(cache=True)
+def adam_epoch(theta, m, v, t, X, Y, perm, batch, sizes, lr, beta1, beta2, eps):
+    """Adam's steps on the mini-batches ``perm[i:i + batch]`` of (X, Y), in order, in place (theta, m,
+    v); returns the step count after them (``t`` before).  The network: ``sizes`` (inputs, hidden...,
+    outputs), tanh between layers, linear outputs, its (W, b) per layer flat in ``theta`` (W row-major,
+    out x in); the loss torch's ``mse_loss`` (the mean over every output of the batch).  Each step is
+    :func:`~hcs_lib.learning.mlp._loss_grad`'s backpropagation and torch's Adam update, operation for
+    operation and with the same BLAS products, in one call for the epoch instead of some twenty NumPy
+    calls a step; its tanh is the C library's, not NumPy's own vectorised one, so the weights agree with
+    the NumPy route's to rounding, not bit for bit."""
+    n_layers = sizes.shape[0] - 1
+    off = np.zeros(n_layers + 1, np.int64)
+    for l in range(n_layers):
+        off[l + 1] = off[l] + sizes[l] * sizes[l + 1] + sizes[l + 1]
+    grad = np.zeros(theta.shape[0])
+    n, n_in = perm.shape[0], sizes[0]
+    for i0 in range(0, n, batch):
+        nb_ = min(batch, n - i0)
+        xb = np.empty((nb_, n_in))
+        yb = np.empty((nb_, sizes[n_layers]))
+        for r in range(nb_):
+            xb[r] = X[perm[i0 + r]]
+            yb[r] = Y[perm[i0 + r]]
+        acts = [xb]
+        for l in range(n_layers):
+            a, b, o = sizes[l], sizes[l + 1], off[l]
+            W = theta[o:o + a * b].reshape((b, a))
+            z = np.dot(acts[l], W.T)
+            z += theta[o + a * b:o + a * b + b]
+            if l < n_layers - 1:
+                z = np.tanh(z)
+            acts.append(z)
+        e = acts[n_layers] - yb
+        delta = e * (2.0 / e.size)
+        for l in range(n_layers - 1, -1, -1):
+            a, b, o = sizes[l], sizes[l + 1], off[l]
+            gW = np.dot(delta.T, acts[l])
+            grad[o:o + a * b] = gW.ravel()
+            gb = grad[o + a * b:o + a * b + b]
+            gb[:] = 0.0
+            for r in range(nb_):
+                gb += delta[r]
+            if l > 0:
+                W = theta[o:o + a * b].reshape((b, a))
+                delta = np.dot(delta, W)
+                delta *= 1.0 - acts[l] * acts[l]
+        # torch's Adam update: bias-corrected moments, eps added to the corrected root of the second
+        t += 1
+        m += (1 - beta1) * (grad - m)
+        v *= beta2
+        v += (1 - beta2) * grad * grad
+        denom = np.sqrt(v)
+        denom /= (1 - beta2 ** float(t)) ** 0.5
+        denom += eps
+        theta -= (lr / (1 - beta1 ** float(t))) * (m / denom)
+    return t
 
 
 # ------------------------------------------------------------------ L-BFGS (lbfgs.py)

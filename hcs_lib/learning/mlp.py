@@ -8,10 +8,10 @@ error, float64; Adam with mini-batches, or full-batch L-BFGS with a strong-Wolfe
 search; early stopping on the validation RMS (the best check's weights are kept).
 
 The initial weights are torch's (``torch.nn.Linear`` from the seeded generator), and so is the
-mini-batch order (``torch.randperm``).  Adam's steps run in NumPy on one flat weight vector
-(:class:`_NumpyAdam`: backpropagation and torch's update): on networks of a few dozen units a torch
-step is mostly per-call overhead, and NumPy's vectorised tanh and BLAS products make the NumPy step
-about six times faster (``benchmarks/bench_mlp.py``), with the same weights to rounding.  L-BFGS is
+mini-batch order (``torch.randperm``).  Adam's steps run compiled on one flat weight vector,
+an epoch a call (:class:`_CompiledAdam`: backpropagation and torch's update): on networks of a few
+dozen units a torch step, and a NumPy one, is mostly per-call overhead (``benchmarks/bench_mlp.py``
+measures all three); the weights are torch's to rounding.  L-BFGS is
 :class:`~hcs_lib.learning.lbfgs.LBFGS`, torch's optimizer and line search transcribed to NumPy, on
 the same NumPy gradient.  The classifier trains in torch (:class:`_Adam`).  After ``fit`` the
 weights are NumPy arrays, so prediction inside the driving loop costs a few matrix products and no
@@ -32,6 +32,7 @@ from ..base import (
     check_real,
     check_xy,
 )
+from ._kernels import adam_epoch
 from .lbfgs import LBFGS
 from .quickprop import EXPLODE, DivergenceError
 
@@ -164,47 +165,39 @@ def _loss_grad(layers, grads, X, Y) -> float:
     return float(np.vdot(e, e)) / e.size
 
 
-class _NumpyAdam:
-    """Adam on the flat weights ``theta`` (``layers`` its views, :func:`_layers`): :class:`_Adam`'s update
-    (torch's: bias-corrected moments, eps added to the corrected root of the second) in NumPy, on
-    :func:`_loss_grad`'s gradient.  For networks of a few dozen units its products and its vectorised
-    tanh are several times faster than a torch step."""
+class _CompiledAdam:
+    """Adam on the flat weights ``theta`` of a tanh MLP of ``sizes``: :class:`_Adam`'s update (torch's:
+    bias-corrected moments, eps added to the corrected root of the second) on the gradient of
+    :func:`_loss_grad`, one compiled call an epoch (:func:`~hcs_lib.learning._kernels.adam_epoch`).  On
+    networks of a few dozen units a step in NumPy is mostly the overhead of its twenty-odd calls."""
 
-    def __init__(self, theta, layers, lr, betas=(0.9, 0.999), eps=1e-8):
-        self.theta, self.layers = theta, layers
+    def __init__(self, theta, sizes, lr, betas=(0.9, 0.999), eps=1e-8):
+        self.theta, self.sizes = theta, np.asarray(sizes, dtype=np.int64)
         self.lr, self.beta1, self.beta2, self.eps = float(lr), float(betas[0]), float(betas[1]), float(eps)
         self.m, self.v = np.zeros_like(theta), np.zeros_like(theta)
         self.t = 0
-        self.grad = np.empty_like(theta)
-        self._grads = _layers(self.grad, [layers[0][0].shape[1]] + [W.shape[0] for W, _ in layers])
+
+    def epoch(self, X, Y, perm, batch_size):
+        """One step on each mini-batch ``perm[i:i + batch_size]`` of (X, Y), in order."""
+        self.t = adam_epoch(self.theta, self.m, self.v, self.t, X, Y, np.ascontiguousarray(perm, dtype=np.int64),
+                            int(batch_size), self.sizes, self.lr, self.beta1, self.beta2, self.eps)
 
     def step(self, X, Y):
         """One step on the batch (X, Y)."""
-        _loss_grad(self.layers, self._grads, X, Y)
-        self.t += 1
-        t, grad, m, v = float(self.t), self.grad, self.m, self.v
-        m += (1 - self.beta1) * (grad - m)
-        v *= self.beta2
-        v += (1 - self.beta2) * grad * grad
-        denom = np.sqrt(v)
-        denom /= (1 - self.beta2 ** t) ** 0.5
-        denom += self.eps
-        self.theta -= (self.lr / (1 - self.beta1 ** t)) * (m / denom)
+        self.epoch(X, Y, np.arange(len(X)), len(X))
 
 
-def _adam_epochs(n, batch_size, max_epochs, seed, step, end_of_epoch) -> int:
-    """Epochs over mini-batches of ``batch_size`` of a seeded torch permutation of the ``n`` samples:
-    ``step(idx)`` takes one optimiser step on the samples ``idx`` (a torch index tensor), ``end_of_epoch()``
-    runs after each epoch and returns True to stop.  Returns the epochs run."""
+def _adam_epochs(n, max_epochs, seed, epoch, end_of_epoch) -> int:
+    """Epochs over a seeded torch permutation of the ``n`` samples each: ``epoch(perm)`` takes the
+    optimiser's steps on the mini-batches of ``perm`` (a torch index tensor), ``end_of_epoch()`` runs
+    after each epoch and returns True to stop.  Returns the epochs run."""
     import torch
 
     gen = torch.Generator().manual_seed(int(seed))
-    for epoch in range(max_epochs):
-        perm = torch.randperm(n, generator=gen)
-        for i in range(0, n, batch_size):
-            step(perm[i:i + batch_size])
+    for e in range(max_epochs):
+        epoch(torch.randperm(n, generator=gen))
         if end_of_epoch():
-            return epoch + 1
+            return e + 1
     return max_epochs
 
 
@@ -318,15 +311,11 @@ class MLPRegressor(Regressor):
             return best["since"] >= patience
 
         if self.optimizer == "adam":
-            # Adam in NumPy (torch's update) over torch's seeded mini-batch order
-            opt = _NumpyAdam(theta, layers, self.lr)
-
-            def step(idx):
-                idx = idx.numpy()
-                opt.step(X[idx], Y[idx])
-
-            _adam_epochs(len(X), int(self.batch_size), int(self.max_epochs), self.random_state, step,
-                         lambda: check(layers, self.patience))
+            # Adam compiled (torch's update), an epoch a call, over torch's seeded mini-batch order
+            opt = _CompiledAdam(theta, sizes, self.lr)
+            Xc, Yc, bs = np.ascontiguousarray(X), np.ascontiguousarray(Y), int(self.batch_size)
+            _adam_epochs(len(X), int(self.max_epochs), self.random_state,
+                         lambda perm: opt.epoch(Xc, Yc, perm.numpy(), bs), lambda: check(layers, self.patience))
             self.epochs_ = len(hist["val_rms"])
         else:
             # torch's L-BFGS and strong-Wolfe line search in NumPy (lbfgs.py), on the NumPy gradient
@@ -448,12 +437,16 @@ class MLPClassifier(Estimator):
 
         opt = _Adam(params, lr=self.lr)
 
-        def step(idx):
-            opt.zero_grad()
-            loss(T["X"][idx], T["y"][idx], T["A"][idx]).backward()
-            opt.step()
+        bs = int(self.batch_size)
 
-        _adam_epochs(len(X), int(self.batch_size), int(self.max_epochs), self.random_state, step, end_of_epoch)
+        def epoch(perm):
+            for i in range(0, len(perm), bs):
+                idx = perm[i:i + bs]
+                opt.zero_grad()
+                loss(T["X"][idx], T["y"][idx], T["A"][idx]).backward()
+                opt.step()
+
+        _adam_epochs(len(X), int(self.max_epochs), self.random_state, epoch, end_of_epoch)
         state = best["state"]
         self.weights_ = [(state[i], state[i + 1]) for i in range(0, len(state), 2)]
         self.n_classes_ = C
