@@ -194,20 +194,25 @@ def test_plumbing_is_left_out_of_the_keys(tmp_path, monkeypatch):
 
 # ---- a real Dask cluster -----------------------------------------------------------------------
 
+def _start_scheduler(root, env):
+    """A Dask scheduler on a free local port, started in ``root`` with ``env``: ([its process], its address)."""
+    sfile = root / "scheduler.json"
+    proc = subprocess.Popen([str(BIN / "dask"), "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                             "--scheduler-file", str(sfile)], env=env, cwd=root,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 60
+    while not sfile.exists() and time.time() < deadline:
+        time.sleep(0.2)
+    return [proc], json.loads(sfile.read_text())["address"]
+
+
 @pytest.fixture(scope="module")
 def cluster(tmp_path_factory):
     """A scheduler and two workers (no nanny, one thread each), each worker with its own cache."""
     root = tmp_path_factory.mktemp("dask")
-    sfile = root / "scheduler.json"
     env = dict(os.environ, PYTHONPATH=str(Path(__file__).parent), HCS_QUICK="1", HCS_TEST_TAG="worker",
                HCS_PROGRESS="0")
-    procs = [subprocess.Popen([str(BIN / "dask"), "scheduler", "--host", "127.0.0.1", "--port", "0",
-                               "--no-dashboard", "--scheduler-file", str(sfile)], env=env, cwd=root,
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
-    deadline = time.time() + 60
-    while not sfile.exists() and time.time() < deadline:
-        time.sleep(0.2)
-    address = json.loads(sfile.read_text())["address"]
+    procs, address = _start_scheduler(root, env)
     for w in range(2):
         wenv = dict(env, HCS_CACHE_DIR=str(root / f"worker{w}_cache"))
         procs.append(subprocess.Popen([str(BIN / "dask"), "worker", address, "--nthreads", "1", "--no-nanny",
@@ -270,16 +275,9 @@ def readme_cluster(tmp_path_factory):
     """A scheduler and two workers started exactly as the README's lines give them (its environment
     settings and flags), each worker with its own cache; no client in this process."""
     root = tmp_path_factory.mktemp("dask_readme")
-    sfile = root / "scheduler.json"
     env = {k: v for k, v in os.environ.items() if not k.startswith(("HCS_", "DASK_"))}
     env.update(HCS_QUICK="1", HCS_PROGRESS="0")
-    procs = [subprocess.Popen([str(BIN / "dask"), "scheduler", "--host", "127.0.0.1", "--port", "0",
-                               "--no-dashboard", "--scheduler-file", str(sfile)], env=env, cwd=root,
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
-    deadline = time.time() + 60
-    while not sfile.exists() and time.time() < deadline:
-        time.sleep(0.2)
-    address = json.loads(sfile.read_text())["address"]
+    procs, address = _start_scheduler(root, env)
     wenv, wargs = _readme_worker_line()
     for w in range(2):
         procs.append(subprocess.Popen([str(BIN / "dask"), "worker", address, *wargs, "--no-dashboard",
