@@ -6,14 +6,17 @@ VENV := .venv
 # The banner on every page of a quick build: its numbers come from shrunken experiments.
 QUICK_BANNER := Quick build (HCS_QUICK=1): every experiment is shrunk, so no number on this page is a result of the book and no claim of the thesis is judged. Run make book for the full-size build.
 STAMP := $(VENV)/.installed
+# pip installs without byte-compiling its ~14,000 modules (half of the install's time); Python compiles the
+# ~3,000 that the book imports when it first imports them, so the recipes must be allowed to write them
+unexport PYTHONDONTWRITEBYTECODE
 
 .PHONY: book test env bench clean drive chapter timings compare rekeyed robustness
 
 $(STAMP): environment.txt pyproject.toml
 	test -x $(VENV)/bin/python || $(PY) -m venv $(VENV)
-	$(VENV)/bin/pip install -q pip==26.3 setuptools==84.2.1
-	$(VENV)/bin/pip install -q -r environment.txt
-	$(VENV)/bin/pip install -q --no-deps --no-build-isolation -e .
+	$(VENV)/bin/pip install -q --no-compile pip==26.3 setuptools==84.2.1
+	$(VENV)/bin/pip install -q --no-compile -r environment.txt
+	$(VENV)/bin/pip install -q --no-compile --no-deps --no-build-isolation -e .
 	touch $(STAMP)
 
 env: $(STAMP)

@@ -1,4 +1,4 @@
-"""The compiled kernels of :mod:`hcs_lib.learning`: every ``@nb.njit`` function of the subpackage lives here.
+"""The compiled kernels of :mod:`hcs_lib.learning`: every ``@njit`` function of the subpackage lives here.
 
 - NDEKF (used by :mod:`.ndekf` and :mod:`.networks`): the activation functions and their derivatives,
   the node-decoupled Kalman updates, and the training epochs of cascade learning (output units alone;
@@ -18,9 +18,9 @@ this module imports nothing from them.
 """
 from __future__ import annotations
 
-import numba as nb
 import numpy as np
 
+from .._jit import njit
 from ..plant._kernels import advance_drive, observe_drive, pedal_next, store_controls
 from ..validation._kernels import assign_near
 
@@ -30,7 +30,7 @@ PEDAL_VQ, PEDAL_MLP, PEDAL_SWITCHED = 0, 1, 2
 
 
 # ------------------------------------------------------------------ NDEKF (ndekf.py)
-@nb.njit(cache=True, inline="always")
+@njit(inline="always")
 def bessel_j0_j1(x):
     """J0(x) and J1(x) by the rational/asymptotic approximations of Numerical Recipes (|err| < 1e-7)."""
     ax = abs(x)
@@ -58,7 +58,7 @@ def bessel_j0_j1(x):
     return j0, j1
 
 
-@nb.njit(cache=True)
+@njit()
 def act(kind, freq, x):
     """Activation value and derivative at net input x."""
     if kind == 0:
@@ -79,7 +79,7 @@ def act(kind, freq, x):
     return j0, -j1
 
 
-@nb.njit(cache=True)
+@njit()
 def value(kind, freq, x):
     """The activation value alone: the first result of :func:`act`, by the same expressions."""
     if kind == 0:
@@ -98,7 +98,7 @@ def value(kind, freq, x):
     return bessel_j0_j1(x)[0]
 
 
-@nb.njit(cache=True)
+@njit()
 def act_flat(kind, freq, x):
     v = np.empty(x.size)
     d = np.empty(x.size)
@@ -107,7 +107,7 @@ def act_flat(kind, freq, x):
     return v, d
 
 
-@nb.njit(cache=True)
+@njit()
 def value_flat(kind, freq, x):
     v = np.empty(x.size)
     for i in range(x.size):
@@ -115,7 +115,7 @@ def value_flat(kind, freq, x):
     return v
 
 
-@nb.njit(cache=True)
+@njit()
 def act_columns(kinds, freqs, net):
     """Values and derivatives of a candidate pool's net inputs, ``net`` (N, C), column c of activation
     ``kinds[c]`` at frequency ``freqs[c]``: what :func:`activation` gives column by column, in one call."""
@@ -128,7 +128,7 @@ def act_columns(kinds, freqs, net):
     return V, D
 
 
-@nb.njit(cache=True, inline="always")
+@njit(inline="always")
 def rank1_update(Pt, phi, coef, eta_q):
     """P -= coef phi phi' and P += eta_q I (eq 3-6), on a covariance stored transposed (see cov_matvec).
 
@@ -143,7 +143,7 @@ def rank1_update(Pt, phi, coef, eta_q):
         Pt[b, b] += eta_q
 
 
-@nb.njit(cache=True, inline="always")
+@njit(inline="always")
 def cov_matvec(Pt, z, out):
     """out = P z for a node covariance stored transposed, ``Pt[b, a] = P[a, b]``.
 
@@ -161,7 +161,7 @@ def cov_matvec(Pt, z, out):
             out[a] += Pt[b, a] * zb
 
 
-@nb.njit(cache=True, inline="always")
+@njit(inline="always")
 def matvec(P, z, out):
     n = z.shape[0]
     for a in range(n):
@@ -171,7 +171,7 @@ def matvec(P, z, out):
         out[a] = acc
 
 
-@nb.njit(cache=True)
+@njit()
 def inv_small(M):
     """Inverse of the small symmetric positive-definite A-matrix of eq 3-5 (n_o x n_o)."""
     n = M.shape[0]
@@ -190,7 +190,7 @@ def inv_small(M):
     return np.linalg.inv(M)
 
 
-@nb.njit(cache=True)
+@njit()
 def check_perms(perms, N):
     """Every kernel reads pattern perms[e, q] for q < N: the orders must be N indices in 0..N-1 each."""
     if perms.shape[1] != N:
@@ -201,7 +201,7 @@ def check_perms(perms, N):
                 raise ValueError("perms must hold pattern indices in 0..N-1")
 
 
-@nb.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def output_epochs(Z, Y, W, perms, eta_q, eta_p):
     """NDEKF training of linear output units on fixed inputs Z (N, nz): W (n_o, nz) in place.
 
@@ -242,7 +242,7 @@ def output_epochs(Z, Y, W, perms, eta_q, eta_p):
     return out
 
 
-@nb.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def candidate_epochs(Z, Y, Wc, kinds, freqs, Wout, perms, eta_q, eta_p):
     """Ck candidate training: each candidate c with its own copy of the output weights.
 
@@ -343,7 +343,7 @@ def candidate_epochs(Z, Y, Wc, kinds, freqs, Wout, perms, eta_q, eta_p):
     return sse
 
 
-@nb.njit(cache=True, inline="always")
+@njit(inline="always")
 def layer_forward(W, z_in, z_out, deriv, kind, freq):
     """z_out = [1, g(W z_in)] and deriv = g'(W z_in) for one hidden layer (bias first)."""
     z_out[0] = 1.0
@@ -356,7 +356,7 @@ def layer_forward(W, z_in, z_out, deriv, kind, freq):
         deriv[i] = d
 
 
-@nb.njit(cache=True, inline="always")
+@njit(inline="always")
 def layer_gains(PT, z, phi, s):
     """phi[:, i] = P_i z and s[i] = z' phi[:, i] for every node i of a layer, which all see the same inputs z.
 
@@ -382,7 +382,7 @@ def layer_gains(PT, z, phi, s):
             s[i] += za * phi[a, i]
 
 
-@nb.njit(cache=True, inline="always")
+@njit(inline="always")
 def layer_updates(W, PT, phi, psi, Minv, Axi, eta_q, g, cc):
     """Eqs 3-3 and 3-6 for every node i of a layer (covariances node-last, see :func:`layer_gains`):
     w_i += (psi_i' A xi) phi_i, P_i -= (psi_i' A psi_i) phi_i phi_i' - eta_Q I, each element as
@@ -411,7 +411,7 @@ def layer_updates(W, PT, phi, psi, Minv, Axi, eta_q, g, cc):
             PT[b, b, i] += eta_q
 
 
-@nb.njit(cache=True, inline="always")
+@njit(inline="always")
 def add_gains_to_M(s, psi, M):
     """M += sum_i s[i] psi_i psi_i' (the layer's nodes' terms of eq 3-5), node after node."""
     n_o = psi.shape[1]
@@ -421,7 +421,7 @@ def add_gains_to_M(s, psi, M):
                 M[r, c] += s[i] * psi[i, r] * psi[i, c]
 
 
-@nb.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def fixed_epochs(X, Y, W1, W2, W3, kind, freq, perms, eta_q, eta_p):
     """Fk: NDEKF on a two-hidden-layer network, every node its own group, all weights at once.
 
@@ -514,7 +514,7 @@ def fixed_epochs(X, Y, W1, W2, W3, kind, freq, perms, eta_q, eta_p):
 
 
 # ------------------------------------------------------------------ quickprop (quickprop.py)
-@nb.njit(cache=True, error_model="numpy")
+@njit(error_model="numpy")
 def quickprop_kernel(w, slope, prev_step, prev_slope, epsilon, mu, decay):
     """The step of :func:`quickprop_step`, weight by weight, in place (w, prev_step, prev_slope)."""
     shrink = mu / (1.0 + mu)
@@ -540,7 +540,7 @@ def quickprop_kernel(w, slope, prev_step, prev_slope, epsilon, mu, decay):
 
 
 # ------------------------------------------------------------------ the learning problems (problems.py)
-@nb.njit(cache=True)
+@njit()
 def mackey_glass_rk4(t_end, dt, tau, a, b, x0):
     n_tau = int(round(tau / dt))
     n = int(round(t_end / dt))
@@ -560,7 +560,7 @@ def mackey_glass_rk4(t_end, dt, tau, a, b, x0):
 
 
 # ------------------------------------------------------------------ the hybrid controller (hybrid.py)
-@nb.njit(cache=True)
+@njit()
 def label_transitions(phi0, phi1, dg, db, phi_min, phi_max, atol):
     """Action (0-based) taking phi0[k] to phi1[k] (ties: hold, press, ease, switch); -1 if none does."""
     out = np.empty(phi0.size, dtype=np.int64)
@@ -575,7 +575,7 @@ def label_transitions(phi0, phi1, dg, db, phi_min, phi_max, atol):
     return out
 
 
-@nb.njit(cache=True)
+@njit()
 def act_kernel(P, phi, v, v_min, u, dg, db, phi_min, phi_max, fired):
     """Draw each car's action from its row of ``P`` (n, 8) (eq 5-5, with rule 5-27); return phi(k+1)."""
     n = phi.size
@@ -615,7 +615,7 @@ def act_kernel(P, phi, v, v_min, u, dg, db, phi_min, phi_max, fired):
     return out
 
 
-@nb.njit(cache=True)
+@njit()
 def linear_steer(zeta, in_c, in_s, net_scaled, net_c, net_s, w, out_c, out_s, q_c, q_s):
     """The linear Ck model's delta of every car, and the pedal model's normalised input ``Z``.
 
@@ -639,7 +639,7 @@ def linear_steer(zeta, in_c, in_s, net_scaled, net_c, net_s, w, out_c, out_s, q_
     return delta, Z
 
 
-@nb.njit(cache=True)
+@njit()
 def over_active(P, phi_k):
     """Each row of ``P`` (n, 8) in place: zero off the active pedal, normalised over its four actions;
     a pedal none of whose actions has probability is held (A1 or A5)."""
@@ -658,7 +658,7 @@ def over_active(P, phi_k):
                 P[c, off + j] /= tot
 
 
-@nb.njit(cache=True)
+@njit()
 def table_probs(Z, phi_k, Q, table, hint, order, D):
     """Eq 5-19 for every car: the posterior row of its nearest code, over the active pedal; and the codes.
     ``hint``: a guess of each car's code (its code at the previous step), where the search starts;
@@ -672,7 +672,7 @@ def table_probs(Z, phi_k, Q, table, hint, order, D):
     return P, codes
 
 
-@nb.njit(cache=True)
+@njit()
 def mlp_probs(Z, phi_k, Ws, bs, ratio, width):
     """The classifier's action probabilities for every car, row by row: tanh layers ``h W^T + b``, the
     softmax over the active pedal's four logits, reweighted by ``ratio`` (a modified prior over the
@@ -712,7 +712,7 @@ def mlp_probs(Z, phi_k, Ws, bs, ratio, width):
     return P
 
 
-@nb.njit(cache=True)
+@njit()
 def switched_force(Z, phi_k, phi, gas_coef, brake_coef, phi_min, phi_max, brake_min):
     """Fig. 5-13, in place on ``phi``: where the drawn action does not switch pedals, the active pedal's
     continuous model ``sum_a Z_a c_a + c_d`` sets the force (clipped to its pedal's range), row by row."""
@@ -729,7 +729,7 @@ def switched_force(Z, phi_k, phi, gas_coef, brake_coef, phi_min, phi_max, brake_
         phi[c] = min(max(acc, 0.0), phi_max) if gas else min(max(acc, phi_min), -brake_min)
 
 
-@nb.njit(cache=True)
+@njit()
 def hybrid_step(zeta, steer, pedal, rules, hint, u, fired):
     """One step of the hybrid controller (linear Ck steering) for every car in one compiled call.
 
@@ -765,7 +765,7 @@ def hybrid_step(zeta, steer, pedal, rules, hint, u, fired):
     return out, codes
 
 
-@nb.njit(cache=True, inline="always")
+@njit(inline="always")
 def active_cars(active):
     """The indices of the cars still driving (``active`` true), in ascending order: the drive loop's cars."""
     n = 0
@@ -781,7 +781,7 @@ def active_cars(active):
     return cars
 
 
-@nb.njit(cache=True)
+@njit()
 def drive_steps(k0, k1, sim, steer, pedal, rules, codes, vmin_count, rng):
     """Steps ``k0 .. k1 - 1`` of :func:`~hcs_lib.plant.control.drive` with the hybrid controller driving
     every car, in compiled code: the same kernels in the same order as the drive's Python loop
@@ -817,7 +817,7 @@ def drive_steps(k0, k1, sim, steer, pedal, rules, codes, vmin_count, rng):
 
 
 # ------------------------------------------------------------------ Adam on a tanh MLP (mlp.py)
-@nb.njit(cache=True)
+@njit()
 def adam_epoch(theta, m, v, t, X, Y, perm, batch, sizes, lr, beta1, beta2, eps):
     """Adam's steps on the mini-batches ``perm[i:i + batch]`` of (X, Y), in order, in place (theta, m,
     v); returns the step count after them (``t`` before).  The network: ``sizes`` (inputs, hidden...,
@@ -876,7 +876,7 @@ def adam_epoch(theta, m, v, t, X, Y, perm, batch, sizes, lr, beta1, beta2, eps):
 
 
 # ------------------------------------------------------------------ L-BFGS (lbfgs.py)
-@nb.njit(cache=True)
+@njit()
 def lbfgs_direction(g, Y, S, ro, H_diag):
     """The L-BFGS direction -H g by the two-loop recursion (torch's order of operations): Y and S hold
     the history's gradient differences and steps, one pair a row, oldest first; ro[i] = 1 / (y_i' s_i);
@@ -904,7 +904,7 @@ def lbfgs_direction(g, Y, S, ro, H_diag):
 
 
 # ------------------------------------------------------------------ a cascade HCS model in the loop (hcs_model.py)
-@nb.njit(cache=True)
+@njit()
 def cascade_controls(zeta, cars, in_c, in_s, net_scaled, net_c, net_s, Hw, kinds, freqs, W, out_c, out_s):
     """u(k+1) of each row of zeta(k) by an HCS model whose map is a cascade network, row by row.
 
@@ -951,7 +951,7 @@ def cascade_controls(zeta, cars, in_c, in_s, net_scaled, net_c, net_s, Hw, kinds
     return out
 
 
-@nb.njit(cache=True)
+@njit()
 def cascade_drive_steps(k0, k1, sim, in_c, in_s, net_scaled, net_c, net_s, Hw, kinds, freqs, W, out_c, out_s):
     """Steps ``k0 .. k1 - 1`` of :func:`~hcs_lib.plant.control.drive` with a cascade HCS model driving every car
     (:func:`cascade_controls`), in compiled code: the drive's own kernels in its loop's order (``observe_drive``,

@@ -1,4 +1,4 @@
-"""The plant's compiled kernels: every ``@nb.njit`` function of :mod:`hcs_lib.plant` lives here.
+"""The plant's compiled kernels: every ``@njit`` function of :mod:`hcs_lib.plant` lives here.
 
 - the simulator (used by :mod:`.sim`): the tyre law, the right-hand side of eqs 2-1..2-4, the RK4 step
   and a batch of cars under given controls, and the pedal step of eqs 5-6..5-13;
@@ -19,8 +19,9 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-import numba as nb
 import numpy as np
+
+from .._jit import njit
 
 #: The fields of :class:`~hcs_lib.plant.sim.VehicleParams` in the order of ``VehicleParams.as_array()``.
 VEHICLE_FIELDS = ("c_f", "c_r", "c_D", "mu", "m", "I", "l_f", "l_r", "h", "g", "k_b", "v_eps", "v_fade",
@@ -76,7 +77,7 @@ _P_T_STEER = _IX["T_steer"]
 
 
 # ------------------------------------------------------------------ the simulator (sim.py)
-@nb.njit(cache=True, inline="always")
+@njit(inline="always")
 def tyre_force(alpha, c, fz, phi_k, mu):
     """Lateral tyre force: odd-symmetric Fiala brush law (eq 2-5, read as sgn(alpha))."""
     mfz = mu * fz
@@ -95,7 +96,7 @@ def tyre_force(alpha, c, fz, phi_k, mu):
     return lat * np.sqrt(e)
 
 
-@nb.njit(cache=True)
+@njit()
 def deriv(s, delta, phi, p, out):
     """Right-hand side of eqs 2-1..2-4 for one car, written into ``out``."""
     v_xi = s[0]
@@ -134,7 +135,7 @@ def deriv(s, delta, phi, p, out):
     out[5] = om
 
 
-@nb.njit(cache=True)
+@njit()
 def rk4_step(s, delta, phi, p, dt, k1, k2, k3, k4, tmp, out):
     """One classical RK4 step with the controls held over the step."""
     if (s.shape[0] < 6 or out.shape[0] < 6 or tmp.shape[0] < 6 or k1.shape[0] < 6 or k2.shape[0] < 6
@@ -154,7 +155,7 @@ def rk4_step(s, delta, phi, p, dt, k1, k2, k3, k4, tmp, out):
         out[i] = s[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
-@nb.njit(cache=True)
+@njit()
 def integrate_batch(controls, state0, p, dt):
     n, T, m = controls.shape
     if m < 2 or state0.shape[0] != n or state0.shape[1] < 6 or p.shape[0] < N_PARAMS:
@@ -174,7 +175,7 @@ def integrate_batch(controls, state0, p, dt):
     return out
 
 
-@nb.njit(cache=True, inline="always")
+@njit(inline="always")
 def pedal_next(phi, action, dg, db, phi_min, phi_max):
     """phi(k+1) for action 1..8 from phi(k) (eqs 5-6..5-13); -inf if inadmissible."""
     if phi >= 0.0:
@@ -202,7 +203,7 @@ def pedal_next(phi, action, dg, db, phi_min, phi_max):
 # Every kernel below reads the table only at indices it has clamped to [0, n - 1] (arc
 # lengths are compared as floats before any conversion to int, so NaN, infinite or huge
 # arguments cannot index out of bounds) and gives finite answers for finite inputs.
-@nb.njit(cache=True)
+@njit()
 def point_at(tab, ds, s):
     """Exact median point at arc length s (within the arc of the grid cell; straight beyond the ends)."""
     n = tab.shape[0]
@@ -231,7 +232,7 @@ def point_at(tab, ds, s):
     return out
 
 
-@nb.njit(cache=True)
+@njit()
 def positions(tab, ds, s):
     """:func:`point_at` for each arc length of the 1-D array ``s``: an (n, 2) array."""
     out = np.empty((s.shape[0], 2))
@@ -240,14 +241,14 @@ def positions(tab, ds, s):
     return out
 
 
-@nb.njit(cache=True, inline="always")
+@njit(inline="always")
 def dist2(tab, i, x, y):
     dx = x - tab[i, 0]
     dy = y - tab[i, 1]
     return dx * dx + dy * dy
 
 
-@nb.njit(cache=True)
+@njit()
 def nearest_between(tab, ds, x, y, i0, i1):
     """Index of the grid point in ``i0 .. i1`` nearest ``(x, y)``, and its squared distance (-1, inf if none).
 
@@ -287,7 +288,7 @@ def nearest_between(tab, ds, x, y, i0, i1):
     return ib, best
 
 
-@nb.njit(cache=True)
+@njit()
 def nearest_index(tab, ds, x, y):
     """Index of the grid point nearest ``(x, y)`` over the whole table (-1 if none: empty table or NaN point).
 
@@ -306,7 +307,7 @@ def nearest_index(tab, ds, x, y):
     return ib
 
 
-@nb.njit(cache=True)
+@njit()
 def refine_exact(tab, ds, x, y, ib):
     """Nearest point of the two arc cells around grid point ``ib``: the exact foot on each, clamped to it."""
     n = tab.shape[0]
@@ -349,7 +350,7 @@ def refine_exact(tab, ds, x, y, ib):
     return s_best, (x - pt[0]) * np.cos(ps) - (y - pt[1]) * np.sin(ps)
 
 
-@nb.njit(cache=True)
+@njit()
 def refine(tab, ds, x, y, ib):
     """Arc length and lateral offset of ``(x, y)`` near grid point ``ib`` (0 <= ib < n)."""
     n = tab.shape[0]
@@ -393,7 +394,7 @@ def refine(tab, ds, x, y, ib):
     return refine_exact(tab, ds, x, y, ib)
 
 
-@nb.njit(cache=True)
+@njit()
 def project_global(tab, ds, x, y):
     """Projection ``(s, d_xi)`` of ``(x, y)`` onto the nearest point of the whole road ((nan, nan) if NaN)."""
     ib = nearest_index(tab, ds, x, y)
@@ -402,7 +403,7 @@ def project_global(tab, ds, x, y):
     return refine(tab, ds, x, y, ib)
 
 
-@nb.njit(cache=True)
+@njit()
 def project_point(tab, ds, x, y, s_hint, window):
     """Projection ``(s, d_xi)`` of ``(x, y)`` onto the road near ``s_hint`` (see :meth:`Road.project`).
 
@@ -440,7 +441,7 @@ def project_point(tab, ds, x, y, s_hint, window):
     return refine(tab, ds, x, y, ib)
 
 
-@nb.njit(cache=True)
+@njit()
 def track_trajectory(tab, ds, x, y, s0, window, global_start):
     n = x.shape[0]
     if y.shape[0] != n:
@@ -458,7 +459,7 @@ def track_trajectory(tab, ds, x, y, s0, window, global_start):
     return s_out, d_out
 
 
-@nb.njit(cache=True)
+@njit()
 def to_body(px, py, x, y, th):
     """World point -> body coordinates (r_x right, r_y forward) of a car at (x, y, th)."""
     dx = px - x
@@ -468,7 +469,7 @@ def to_body(px, py, x, y, th):
     return dx * c - dy * sn, dx * sn + dy * c
 
 
-@nb.njit(cache=True)
+@njit()
 def view_into(tab, ds, s, x, y, th, n_r, horizon, out):
     if out.shape[0] < 2 * n_r:
         raise ValueError("view_into: out must hold 2 * n_r values")
@@ -479,7 +480,7 @@ def view_into(tab, ds, s, x, y, th, n_r, horizon, out):
         out[n_r + i] = ry
 
 
-@nb.njit(cache=True)
+@njit()
 def views(tab, ds, s, x, y, th, n_r, horizon):
     n = s.shape[0]
     if x.shape[0] != n or y.shape[0] != n or th.shape[0] != n:
@@ -491,7 +492,7 @@ def views(tab, ds, s, x, y, th, n_r, horizon):
 
 
 # ------------------------------------------------------------------ the virtual subjects (subjects.py)
-@nb.njit(cache=True)
+@njit()
 def curve_speed(kap, a0, a_slope):
     """Speed v solving v^2 |kappa| = a0 - a_slope v (inf on a straight)."""
     k = abs(kap)
@@ -500,7 +501,7 @@ def curve_speed(kap, a0, a_slope):
     return (-a_slope + np.sqrt(a_slope * a_slope + 4.0 * k * a0)) / (2.0 * k)
 
 
-@nb.njit(cache=True)
+@njit()
 def aim_angle(tab, ds, s, x, y, th, cut):
     """Visual angle (rad, > 0 right) to the driver's line at arc length s."""
     pt = point_at(tab, ds, s)
@@ -524,7 +525,7 @@ def aim_angle(tab, ds, s, x, y, th, cut):
     return np.arctan2(rx, ry)
 
 
-@nb.njit(cache=True)
+@njit()
 def pedal_choice(phi, want, sp, u_switch, u_pick, dt, pmin, pmax, cand, w):
     """One pedal decision: switch pedal (a hazard), else hold / press / ease by softmax (eqs 2-20/2-21)."""
     dg = sp[_P_DPHI_G]
@@ -562,7 +563,7 @@ def pedal_choice(phi, want, sp, u_switch, u_pick, dt, pmin, pmax, cand, w):
     return phi_next
 
 
-@nb.njit(cache=True)
+@njit()
 def percept(tab, ds, sp, st, s):
     """The steering percept k_far theta_far + k_near theta_near (two-point control) at state ``st``."""
     v = st[1]
@@ -577,7 +578,7 @@ def percept(tab, ds, sp, st, s):
     return sp[_P_K_FAR] * th_far + sp[_P_K_NEAR] * th_near
 
 
-@nb.njit(cache=True)
+@njit()
 def wanted_force(tab, ds, sp, vp, st, s, ou_v):
     """The force the driver wants: braking envelope over the curvature ahead, traction budget."""
     m = vp[_M]
@@ -618,7 +619,7 @@ def wanted_force(tab, ds, sp, vp, st, s, ou_v):
     return want
 
 
-@nb.njit(cache=True, inline="always")
+@njit(inline="always")
 def steer(delta, target, ou_s, lag, dmax):
     """First-order neuromuscular lag toward the delayed percept plus noise, clipped to eq 2-18."""
     delta = delta + lag * (target + ou_s - delta)
@@ -629,7 +630,7 @@ def steer(delta, target, ou_s, lag, dmax):
     return delta
 
 
-@nb.njit(cache=True)
+@njit()
 def filters(sp, dt):
     """Per-step coefficients: OU decay and gain of the speed and steering noise, and the lag."""
     av = np.exp(-dt / sp[_P_T_V])
@@ -637,7 +638,7 @@ def filters(sp, dt):
     return av, np.sqrt(1.0 - av * av), ast, np.sqrt(1.0 - ast * ast), dt / sp[_P_T_NM]
 
 
-@nb.njit(cache=True)
+@njit()
 def decide(tabs, lens, ds, ridx, states, s_arr, cars, k, sp, vp, dt, noise, unif, mem, buf, hold_phi, phi0, out):
     """One step of :func:`subject_run`'s decisions for a batch of cars, in the controller convention.
 
@@ -679,7 +680,7 @@ def decide(tabs, lens, ds, ridx, states, s_arr, cars, k, sp, vp, dt, noise, unif
         out[r, 1] = phi_next
 
 
-@nb.njit(cache=True)
+@njit()
 def decide_init(sp, vp, dt, noise, phi0, mem):
     """delta(0) and the noise states before the first step, as at t = 0 of :func:`subject_run`."""
     av, bv, ast, bst, lag = filters(sp, dt)
@@ -691,7 +692,7 @@ def decide_init(sp, vp, dt, noise, phi0, mem):
         mem[c, 3] = ou_s
 
 
-@nb.njit(cache=True)
+@njit()
 def subject_run(tab, ds, s_end, sp, vp, dt, state0, phi0, noise, unif, max_steps, hold_phi):
     """Closed-loop run of one virtual subject; returns arrays up to the step it finished."""
     dmax = vp[_DMAX]
@@ -753,7 +754,7 @@ def subject_run(tab, ds, s_end, sp, vp, dt, state0, phi0, noise, unif, max_steps
 
 
 # ------------------------------------------------------------------ the closed-loop drive (control.py)
-@nb.njit(cache=True)
+@njit()
 def observe(tabs, lens, ds, ridx, states, u, s_arr, k, cars, counts, horizon, out):
     """zeta(k) (eq 2-26) of each car in ``cars`` into the rows of ``out``."""
     n_r = max(counts[5], counts[6])
@@ -782,7 +783,7 @@ def observe(tabs, lens, ds, ridx, states, u, s_arr, k, cars, counts, horizon, ou
                     j += 1
 
 
-@nb.njit(cache=True)
+@njit()
 def advance(tabs, lens, ds, ridx, s_end, states, u, s_arr, d_arr, k, p, dt, active, stop_off, k_end):
     """One RK4 step under u(k) for every active car, its projection, and the end-of-run test.
 
@@ -815,7 +816,7 @@ def advance(tabs, lens, ds, ridx, s_end, states, u, s_arr, d_arr, k, p, dt, acti
     return n_active
 
 
-@nb.njit(cache=True)
+@njit()
 def store_controls(u, cars, k, new, lo, hi):
     """u(k + 1) of ``cars`` = ``new`` (n, 2) clipped to [lo, hi] (eqs 2-18/2-19), as ``np.clip`` does it;
     False, with nothing stored, if a control is not finite."""
@@ -858,14 +859,14 @@ class DriveState(NamedTuple):
     n_in: int                 #: the input vector's length, of that controller
 
 
-@nb.njit(cache=True)
+@njit()
 def observe_drive(sim, k, cars, counts, out):
     """:func:`observe` on the arrays of the drive ``sim`` (a :class:`DriveState`): zeta(k) of ``cars``, an input
     space of ``counts``, into the rows of ``out``."""
     observe(sim.tabs, sim.lens, sim.ds, sim.road_index, sim.states, sim.u, sim.s, k, cars, counts, sim.horizon, out)
 
 
-@nb.njit(cache=True)
+@njit()
 def advance_drive(sim, k):
     """:func:`advance` on the arrays of the drive ``sim`` (a :class:`DriveState`): step ``k`` of every active car."""
     return advance(sim.tabs, sim.lens, sim.ds, sim.road_index, sim.s_end, sim.states, sim.u, sim.s, sim.d_xi, k,

@@ -1,4 +1,4 @@
-"""The compiled kernels of :mod:`hcs_lib.validation`: every ``@nb.njit`` function of the subpackage lives here.
+"""The compiled kernels of :mod:`hcs_lib.validation`: every ``@njit`` function of the subpackage lives here.
 
 - the LBG vector quantiser's searches (used by :mod:`.vq`, and by the hybrid controller's compiled step):
   the plain nearest-codeword search, the search from a hint that stops by the triangle inequality, the
@@ -12,8 +12,9 @@ The modules named above import their kernels from here; this module imports noth
 """
 from __future__ import annotations
 
-import numba as nb
 import numpy as np
+
+from .._jit import njit
 
 #: Relative margin of the triangle-inequality test of :func:`assign_near`, far above the rounding of its sums.
 _NEAR_SLACK = 1e-9
@@ -23,7 +24,7 @@ _BLOCK = 2048
 
 
 # ------------------------------------------------------------------ the LBG vector quantiser (vq.py)
-@nb.njit(cache=True)
+@njit()
 def assign(V, Q):
     """Nearest codeword (squared Euclidean distance) of every row of V, and that distance."""
     n, K = V.shape
@@ -52,7 +53,7 @@ def assign(V, Q):
     return idx, dist
 
 
-@nb.njit(cache=True)
+@njit()
 def code_distances(Q):
     """Euclidean distance between every two codewords, (L, L), each sum over the features in their order."""
     L, K = Q.shape
@@ -67,7 +68,7 @@ def code_distances(Q):
     return D
 
 
-@nb.njit(cache=True)
+@njit()
 def assign_near(V, Q, hint, order, D):
     """What :func:`assign` returns (bit for bit), each row's search starting from a guess and stopping
     early by the triangle inequality (Orchard's search).
@@ -118,7 +119,7 @@ def assign_near(V, Q, hint, order, D):
     return idx, dist
 
 
-@nb.njit(cache=True)
+@njit()
 def refine(V, Q, G, qn, slack, idx, dist):
     """Row t's nearest codeword among those whose rounded distance ``qn - 2 G[t]`` lies within
     ``slack * (|v_t|^2 + max qn)`` of the row's smallest, by :func:`assign`'s own sum (bit-identical)."""
@@ -171,7 +172,7 @@ def assign_many(V, Q):
     return idx, dist
 
 
-@nb.njit(cache=True)
+@njit()
 def centroid_sums(V, idx, L):
     """Sum of the rows of V in each cell, added in row order (what ``np.add.at`` computes, faster)."""
     s = np.zeros((L, V.shape[1]))
@@ -182,7 +183,7 @@ def centroid_sums(V, idx, L):
 
 
 # ------------------------------------------------------------------ discrete HMMs (hmm.py)
-@nb.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def forward(pi, A, BT, obs, alpha, c):
     """Scaled forward pass (B-5..B-9); returns log P(O|lambda), or -inf if P = 0.
 
@@ -221,7 +222,7 @@ def forward(pi, A, BT, obs, alpha, c):
     return ll
 
 
-@nb.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def backward(A, BT, obs, c, beta):
     """Scaled backward pass (B-11..B-14) with the forward pass's c_t."""
     T = obs.shape[0]
@@ -240,7 +241,7 @@ def backward(A, BT, obs, c, beta):
             beta[t, i] = acc * c[t]
 
 
-@nb.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def check_shapes(pi, A, B, obs, lengths):
     """Bounds checks of the kernels' inputs: every index they use lies inside its array."""
     n = pi.shape[0]
@@ -261,7 +262,7 @@ def check_shapes(pi, A, B, obs, lengths):
             raise ValueError("HMM kernel: a symbol lies outside 0..L-1")
 
 
-@nb.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def loglik_all(pi, A, B, obs, lengths):
     check_shapes(pi, A, B, obs, lengths)
     n = pi.shape[0]
@@ -278,7 +279,7 @@ def loglik_all(pi, A, B, obs, lengths):
     return out
 
 
-@nb.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def estep(pi, A, B, obs, lengths, mode):
     """E-step over all sequences; returns per-sequence log-likelihoods and the re-estimation sums.
 
@@ -355,7 +356,7 @@ def estep(pi, A, B, obs, lengths, mode):
     return lls, acc_pi, num_A, den_A, num_BT.T, den_B
 
 
-@nb.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def semicontinuous_loglik(pi, A, B, V, Q, sigma2):
     """Scaled forward pass with b~_j(v) = sum_l exp(-|q_l - v|^2 / sigma2) b_j(l) (eqs 6-80..6-83)."""
     T = V.shape[0]
@@ -400,7 +401,7 @@ def semicontinuous_loglik(pi, A, B, V, Q, sigma2):
 
 
 # ------------------------------------------------------------------ dynamic time warping (dtw.py)
-@nb.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def dtw_cost(a, b):
     """Dynamic-time-warping distance of (n, D) ``a`` and (m, D) ``b``: Euclidean local cost, unconstrained path."""
     n, m = a.shape[0], b.shape[0]

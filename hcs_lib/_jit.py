@@ -1,0 +1,72 @@
+"""The decorator of every compiled kernel: numba's ``njit`` with its on-disk cache, compiled once a machine.
+
+numba caches a compiled kernel on disk (``cache=True``), but two processes that miss the cache at the same
+moment both compile it: the workers of a parallel map, forked from one chapter, each compile every kernel
+the map needs, and so do two test workers that start the same work.  On a fresh clone, where the cache is
+empty, ``make test`` spent about 90 of its ~190 CPU-seconds of compilation on such second copies.
+
+:func:`njit` gives each kernel a lock file beside its cache entries.  A process that must compile the kernel
+takes the lock first (an advisory ``flock``); one that finds it taken waits, then loads what the other
+saved.  numba's own :meth:`Dispatcher.compile` does the work under the lock, unchanged: it looks in memory,
+then on disk, and compiles only on a miss.  Locks are taken in the order kernels call each other (a caller
+compiles its callees inside its own compilation), which is acyclic, and always inside numba's process-wide
+compiler lock, so that no two threads of one process wait on each other's files.  The operating system
+releases the lock of a process that dies.  Where ``fcntl`` is missing (Windows) the kernels compile as
+plain ``numba.njit(cache=True)`` ones do.
+"""
+from __future__ import annotations
+
+import os
+import threading
+
+import numba as nb
+from numba.core.compiler_lock import global_compiler_lock
+
+try:
+    import fcntl
+except ImportError:                 # pragma: no cover - not on POSIX
+    fcntl = None
+
+_held = threading.local()
+
+
+def njit(**options):
+    """``numba.njit(cache=True, **options)`` whose compilation takes the kernel's lock file (module docstring)."""
+    if "cache" in options:
+        raise TypeError("njit always caches its kernels on disk; do not pass cache")
+
+    def decorate(func):
+        dispatcher = nb.njit(cache=True, **options)(func)
+        if fcntl is not None:
+            _lock_compiles(dispatcher, f"{func.__module__}.{func.__qualname__}")
+        return dispatcher
+
+    return decorate
+
+
+def _lock_compiles(dispatcher, name):
+    compile_unlocked = dispatcher.compile
+
+    def compile(sig):
+        with global_compiler_lock:
+            held = _held.__dict__.setdefault("names", set())
+            if name in held:            # a kernel compiling itself for another signature: lock held already
+                return compile_unlocked(sig)
+            path = os.path.join(dispatcher.stats.cache_path, name + ".lock")
+            try:
+                os.makedirs(os.path.dirname(path), exist_ok=True)
+                fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+            except OSError:             # an unwritable cache: numba will not save there either
+                return compile_unlocked(sig)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX)
+                held.add(name)
+                try:
+                    return compile_unlocked(sig)
+                finally:
+                    held.discard(name)
+            finally:
+                os.close(fd)           # releases the lock
+
+    compile.__doc__ = compile_unlocked.__doc__
+    dispatcher.compile = compile

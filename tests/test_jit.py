@@ -1,0 +1,59 @@
+"""hcs_lib._jit: a kernel that several processes need at once compiles once, the others load it."""
+import json
+import os
+import subprocess
+import sys
+import time
+
+import numba as nb
+import numpy as np
+import pytest
+
+from hcs_lib._jit import njit
+from hcs_lib.validation._kernels import dtw_cost
+
+# each process: import, say it is ready, wait for the start signal, call the kernel, report numba's counts
+_RACER = """
+import json, os, sys, time
+import numpy as np
+from hcs_lib.validation._kernels import dtw_cost
+open(sys.argv[1] + '.ready', 'w').close()
+while not os.path.exists(sys.argv[2]):
+    time.sleep(0.001)
+d = dtw_cost(np.zeros((3, 2)), np.ones((4, 2)))
+s = dtw_cost.stats
+print(json.dumps({"d": d, "hits": sum(s.cache_hits.values()), "misses": sum(s.cache_misses.values())}))
+"""
+
+
+def test_processes_missing_the_cache_at_once_compile_a_kernel_once(tmp_path):
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
+    go = tmp_path / "go"
+    procs = [subprocess.Popen([sys.executable, "-c", _RACER, str(tmp_path / f"p{i}"), str(go)], env=env,
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for i in range(2)]
+    deadline = time.monotonic() + 300
+    while not all((tmp_path / f"p{i}.ready").exists() for i in range(2)):
+        assert time.monotonic() < deadline and all(p.poll() is None for p in procs), \
+            [p.communicate()[1][-2000:] for p in procs if p.poll() is not None]
+        time.sleep(0.01)
+    go.touch()                          # both start compiling within a millisecond or so of each other
+    out = []
+    for p in procs:
+        stdout, stderr = p.communicate(timeout=300)
+        assert p.returncode == 0, stderr[-2000:]
+        out.append(json.loads(stdout.strip().splitlines()[-1]))
+    assert [o["d"] for o in out] == [out[0]["d"]] * 2 == [dtw_cost(np.zeros((3, 2)), np.ones((4, 2)))] * 2
+    # one of them compiled (a miss), the other waited for it and loaded what it saved (a hit)
+    assert sorted((o["misses"], o["hits"]) for o in out) == [(0, 1), (1, 0)], out
+
+
+def test_njit_is_numbas_njit_with_its_disk_cache():
+    def double(x):
+        return 2 * x
+
+    k = njit(nogil=True)(double)
+    assert isinstance(k, nb.core.registry.CPUDispatcher)
+    assert k.targetoptions["nogil"] and k._cache.__class__.__name__ == "FunctionCache"
+    assert k(3) == 6 and k(1.5) == 3.0       # a second signature compiles under the same lock
+    with pytest.raises(TypeError, match="always caches"):
+        njit(cache=False)
