@@ -282,7 +282,7 @@ def check_xy(X, y, name="X", y_name="y"):
     if not np.all(np.isfinite(X)):
         raise ValueError(f"{name} contains NaN or infinite values")
     if y is None:
-        return X, None
+        return np.ascontiguousarray(X), None
     y = np.asarray(y, dtype=np.float64)
     if y.ndim == 1:
         y = y[:, None]
@@ -291,7 +291,8 @@ def check_xy(X, y, name="X", y_name="y"):
                          f"got shape {y.shape}")
     if not np.all(np.isfinite(y)):
         raise ValueError(f"{y_name} contains NaN or infinite values")
-    return X, y
+    # C order: the compiled kernels are compiled (and cached) once for it, not again for every strided view
+    return np.ascontiguousarray(X), np.ascontiguousarray(y)
 
 
 def check_fit_data(X, y, X_val, y_val):

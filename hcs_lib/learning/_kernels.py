@@ -238,7 +238,9 @@ def output_epochs(Z, Y, W, perms, eta_q, eta_p):
                 rank1_update(P[o], phi, 1.0 / s, eta_q)
     out = np.empty_like(P)              # P was kept transposed (see cov_matvec): return it upright
     for o in range(n_o):
-        out[o] = P[o].T
+        for a in range(nz):             # element by element, as in plant._kernels.positions
+            for b in range(nz):
+                out[o, a, b] = P[o, b, a]
     return out
 
 

@@ -237,7 +237,9 @@ def positions(tab, ds, s):
     """:func:`point_at` for each arc length of the 1-D array ``s``: an (n, 2) array."""
     out = np.empty((s.shape[0], 2))
     for i in range(s.shape[0]):
-        out[i] = point_at(tab, ds, s[i])
+        p = point_at(tab, ds, s[i])
+        out[i, 0] = p[0]           # element by element: a row assignment compiles numba's shape-error message
+        out[i, 1] = p[1]
     return out
 
 
