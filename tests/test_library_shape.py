@@ -105,7 +105,11 @@ def test_kernels_modules_import_nothing_that_imports_them():
         for node in ast.walk(tree):
             if isinstance(node, ast.ImportFrom) and node.level:
                 src = (node.module or "").split(".")
-                # only other subpackages' kernels modules (learning's kernels call the plant's and the quantiser's)
-                assert src[-1] == "_kernels" and node.level == 2, f"{sub}/_kernels.py imports {ast.unparse(node)}"
+                # only other subpackages' kernels modules (learning's kernels call the plant's and the quantiser's),
+                # and the kernels' decorator (hcs_lib._jit, which imports nothing of hcs_lib)
+                assert src[-1] in ("_kernels", "_jit") and node.level == 2, f"{sub}/_kernels.py: {ast.unparse(node)}"
             if isinstance(node, ast.Import):
                 assert all(not a.name.startswith("hcs_lib") for a in node.names), ast.unparse(node)
+    for node in ast.walk(ast.parse((ROOT / "_jit.py").read_text())):
+        assert not (isinstance(node, ast.ImportFrom) and (node.level or (node.module or "").startswith("hcs_lib")))
+        assert not isinstance(node, ast.Import) or all(not a.name.startswith("hcs_lib") for a in node.names)
