@@ -65,7 +65,9 @@
   :mod:`~hcs_lib.diagrams` (the thesis's schematics, drawn from the objects they explain),
   and the plumbing :mod:`~hcs_lib._cache` (cached results, keyed by the code),
   :mod:`~hcs_lib._config`, :mod:`~hcs_lib._executor` (independent jobs on local processes or a
-  Dask cluster) and :mod:`~hcs_lib._timings` (the measured build times each page states).
+  Dask cluster), :mod:`~hcs_lib._jit` (the kernels' decorator: numba's cached ``njit``, compiled
+  once a machine however many processes ask at once) and :mod:`~hcs_lib._timings` (the measured
+  build times each page states).
 
 The ``__init__`` of ``plant``, ``learning`` and ``validation`` only documents the part:
 import the module you need (``from hcs_lib.plant import roads``).  ``hcs_lib.experiments``

@@ -5,17 +5,19 @@ moment both compile it: the workers of a parallel map, forked from one chapter, 
 the map needs, and so do two test workers that start the same work.  On a fresh clone, where the cache is
 empty, ``make test`` spent about 90 of its ~190 CPU-seconds of compilation on such second copies.
 
-:func:`njit` gives each kernel a lock file beside its cache entries.  A process that must compile the kernel
-takes the lock first (an advisory ``flock``); one that finds it taken waits, then loads what the other
-saved.  numba's own :meth:`Dispatcher.compile` does the work under the lock, unchanged: it looks in memory,
-then on disk, and compiles only on a miss.  Locks are taken in the order kernels call each other (a caller
-compiles its callees inside its own compilation), which is acyclic, and always inside numba's process-wide
-compiler lock, so that no two threads of one process wait on each other's files.  The operating system
-releases the lock of a process that dies.  Where ``fcntl`` is missing (Windows) the kernels compile as
-plain ``numba.njit(cache=True)`` ones do.
+:func:`njit` gives each kernel a lock file a signature, beside its cache entries.  A process that must
+compile the kernel for some argument types takes that lock first (an advisory ``flock``); one that finds
+it taken waits, then loads what the other saved, while other signatures of the kernel compile meanwhile.
+numba's own :meth:`Dispatcher.compile` does the work under the lock, unchanged: it looks in memory, then
+on disk, and compiles only on a miss.  Locks are taken in the order kernels call each other (a caller
+compiles its callees inside its own compilation), which is acyclic (a kernel that calls itself holds its
+lock already), and always inside numba's process-wide compiler lock, so that no two threads of one
+process wait on each other's files.  The operating system releases the lock of a process that dies.
+Where ``fcntl`` is missing (Windows) the kernels compile as plain ``numba.njit(cache=True)`` ones do.
 """
 from __future__ import annotations
 
+import hashlib
 import os
 import threading
 
@@ -49,10 +51,11 @@ def _lock_compiles(dispatcher, name):
 
     def compile(sig):
         with global_compiler_lock:
-            held = _held.__dict__.setdefault("names", set())
-            if name in held:            # a kernel compiling itself for another signature: lock held already
+            key = f"{name}-{hashlib.sha1(str(sig).encode()).hexdigest()[:16]}"     # one lock a signature
+            held = _held.__dict__.setdefault("keys", set())
+            if key in held:             # already this thread's (a kernel that calls itself)
                 return compile_unlocked(sig)
-            path = os.path.join(dispatcher.stats.cache_path, name + ".lock")
+            path = os.path.join(dispatcher.stats.cache_path, key + ".lock")
             try:
                 os.makedirs(os.path.dirname(path), exist_ok=True)
                 fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
@@ -60,11 +63,11 @@ def _lock_compiles(dispatcher, name):
                 return compile_unlocked(sig)
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX)
-                held.add(name)
+                held.add(key)
                 try:
                     return compile_unlocked(sig)
                 finally:
-                    held.discard(name)
+                    held.discard(key)
             finally:
                 os.close(fd)           # releases the lock
 
