@@ -62,7 +62,10 @@ def _lock_compiles(dispatcher, name):
             except OSError:             # an unwritable cache: numba will not save there either
                 return compile_unlocked(sig)
             try:
-                fcntl.flock(fd, fcntl.LOCK_EX)
+                try:
+                    fcntl.flock(fd, fcntl.LOCK_EX)
+                except OSError:         # a file system without locks (some network mounts): compile unlocked
+                    return compile_unlocked(sig)
                 held.add(key)
                 try:
                     return compile_unlocked(sig)

@@ -57,3 +57,17 @@ def test_njit_is_numbas_njit_with_its_disk_cache():
     assert k(3) == 6 and k(1.5) == 3.0       # a second signature compiles under the same lock
     with pytest.raises(TypeError, match="always caches"):
         njit(cache=False)
+
+
+def test_a_file_system_without_locks_compiles_unlocked(monkeypatch):
+    import hcs_lib._jit as J
+
+    def no_locks(fd, op):
+        raise OSError(37, "No locks available")
+
+    monkeypatch.setattr(J.fcntl, "flock", no_locks)
+
+    def triple(x):
+        return 3 * x
+
+    assert njit()(triple)(2) == 6
