@@ -82,7 +82,25 @@ def _pickle_ops(blob: bytes, rename: dict, timing: frozenset = frozenset()) -> l
     return ops
 
 
+def _without_timing(obj, timing: frozenset):
+    """A JSON value with every member named in ``timing`` (a wall-clock time) left out, at any depth."""
+    if isinstance(obj, dict):
+        return {k: _without_timing(v, timing) for k, v in obj.items() if k not in timing}
+    if isinstance(obj, list):
+        return [_without_timing(v, timing) for v in obj]
+    return obj
+
+
 def _same(a: np.ndarray, b: np.ndarray, rename: dict, timing: frozenset = frozenset()) -> bool:
+    if a.shape == b.shape and a.dtype.kind == b.dtype.kind == "U" and a.ndim == 0:
+        if str(a) == str(b):
+            return True
+        # a stored estimator (JSON: hcs_lib.base's plain-array storage) may carry wall-clock times (fit_seconds_)
+        try:
+            ja, jb = json.loads(str(a)), json.loads(str(b))
+        except ValueError:
+            return False
+        return _without_timing(ja, timing) == _without_timing(jb, timing)
     if a.dtype != b.dtype:
         return False
     if a.shape == b.shape and a.tobytes() == b.tobytes():
@@ -380,7 +398,8 @@ def strict(args) -> int:
             print(f"glue: {k}: {str(gb[k])[:120]} != {str(ga[k])[:120]}")
             bad += 1
     print(f"cache entries compared: {len(set(cb) & set(ca))} ({n_arrays} arrays, {n_timing} of them wall-clock "
-          f"times not compared, {n_pickles} pickles equal after renaming modules); glued values compared: "
+          f"times not compared, {n_pickles} pickles or stored estimators equal after renaming modules or leaving "
+          f"out wall-clock times); glued values compared: "
           f"{len(set(gb) & set(ga)) - n_time_glue} ({n_time_glue} wall-clock times not compared); differences: {bad}")
     return 1 if bad else 0
 

@@ -222,3 +222,23 @@ def test_the_work_a_time_covered_is_not_compared(tmp_path):
     b = _build(tmp_path / "b", {"drive_steps": {"text/plain": "284247"}}, {}, md)
     r = _run(a, b)
     assert r.returncode == 0 and "a wall-clock time, not compared" in r.stdout
+
+
+def test_strict_mode_leaves_out_the_wall_clock_times_of_a_stored_estimator(tmp_path):
+    # a cached model keeps its estimator as JSON (hcs_lib.base's plain-array storage), fit_seconds_ and all:
+    # a different fit time is not a difference, a different learned value is
+    def estimator(seconds, weight):
+        return np.array(json.dumps({"class": "X", "params": {"k": 3}, "learned": {"w_": [weight, 2.0],
+                                    "fit_seconds_": seconds, "history_": {"epochs": [1, 2]}}}))
+
+    meta = np.array(json.dumps({"kind": "k", "params": {"i": 1}, "deps": None}))
+    results = {}
+    for seconds_after, weight_after in ((0.6760172389, 1.0), (0.73, 1.0 + 2**-52)):
+        a, b = _pair(tmp_path / str(len(results)), after_number="0.4849")
+        for repo, est in ((a, estimator(0.7302266789993155, 1.0)), (b, estimator(seconds_after, weight_after))):
+            (repo / ".hcs_cache").mkdir(exist_ok=True)
+            np.savez(repo / ".hcs_cache" / "k-1.npz", __estimator__=est, __meta__=meta)
+        results[weight_after] = _run(a, b, "--strict")
+    assert results[1.0].returncode == 0, results[1.0].stdout + results[1.0].stderr
+    r = results[1.0 + 2**-52]
+    assert r.returncode == 1 and "array '__estimator__' differs" in r.stdout, r.stdout + r.stderr
