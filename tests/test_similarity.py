@@ -197,3 +197,30 @@ def test_checked_sequences_are_trusted_but_cannot_be_altered():
         check_sequences(S, n_symbols=3)
     with pytest.raises(ValueError, match="symbols outside"):
         DiscreteHMM(2, 3, random_state=0).fit(S)
+
+
+def test_cross_tables_are_the_pairwise_scores_bit_for_bit():
+    """cross_probabilities and cross_log_probabilities check each model once; each entry is still the pair's
+    normalized_probability, and a set of probability zero still raises (or gives -inf with zero_ok)."""
+    from hcs_lib.validation.hmm import ZeroProbabilityError
+    from hcs_lib.validation.similarity import (
+        cross_log_probabilities,
+        cross_probabilities,
+        fit_hmms,
+        normalized_probability,
+    )
+    gens = [DiscreteHMM(3, 10, random_state=s).init_random() for s in range(3)]
+    sets = [[g.sample(T, random_state=k)[0] for k, T in enumerate((90, 200))] for g in gens]
+    models = fit_hmms(sets, n_states=3, n_symbols=10, n_jobs=1)
+    P = cross_probabilities(sets, models)
+    logP = cross_log_probabilities(sets, models)
+    for i, S in enumerate(sets):
+        for j, m in enumerate(models):
+            assert P[i, j] == normalized_probability(m, S)
+            assert logP[i, j] == m.log_likelihood(S).sum() / sum(len(x) for x in S)
+    silent = DiscreteHMM(3, 10).set_probabilities(np.full(3, 1 / 3), np.full((3, 3), 1 / 3),
+                                                  np.r_[np.zeros(1), np.full(9, 1 / 9)][None].repeat(3, 0))
+    sets[1][0][0] = 0                            # symbol 0, which the silent model never emits
+    with pytest.raises(ZeroProbabilityError, match="sequence 0 has probability zero"):
+        cross_probabilities(sets, [models[0], silent])
+    assert np.isneginf(cross_log_probabilities(sets, [models[0], silent], zero_ok=True)[1, 1])

@@ -4,8 +4,9 @@
   the plain nearest-codeword search, the search from a hint that stops by the triangle inequality, the
   matrix-product search with exact refinement (:func:`assign_many`, Python around two kernels), the
   codebook's distances and the cells' sums;
-- the discrete HMM's scaled forward and backward passes, the fused E-step and the log-likelihoods
-  (used by :mod:`.hmm`);
+- the discrete HMM's scaled forward and backward passes, the fused E-step, the whole Baum-Welch loop
+  (with NumPy's pairwise summation, so that it adds as the NumPy code before it did) and the
+  log-likelihoods (used by :mod:`.hmm`);
 - dynamic time warping (used by :mod:`.dtw`).
 
 The modules named above import their kernels from here; this module imports nothing from them.
@@ -290,23 +291,30 @@ def estep(pi, A, B, obs, lengths, mode):
     mode 2, the printed 1/P_k weighting alone, everything else corrected.
     """
     check_shapes(pi, A, B, obs, lengths)
-    weighted = mode >= 1
-    printed = mode == 1
     n = pi.shape[0]
     L = B.shape[1]
     K = lengths.shape[0]
-    BT = np.ascontiguousarray(B.T)
     tmax = lengths.max()
-    alpha = np.empty((tmax, n))
-    beta = np.empty((tmax, n))
-    c = np.empty(tmax)
+    BT = np.ascontiguousarray(B.T)
     lls = np.empty(K)
     acc_pi = np.zeros(n)
     num_A = np.zeros((n, n))
     den_A = np.zeros(n)
     num_BT = np.zeros((L, n))      # accumulated transposed: one contiguous row per symbol
     den_B = np.zeros(n)
-    weights = np.ones(K)
+    _estep_into(pi, A, BT, obs, lengths, mode, np.empty((tmax, n)), np.empty((tmax, n)), np.empty(tmax),
+                np.ones(K), np.empty(n), lls, acc_pi, num_A, den_A, num_BT, den_B)
+    return lls, acc_pi, num_A, den_A, num_BT.T, den_B
+
+
+@njit(nogil=True)
+def _estep_into(pi, A, BT, obs, lengths, mode, alpha, beta, c, weights, tmp, lls, acc_pi, num_A, den_A, num_BT,
+                den_B):
+    """:func:`estep`'s work on buffers the caller allocates (the sums must be zero, ``weights`` one)."""
+    weighted = mode >= 1
+    printed = mode == 1
+    n = pi.shape[0]
+    K = lengths.shape[0]
     if weighted:
         # per-sequence log-likelihoods first, for the printed form's 1/P_k weights
         # (up to a common factor, which cancels between numerator and denominator)
@@ -316,11 +324,10 @@ def estep(pi, A, B, obs, lengths, mode):
             lls[k] = forward(pi, A, BT, obs[start:start + T], alpha, c)
             start += T
         if not np.all(np.isfinite(lls)):
-            return lls, acc_pi, num_A, den_A, num_BT.T, den_B
+            return
         lmin = lls.min()
         for k in range(K):
             weights[k] = np.exp(lmin - lls[k])
-    tmp = np.empty(n)
     start = 0
     for k in range(K):
         T = lengths[k]
@@ -328,7 +335,7 @@ def estep(pi, A, B, obs, lengths, mode):
         w = weights[k]
         lls[k] = forward(pi, A, BT, o, alpha, c)
         if not np.isfinite(lls[k]):
-            return lls, acc_pi, num_A, den_A, num_BT.T, den_B
+            return
         backward(A, BT, o, c, beta)
         for i in range(n):
             acc_pi[i] += w * alpha[0, i] * beta[0, i] / c[0]
@@ -353,7 +360,126 @@ def estep(pi, A, B, obs, lengths, mode):
                     num_BT[ot, i] += w * g
                     den_B[i] += w * g
         start += T
-    return lls, acc_pi, num_A, den_A, num_BT.T, den_B
+
+
+@njit(nogil=True)
+def pairwise_sum(a):
+    """``a.sum()`` of a contiguous 1-D float64 array exactly as NumPy adds it (bit for bit).
+
+    NumPy's ``add.reduce`` sums blocks of at most 128 numbers in eight interleaved partial sums
+    (((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7)), then the rest in turn), and longer arrays
+    by halves cut at a multiple of eight; fewer than eight numbers it adds in turn.
+    """
+    n = a.shape[0]
+    if n < 8:
+        res = 0.0
+        for i in range(n):
+            res += a[i]
+        return res
+    if n <= 128:
+        r0, r1, r2, r3, r4, r5, r6, r7 = a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7]
+        i = 8
+        while i < n - n % 8:
+            r0 += a[i]
+            r1 += a[i + 1]
+            r2 += a[i + 2]
+            r3 += a[i + 3]
+            r4 += a[i + 4]
+            r5 += a[i + 5]
+            r6 += a[i + 6]
+            r7 += a[i + 7]
+            i += 8
+        res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+        while i < n:
+            res += a[i]
+            i += 1
+        return res
+    n2 = n // 2
+    n2 -= n2 % 8
+    return pairwise_sum(a[:n2]) + pairwise_sum(a[n2:])
+
+
+@njit(nogil=True, error_model="numpy")
+def baum_welch(pi, A, B, obs, lengths, mode, max_iter, tol, n_stall, probability):
+    """Baum-Welch from (pi, A, B) until eq 6-89's rule holds ``n_stall`` times in a row or ``max_iter``.
+
+    :meth:`DiscreteHMM.fit`'s loop, compiled: each iteration is :func:`estep`, the total log-likelihood
+    (summed as NumPy does), the stopping rule (``probability``: 1 - exp(L_k-1 - L_k) < tol, else
+    (L_k - L_k-1) / |L_k| < tol) and the re-estimation (B-16/B-17; mode 1 the printed denominators).
+    A parameter whose denominator is not positive keeps its value.  Returns the last model used
+    (pi, A, B), the history of total log-likelihoods, whether the rule stopped the run, and the first
+    sequence of probability zero (-1 if none; the run stops there).
+    """
+    check_shapes(pi, A, B, obs, lengths)
+    printed = mode == 1
+    n = pi.shape[0]
+    L = B.shape[1]
+    K = lengths.shape[0]
+    tmax = lengths.max()
+    pi = pi.copy()
+    A = A.copy()
+    BT = np.ascontiguousarray(B.T)
+    alpha = np.empty((tmax, n))
+    beta = np.empty((tmax, n))
+    c = np.empty(tmax)
+    weights = np.empty(K)
+    tmp = np.empty(n)
+    lls = np.empty(K)
+    acc_pi = np.empty(n)
+    num_A = np.empty((n, n))
+    den_A = np.empty(n)
+    num_BT = np.empty((L, n))
+    den_B = np.empty(n)
+    history = np.empty(max(1, min(max_iter, 1024)))
+    n_hist = 0
+    stall = 0
+    converged = False
+    zero = -1
+    prev = 0.0
+    for it in range(max_iter):
+        weights[:] = 1.0
+        acc_pi[:] = 0.0
+        num_A[:] = 0.0
+        den_A[:] = 0.0
+        num_BT[:] = 0.0
+        den_B[:] = 0.0
+        _estep_into(pi, A, BT, obs, lengths, mode, alpha, beta, c, weights, tmp, lls, acc_pi, num_A, den_A,
+                    num_BT, den_B)
+        for k in range(K):
+            if not np.isfinite(lls[k]):
+                zero = k
+                break
+        if zero >= 0:
+            break
+        total = pairwise_sum(lls)
+        if n_hist == history.shape[0]:
+            grown = np.empty(2 * n_hist)
+            grown[:n_hist] = history
+            history = grown
+        history[n_hist] = total
+        n_hist += 1
+        if it > 0:
+            if probability:
+                change = -np.expm1(prev - total)
+            else:
+                change = (total - prev) / abs(total) if total != 0 else 0.0
+            stall = stall + 1 if change < tol else 0
+            if stall >= n_stall:
+                converged = True
+                break
+        prev = total
+        s = pairwise_sum(acc_pi)
+        for i in range(n):
+            pi[i] = acc_pi[i] / s
+        for i in range(n):
+            den = den_A[i] if printed else pairwise_sum(num_A[i])
+            if den > 0:
+                for j in range(n):
+                    A[i, j] = num_A[i, j] / den
+            if den_B[i] > 0:
+                for m in range(L):
+                    BT[m, i] = num_BT[m, i] / den_B[i]
+    return pi, A, np.ascontiguousarray(BT.T), history[:n_hist].copy(), converged, zero
 
 
 @njit(nogil=True)

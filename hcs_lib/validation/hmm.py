@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..base import Estimator, check_choice, check_fitted, check_int, check_real, check_size
-from ._kernels import estep, loglik_all, semicontinuous_loglik
+from ._kernels import baum_welch, loglik_all, semicontinuous_loglik
 
 __all__ = ["DiscreteHMM", "Sequences", "check_sequences", "ZeroProbabilityError", "relative_change", "stop_iteration"]
 
@@ -262,45 +262,18 @@ class DiscreteHMM(Estimator):
             self.init_random()
         self.startprob_, self.transmat_, self.emissionprob_ = self._probabilities()
         mode = _MODES[self.reestimation]
-        self.history_ = []
-        self.converged_ = False
-        stall = 0
-        prev = None
-        for _ in range(self.max_iter):
-            lls, acc_pi, num_A, den_A, num_B, den_B = estep(
-                self.startprob_, self.transmat_, self.emissionprob_, obs, lengths, mode)
-            if not np.all(np.isfinite(lls)):
-                k = int(np.flatnonzero(~np.isfinite(lls))[0])
-                raise ZeroProbabilityError(
-                    f"sequence {k} has probability zero under the current model during training; "
-                    "start from non-zero parameters (init=True) or floor() the model first")
-            total = float(lls.sum())
-            self.history_.append(total)
-            if prev is not None:
-                stall = stall + 1 if relative_change(prev, total, self.criterion) < self.tol else 0
-                if stall >= self.n_stall:
-                    self.converged_ = True
-                    break
-            prev = total
-            self._m_step(acc_pi, num_A, den_A, num_B, den_B, mode == 1)
+        pi, A, B, history, converged, zero = baum_welch(
+            self.startprob_, self.transmat_, self.emissionprob_, obs, lengths, mode, self.max_iter,
+            float(self.tol), self.n_stall, self.criterion == "probability")
+        self.startprob_, self.transmat_, self.emissionprob_ = pi, A, B
+        self.history_ = history.tolist()
+        self.converged_ = bool(converged)
+        if zero >= 0:
+            raise ZeroProbabilityError(
+                f"sequence {zero} has probability zero under the current model during training; "
+                "start from non-zero parameters (init=True) or floor() the model first")
         self.n_iter_ = len(self.history_)
         return self
-
-    def _m_step(self, acc_pi, num_A, den_A, num_B, den_B, printed):
-        def safe_div(num, den, old):
-            den = den[:, None] if num.ndim == 2 else den
-            with np.errstate(invalid="ignore", divide="ignore"):
-                out = num / den
-            return np.where(den > 0, out, old)
-
-        self.startprob_ = acc_pi / acc_pi.sum()
-        if printed:
-            # the printed denominators, as they stand (rows need not sum to one)
-            self.transmat_ = safe_div(num_A, den_A, self.transmat_)
-        else:
-            # B-16; its denominator equals the row sum of its numerator, which is used for accuracy
-            self.transmat_ = safe_div(num_A, num_A.sum(axis=1), self.transmat_)
-        self.emissionprob_ = safe_div(num_B, den_B, self.emissionprob_)
 
     # ------------------------------------------------------------- evaluation
     def log_likelihood(self, sequences) -> np.ndarray:
@@ -310,9 +283,12 @@ class DiscreteHMM(Estimator):
         probability zero — a symbol the model never emits — with the remedy:
         ``floor()`` the model, or use ``log_likelihood_semicontinuous``.
         """
-        pi, A, B = self._probabilities()
-        seqs = check_sequences(sequences, self.n_symbols)
-        lls = loglik_all(pi, A, B, seqs.obs, seqs.lengths)
+        return self._log_likelihood(self._probabilities(), check_sequences(sequences, self.n_symbols))
+
+    def _log_likelihood(self, probabilities, seqs: Sequences) -> np.ndarray:
+        # log_likelihood on the checked (pi, A, B) of _probabilities() and checked sequences: a caller scoring
+        # many sets with one model checks the model once
+        lls = loglik_all(*probabilities, seqs.obs, seqs.lengths)
         if not np.all(np.isfinite(lls)):
             k = int(np.flatnonzero(~np.isfinite(lls))[0])
             raise ZeroProbabilityError(

@@ -206,11 +206,12 @@ def cross_log_probabilities(sets, models, zero_ok: bool = False) -> np.ndarray:
 def _cross_log_probabilities(sets, models, zero_ok):
     # cross_log_probabilities on checked sets and models
     out = np.empty((len(sets), len(models)))
+    probabilities = [m._probabilities() for m in models]      # each model checked once, not once a set
     for i, S in enumerate(sets):
         T = sum(len(x) for x in S)
         for j, m in enumerate(models):
             try:
-                out[i, j] = m.log_likelihood(S).sum() / T
+                out[i, j] = m._log_likelihood(probabilities[j], check_sequences(S, m.n_symbols)).sum() / T
             except ZeroProbabilityError:
                 if not zero_ok:
                     raise
@@ -474,7 +475,8 @@ def cross_probabilities(sets, models) -> np.ndarray:
     """P[i, j] = P(O-bar_i | lambda_j)^(1/T-bar_i) for every set of sequences and every model."""
     models = _check_models(models)
     sets = [_checked(S, f"sets[{i}]") for i, S in enumerate(sets)]
-    return np.array([[normalized_probability(m, S) for m in models] for S in sets])
+    # :func:`normalized_probability` of every pair, each model checked once: exp of the same log, as a scalar
+    return np.array([[float(np.exp(v)) for v in row] for row in _cross_log_probabilities(sets, models, False)])
 
 
 # ------------------------------------------------------------------ Bayes classifier

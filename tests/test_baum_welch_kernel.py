@@ -1,0 +1,119 @@
+"""The compiled Baum-Welch loop against the NumPy loop it replaced, bit for bit.
+
+``numpy_fit`` is ``DiscreteHMM.fit``'s loop as it stood before the loop was compiled: the compiled E-step,
+then the total, the stopping rule and the M-step in NumPy.  The compiled loop must give the same models
+and histories to the last bit, in every re-estimation form, under both stopping criteria, with several
+sequences of unequal length, states that are never visited, and sequences of probability zero.
+"""
+import numpy as np
+import pytest
+
+from hcs_lib.validation._kernels import estep, pairwise_sum
+from hcs_lib.validation.hmm import _MODES, DiscreteHMM, ZeroProbabilityError, relative_change
+
+
+def numpy_fit(m, seqs):
+    """(pi, A, B, history, converged) of the NumPy loop, from m's current parameters."""
+    pi, A, B = m.startprob_.copy(), m.transmat_.copy(), m.emissionprob_.copy()
+    obs = np.concatenate(seqs).astype(np.int64)
+    lengths = np.array([len(s) for s in seqs], dtype=np.int64)
+    mode = _MODES[m.reestimation]
+    history, stall, prev, converged = [], 0, None, False
+
+    def safe_div(num, den, old):
+        den = den[:, None] if num.ndim == 2 else den
+        with np.errstate(invalid="ignore", divide="ignore"):
+            out = num / den
+        return np.where(den > 0, out, old)
+
+    for _ in range(m.max_iter):
+        lls, acc_pi, num_A, den_A, num_B, den_B = estep(pi, A, B, obs, lengths, mode)
+        if not np.all(np.isfinite(lls)):
+            return pi, A, B, history, converged, int(np.flatnonzero(~np.isfinite(lls))[0])
+        total = float(lls.sum())
+        history.append(total)
+        if prev is not None:
+            stall = stall + 1 if relative_change(prev, total, m.criterion) < m.tol else 0
+            if stall >= m.n_stall:
+                converged = True
+                break
+        prev = total
+        pi = acc_pi / acc_pi.sum()
+        A = safe_div(num_A, den_A if mode == 1 else num_A.sum(axis=1), A)
+        B = safe_div(num_B, den_B, B)
+    return pi, A, B, history, converged, -1
+
+
+def sequences(seed, n_seq, L, n_states=4):
+    rng = np.random.default_rng(seed)
+    gen = DiscreteHMM(n_states, L, random_state=seed + 1).init_random()
+    return [gen.sample(int(T), random_state=seed * 100 + i)[0] for i, T in enumerate(rng.integers(1, 700, n_seq))]
+
+
+def assert_same(m, ref):
+    pi, A, B, history, converged, _ = ref
+    for got, want in ((m.startprob_, pi), (m.transmat_, A), (m.emissionprob_, B)):
+        assert got.shape == want.shape and np.array_equal(got, want, equal_nan=True)
+    assert m.history_ == history
+    assert m.converged_ == converged
+
+
+@pytest.mark.parametrize("form", ["corrected", "printed", "printed-weights"])
+@pytest.mark.parametrize("criterion", ["loglik", "probability"])
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_compiled_loop_is_the_numpy_loop_bit_for_bit(form, criterion, seed):
+    L = (5, 12, 40)[seed]
+    seqs = sequences(seed, (1, 3, 9)[seed], L)
+    n_states = (2, 5, 8)[seed]
+    m = DiscreteHMM(n_states, L, random_state=seed, max_iter=(7, 60, 300)[seed], tol=1e-6, criterion=criterion,
+                    reestimation=form).init_random()
+    ref = numpy_fit(m, seqs)
+    assert_same(m.fit(seqs, init=False), ref)
+    assert m.n_iter_ == len(ref[3])
+
+
+def test_states_never_visited_keep_their_rows_as_numpy_did():
+    # state 2 can be neither entered nor started in, so its A row and B row have zero denominators
+    seqs = sequences(3, 4, 6)
+    m = DiscreteHMM(3, 6, max_iter=40, tol=-np.inf)
+    A = np.array([[0.5, 0.5, 0.0], [0.3, 0.7, 0.0], [0.2, 0.2, 0.6]])
+    m.set_probabilities([0.6, 0.4, 0.0], A, np.full((3, 6), 1 / 6))
+    ref = numpy_fit(m, seqs)
+    assert_same(m.fit(seqs, init=False), ref)
+    np.testing.assert_array_equal(m.transmat_[2], A[2])
+
+
+def test_zero_probability_stops_where_the_numpy_loop_did():
+    m = DiscreteHMM(2, 4, max_iter=50, tol=-np.inf)
+    m.set_probabilities([0.5, 0.5], [[0.9, 0.1], [0.1, 0.9]], [[0.5, 0.5, 0.0, 0.0], [0.0, 0.5, 0.5, 0.0]])
+    seqs = [np.array([0, 1, 2, 1]), np.array([3, 0])]
+    ref = numpy_fit(m, seqs)
+    assert ref[-1] == 1
+    with pytest.raises(ZeroProbabilityError, match="sequence 1 has probability zero"):
+        m.fit(seqs, init=False)
+    assert_same(m, ref)
+
+
+def test_one_iteration_and_a_stall_of_one():
+    seqs = sequences(4, 2, 7)
+    for max_iter, n_stall in ((1, 5), (2, 1), (30, 1), (2000, 1)):
+        m = DiscreteHMM(3, 7, random_state=1, max_iter=max_iter, n_stall=n_stall).init_random()
+        ref = numpy_fit(m, seqs)
+        assert_same(m.fit(seqs, init=False), ref)
+
+
+def test_history_longer_than_its_first_buffer():
+    m = DiscreteHMM(2, 5, random_state=2, max_iter=2500, tol=-np.inf).init_random()
+    seqs = sequences(5, 1, 5, n_states=2)
+    ref = numpy_fit(m, seqs)
+    assert_same(m.fit(seqs, init=False), ref)
+    assert len(m.history_) == 2500
+
+
+@pytest.mark.parametrize("n", list(range(0, 140)) + [255, 256, 257, 1000, 3750, 10001])
+def test_pairwise_sum_is_numpys_sum(n):
+    rng = np.random.default_rng(n)
+    a = rng.standard_normal(n) * 10.0 ** rng.integers(-8, 8, n)
+    assert pairwise_sum(a) == a.sum()
+    M = np.ascontiguousarray(rng.random((3, n)) * 10.0 ** rng.integers(-8, 8, (3, n)))
+    assert [pairwise_sum(r) for r in M] == M.sum(axis=1).tolist()
