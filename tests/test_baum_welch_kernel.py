@@ -117,3 +117,103 @@ def test_pairwise_sum_is_numpys_sum(n):
     assert pairwise_sum(a) == a.sum()
     M = np.ascontiguousarray(rng.random((3, n)) * 10.0 ** rng.integers(-8, 8, (3, n)))
     assert [pairwise_sum(r) for r in M] == M.sum(axis=1).tolist()
+
+
+def python_estep(pi, A, B, obs, lengths, mode):
+    """The E-step in plain Python floats, one operation after another as :func:`estep` orders them: one dot
+    product at a time, the xi sums after the whole backward pass, the gamma sums after the xi sums."""
+    import math
+    n, L, K = len(pi), B.shape[1], len(lengths)
+    pi, A, BT, obs = pi.tolist(), A.tolist(), B.T.tolist(), obs.tolist()
+    printed = mode == 1
+
+    def forward(o):
+        T = len(o)
+        alpha = [[0.0] * n for _ in range(T)]
+        c = [0.0] * T
+        s = 0.0
+        for i in range(n):
+            alpha[0][i] = pi[i] * BT[o[0]][i]
+            s += alpha[0][i]
+        if s <= 0.0:
+            return -math.inf, alpha, c
+        c[0] = 1.0 / s
+        alpha[0] = [a * c[0] for a in alpha[0]]
+        for t in range(1, T):
+            s = 0.0
+            for j in range(n):
+                acc = 0.0
+                for i in range(n):
+                    acc += alpha[t - 1][i] * A[i][j]
+                acc *= BT[o[t]][j]
+                alpha[t][j] = acc
+                s += acc
+            if s <= 0.0:
+                return -math.inf, alpha, c
+            c[t] = 1.0 / s
+            alpha[t] = [a * c[t] for a in alpha[t]]
+        ll = 0.0
+        for t in range(T):
+            ll -= math.log(c[t])
+        return ll, alpha, c
+
+    seqs, start = [], 0
+    for T in lengths.tolist():
+        seqs.append(obs[start:start + T])
+        start += T
+    lls = [0.0] * K
+    weights = [1.0] * K
+    acc_pi, den_A, den_B = [0.0] * n, [0.0] * n, [0.0] * n
+    num_A = [[0.0] * n for _ in range(n)]
+    num_BT = [[0.0] * n for _ in range(L)]
+    if mode >= 1:
+        lls = [forward(o)[0] for o in seqs]
+        lmin = min(lls)
+        weights = [math.exp(lmin - x) for x in lls]
+    for k, o in enumerate(seqs):
+        T, w = len(o), weights[k]
+        lls[k], alpha, c = forward(o)
+        beta = [[0.0] * n for _ in range(T)]
+        beta[T - 1] = [c[T - 1]] * n
+        for t in range(T - 2, -1, -1):
+            tmp = [BT[o[t + 1]][j] * beta[t + 1][j] for j in range(n)]
+            for i in range(n):
+                acc = 0.0
+                for j in range(n):
+                    acc += A[i][j] * tmp[j]
+                beta[t][i] = acc * c[t]
+        for i in range(n):
+            acc_pi[i] += w * alpha[0][i] * beta[0][i] / c[0]
+        for t in range(T - 1):
+            tmp = [BT[o[t + 1]][j] * beta[t + 1][j] for j in range(n)]
+            for i in range(n):
+                for j in range(n):
+                    num_A[i][j] += w * alpha[t][i] * A[i][j] * tmp[j]
+        t_end = T - 1 if printed else T
+        for t in range(T):
+            for i in range(n):
+                g = alpha[t][i] * beta[t][i]
+                if not printed:
+                    g /= c[t]
+                if t < T - 1:
+                    den_A[i] += w * g
+                if t < t_end:
+                    num_BT[o[t]][i] += w * g
+                    den_B[i] += w * g
+    return (np.array(lls), np.array(acc_pi), np.array(num_A), np.array(den_A), np.array(num_BT).T, np.array(den_B))
+
+
+@pytest.mark.parametrize("mode", [0, 1, 2])
+@pytest.mark.parametrize("n_states", [1, 3, 4, 7, 8, 9])
+def test_estep_is_the_plain_python_estep_bit_for_bit(mode, n_states):
+    """The compiled E-step computes four states side by side and fuses its sums' loops; every number must
+    still be the one the plain, one-sum-at-a-time recursion gives."""
+    L = 11
+    seqs = sequences(n_states, 3, L, n_states=min(n_states, 4))
+    m = DiscreteHMM(n_states, L, random_state=n_states).init_random()
+    obs = np.concatenate(seqs).astype(np.int64)
+    lengths = np.array([len(s) for s in seqs], dtype=np.int64)
+    got = estep(m.startprob_, m.transmat_, m.emissionprob_, obs, lengths, mode)
+    want = python_estep(m.startprob_, m.transmat_, m.emissionprob_, obs, lengths, mode)
+    for g, w_ in zip(got, want):
+        assert g.shape == w_.shape and np.array_equal(g, w_)

@@ -188,10 +188,14 @@ def centroid_sums(V, idx, L):
 def forward(pi, A, BT, obs, alpha, c):
     """Scaled forward pass (B-5..B-9); returns log P(O|lambda), or -inf if P = 0.
 
-    ``BT`` is the emission matrix transposed, (L, n): one contiguous row per symbol.
+    ``BT`` is the emission matrix transposed, (L, n): one contiguous row per symbol.  Each
+    alpha_t(j) is summed over i in order, as a plain dot product sums it; four states j are
+    computed side by side (four independent sums), which keeps more of the core busy than
+    one sum at a time, with the same result bit for bit.
     """
     T = obs.shape[0]
     n = pi.shape[0]
+    n4 = n - n % 4
     s = 0.0
     o = obs[0]
     for i in range(n):
@@ -204,14 +208,29 @@ def forward(pi, A, BT, obs, alpha, c):
         alpha[0, i] *= c[0]
     for t in range(1, T):
         o = obs[t]
-        s = 0.0
-        for j in range(n):
+        for jb in range(0, n4, 4):
+            a0 = 0.0
+            a1 = 0.0
+            a2 = 0.0
+            a3 = 0.0
+            for i in range(n):
+                p = alpha[t - 1, i]
+                a0 += p * A[i, jb]
+                a1 += p * A[i, jb + 1]
+                a2 += p * A[i, jb + 2]
+                a3 += p * A[i, jb + 3]
+            alpha[t, jb] = a0 * BT[o, jb]
+            alpha[t, jb + 1] = a1 * BT[o, jb + 1]
+            alpha[t, jb + 2] = a2 * BT[o, jb + 2]
+            alpha[t, jb + 3] = a3 * BT[o, jb + 3]
+        for j in range(n4, n):
             acc = 0.0
             for i in range(n):
                 acc += alpha[t - 1, i] * A[i, j]
-            acc *= BT[o, j]
-            alpha[t, j] = acc
-            s += acc
+            alpha[t, j] = acc * BT[o, j]
+        s = 0.0
+        for j in range(n):
+            s += alpha[t, j]
         if s <= 0.0:
             return -np.inf
         c[t] = 1.0 / s
@@ -224,21 +243,40 @@ def forward(pi, A, BT, obs, alpha, c):
 
 
 @njit(nogil=True)
-def backward(A, BT, obs, c, beta):
-    """Scaled backward pass (B-11..B-14) with the forward pass's c_t."""
+def backward(A, BT, obs, c, beta, bb):
+    """Scaled backward pass (B-11..B-14) with the forward pass's c_t.
+
+    Also keeps bb[t] = b(o_t) * beta_t for t >= 1, the products the re-estimation sums reuse.
+    Four states i side by side, each summed over j in order (as :func:`forward`).
+    """
     T = obs.shape[0]
     n = A.shape[0]
+    n4 = n - n % 4
     for i in range(n):
         beta[T - 1, i] = c[T - 1]
-    tmp = np.empty(n)
     for t in range(T - 2, -1, -1):
         o = obs[t + 1]
         for j in range(n):
-            tmp[j] = BT[o, j] * beta[t + 1, j]
-        for i in range(n):
+            bb[t + 1, j] = BT[o, j] * beta[t + 1, j]
+        for ib in range(0, n4, 4):
+            a0 = 0.0
+            a1 = 0.0
+            a2 = 0.0
+            a3 = 0.0
+            for j in range(n):
+                x = bb[t + 1, j]
+                a0 += A[ib, j] * x
+                a1 += A[ib + 1, j] * x
+                a2 += A[ib + 2, j] * x
+                a3 += A[ib + 3, j] * x
+            beta[t, ib] = a0 * c[t]
+            beta[t, ib + 1] = a1 * c[t]
+            beta[t, ib + 2] = a2 * c[t]
+            beta[t, ib + 3] = a3 * c[t]
+        for i in range(n4, n):
             acc = 0.0
             for j in range(n):
-                acc += A[i, j] * tmp[j]
+                acc += A[i, j] * bb[t + 1, j]
             beta[t, i] = acc * c[t]
 
 
@@ -302,13 +340,13 @@ def estep(pi, A, B, obs, lengths, mode):
     den_A = np.zeros(n)
     num_BT = np.zeros((L, n))      # accumulated transposed: one contiguous row per symbol
     den_B = np.zeros(n)
-    _estep_into(pi, A, BT, obs, lengths, mode, np.empty((tmax, n)), np.empty((tmax, n)), np.empty(tmax),
-                np.ones(K), np.empty(n), lls, acc_pi, num_A, den_A, num_BT, den_B)
+    _estep_into(pi, A, BT, obs, lengths, mode, np.empty((tmax, n)), np.empty((tmax, n)), np.empty((tmax, n)),
+                np.empty(tmax), np.ones(K), lls, acc_pi, num_A, den_A, num_BT, den_B)
     return lls, acc_pi, num_A, den_A, num_BT.T, den_B
 
 
 @njit(nogil=True)
-def _estep_into(pi, A, BT, obs, lengths, mode, alpha, beta, c, weights, tmp, lls, acc_pi, num_A, den_A, num_BT,
+def _estep_into(pi, A, BT, obs, lengths, mode, alpha, beta, bb, c, weights, lls, acc_pi, num_A, den_A, num_BT,
                 den_B):
     """:func:`estep`'s work on buffers the caller allocates (the sums must be zero, ``weights`` one)."""
     weighted = mode >= 1
@@ -336,29 +374,30 @@ def _estep_into(pi, A, BT, obs, lengths, mode, alpha, beta, c, weights, tmp, lls
         lls[k] = forward(pi, A, BT, o, alpha, c)
         if not np.isfinite(lls[k]):
             return
-        backward(A, BT, o, c, beta)
+        backward(A, BT, o, c, beta, bb)
         for i in range(n):
             acc_pi[i] += w * alpha[0, i] * beta[0, i] / c[0]
+        # xi and gamma sums of each t < T - 1 (every sum runs over t in order), then gamma of t = T - 1
         for t in range(T - 1):
-            o1 = o[t + 1]
-            for j in range(n):
-                tmp[j] = BT[o1, j] * beta[t + 1, j]
             for i in range(n):
-                ai = alpha[t, i]
+                wa = w * alpha[t, i]
                 for j in range(n):
-                    num_A[i, j] += w * ai * A[i, j] * tmp[j]
-        t_end = T - 1 if printed else T
-        for t in range(T):
+                    num_A[i, j] += wa * A[i, j] * bb[t + 1, j]
             ot = o[t]
             for i in range(n):
                 g = alpha[t, i] * beta[t, i]
                 if not printed:
                     g /= c[t]
-                if t < T - 1:
-                    den_A[i] += w * g
-                if t < t_end:
-                    num_BT[ot, i] += w * g
-                    den_B[i] += w * g
+                den_A[i] += w * g
+                num_BT[ot, i] += w * g
+                den_B[i] += w * g
+        if not printed:                 # the printed B sums stop at T - 1
+            t = T - 1
+            ot = o[t]
+            for i in range(n):
+                g = alpha[t, i] * beta[t, i] / c[t]
+                num_BT[ot, i] += w * g
+                den_B[i] += w * g
         start += T
 
 
@@ -423,7 +462,7 @@ def baum_welch(pi, A, B, obs, lengths, mode, max_iter, tol, n_stall, probability
     beta = np.empty((tmax, n))
     c = np.empty(tmax)
     weights = np.empty(K)
-    tmp = np.empty(n)
+    bb = np.empty((tmax, n))
     lls = np.empty(K)
     acc_pi = np.empty(n)
     num_A = np.empty((n, n))
@@ -443,7 +482,7 @@ def baum_welch(pi, A, B, obs, lengths, mode, max_iter, tol, n_stall, probability
         den_A[:] = 0.0
         num_BT[:] = 0.0
         den_B[:] = 0.0
-        _estep_into(pi, A, BT, obs, lengths, mode, alpha, beta, c, weights, tmp, lls, acc_pi, num_A, den_A,
+        _estep_into(pi, A, BT, obs, lengths, mode, alpha, beta, bb, c, weights, lls, acc_pi, num_A, den_A,
                     num_BT, den_B)
         for k in range(K):
             if not np.isfinite(lls[k]):
