@@ -53,9 +53,20 @@ from threadpoolctl import threadpool_limits
 from . import _config
 
 __all__ = ["library_hash", "code_hash", "perturbation", "module_closure", "cached", "cache_path", "cache_dir",
-           "read_meta", "read_entry", "on_miss", "top_level_paths"]
+           "read_meta", "read_entry", "on_miss", "top_level_paths", "one_blas_thread"]
 
 _CHECK = "__checksum__"
+
+
+def one_blas_thread():
+    """``threadpool_limits(1)`` over every BLAS a computation may call, SciPy's own included.
+
+    The limit reaches only the libraries loaded when it is set; SciPy's own OpenBLAS (which
+    ``scipy.linalg`` and numba's ``np.dot`` call, apart from NumPy's) loads on first use, and loaded inside
+    a computation it would keep a thread a core.  It is loaded here first.
+    """
+    import scipy.linalg.cython_blas  # noqa: F401
+    return threadpool_limits(1)
 _META = "__meta__"   # JSON of kind, parameters and deps: what the file holds, for readers and checks
 
 
@@ -440,7 +451,7 @@ def cached(kind: str, params: dict, compute, deps: str | None = None):
     try:
         # one BLAS thread: a multi-threaded matrix product may round differently, and a result must
         # not depend on the machine's core count or on which process computed it
-        with threadpool_limits(1):
+        with one_blas_thread():
             result = compute() if handler is None else handler(path, compute)
     finally:
         _DEPTH.reset(token)

@@ -83,8 +83,7 @@ def progress_enabled() -> bool:
 def _worker_init():
     global _IN_WORKER
     _IN_WORKER = True
-    from threadpoolctl import threadpool_limits
-    threadpool_limits(1)
+    _cache.one_blas_thread()       # for the rest of the worker's life (each cached computation sets it too)
 
 
 def _local_call(fn, job):

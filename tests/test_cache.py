@@ -115,3 +115,26 @@ def test_a_folder_where_an_entry_belongs_is_a_clear_error(tmp_path, monkeypatch)
     with pytest.raises(IsADirectoryError, match="a folder stands where a cache entry belongs") as info:
         _cache.cached("k", {}, lambda: {"a": np.zeros(3)})
     assert info.value.filename == str(p)
+
+
+def test_a_computation_runs_on_one_blas_thread_even_with_a_blas_it_loads_itself(tmp_path):
+    # SciPy's own OpenBLAS (scipy.linalg's, numba's np.dot's) is not loaded until used: a computation that
+    # loads it must still find it limited to one thread, or its results would depend on the core count
+    import os
+    import subprocess
+    import sys
+    code = ("import numpy as np, sys\n"
+            "from hcs_lib import _cache\n"
+            "assert 'scipy.linalg' not in sys.modules\n"
+            "def compute():\n"
+            "    import scipy.linalg  # noqa: F401\n"
+            "    from threadpoolctl import threadpool_info\n"
+            "    libs = [d for d in threadpool_info() if d['internal_api'] == 'openblas']\n"
+            "    return {'n': np.array([d['num_threads'] for d in libs])}\n"
+            "n = _cache.cached('blas', {}, compute)['n']\n"
+            "print(len(n), int(n.max()))\n")
+    env = {**os.environ, "HCS_CACHE_DIR": str(tmp_path), "OPENBLAS_NUM_THREADS": "2"}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    n_libs, most = map(int, out.stdout.split())
+    assert n_libs >= 2 and most == 1, out.stdout     # NumPy's and SciPy's OpenBLAS, each on one thread
