@@ -13,6 +13,8 @@ on disk, and compiles only on a miss.  Locks are taken in the order kernels call
 compiles its callees inside its own compilation), which is acyclic (a kernel that calls itself holds its
 lock already), and always inside numba's process-wide compiler lock, so that no two threads of one
 process wait on each other's files.  The operating system releases the lock of a process that dies.
+A signature the process has compiled or loaded already (numba types every call to a kernel through its
+``compile``) returns at once, without a lock.
 Where ``fcntl`` is missing (Windows) the kernels compile as plain ``numba.njit(cache=True)`` ones do.
 """
 from __future__ import annotations
@@ -22,6 +24,7 @@ import os
 import threading
 
 import numba as nb
+from numba.core import sigutils
 from numba.core.compiler_lock import global_compiler_lock
 
 try:
@@ -51,6 +54,9 @@ def _lock_compiles(dispatcher, name):
 
     def compile(sig):
         with global_compiler_lock:
+            args, _ = sigutils.normalize_signature(sig)
+            if tuple(args) in dispatcher.overloads:     # compiled in this process already: nothing to wait for
+                return compile_unlocked(sig)
             key = f"{name}-{hashlib.sha1(str(sig).encode()).hexdigest()[:16]}"     # one lock a signature
             held = _held.__dict__.setdefault("keys", set())
             if key in held:             # already this thread's (a kernel that calls itself)

@@ -71,3 +71,23 @@ def test_a_file_system_without_locks_compiles_unlocked(monkeypatch):
         return 3 * x
 
     assert njit()(triple)(2) == 6
+
+
+def test_a_signature_compiled_in_this_process_takes_no_lock(monkeypatch):
+    """numba types a call to a kernel through its ``compile`` each time another kernel that calls it
+    compiles; once the signature is in memory that must not touch the lock files."""
+    import hcs_lib._jit as J
+
+    def quadruple(x):
+        return 4 * x
+
+    k = njit()(quadruple)
+    assert k(2) == 8
+    opened = []
+    real_open = os.open
+    monkeypatch.setattr(J.os, "open", lambda *a, **kw: opened.append(a[0]) or real_open(*a, **kw))
+    entry = k.compile((nb.int64,))
+    assert opened == [] and entry is k.overloads[(nb.int64,)].entry_point
+    k.compile((nb.float64,))                  # a new signature takes its lock (numba may then save it)
+    assert [str(p).endswith(".lock") for p in opened][:1] == [True]
+    assert sum(str(p).endswith(".lock") for p in opened) == 1
