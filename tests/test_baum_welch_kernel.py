@@ -83,8 +83,9 @@ def test_states_never_visited_keep_their_rows_as_numpy_did():
     np.testing.assert_array_equal(m.transmat_[2], A[2])
 
 
-def test_zero_probability_stops_where_the_numpy_loop_did():
-    m = DiscreteHMM(2, 4, max_iter=50, tol=-np.inf)
+@pytest.mark.parametrize("form", ["corrected", "printed", "printed-weights"])
+def test_zero_probability_stops_where_the_numpy_loop_did(form):
+    m = DiscreteHMM(2, 4, max_iter=50, tol=-np.inf, reestimation=form)
     m.set_probabilities([0.5, 0.5], [[0.9, 0.1], [0.1, 0.9]], [[0.5, 0.5, 0.0, 0.0], [0.0, 0.5, 0.5, 0.0]])
     seqs = [np.array([0, 1, 2, 1]), np.array([3, 0])]
     ref = numpy_fit(m, seqs)
@@ -217,3 +218,13 @@ def test_estep_is_the_plain_python_estep_bit_for_bit(mode, n_states):
     want = python_estep(m.startprob_, m.transmat_, m.emissionprob_, obs, lengths, mode)
     for g, w_ in zip(got, want):
         assert g.shape == w_.shape and np.array_equal(g, w_)
+
+
+def test_integer_parameters_of_any_type_and_sequences_of_one_symbol():
+    """max_iter and n_stall of NumPy integer types, a huge max_iter, and sequences of length one."""
+    seqs = [np.array([3]), sequences(6, 1, 5)[0], np.array([0])]
+    for max_iter, n_stall in ((np.uint64(25), np.int32(2)), (np.int16(7), np.uint8(1)), (10**30, 5)):
+        m = DiscreteHMM(3, 5, random_state=3, max_iter=max_iter, n_stall=n_stall, tol=1e-4).init_random()
+        ref = numpy_fit(m, seqs)
+        assert_same(m.fit(seqs, init=False), ref)
+        assert m.n_iter_ == len(ref[3])

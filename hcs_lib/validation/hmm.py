@@ -262,9 +262,11 @@ class DiscreteHMM(Estimator):
             self.init_random()
         self.startprob_, self.transmat_, self.emissionprob_ = self._probabilities()
         mode = _MODES[self.reestimation]
+        self.history_, self.converged_ = [], False
+        big = np.iinfo(np.int64).max             # any integer type the checks accepted, as the kernel's int64
         pi, A, B, history, converged, zero = baum_welch(
-            self.startprob_, self.transmat_, self.emissionprob_, obs, lengths, mode, self.max_iter,
-            float(self.tol), self.n_stall, self.criterion == "probability")
+            self.startprob_, self.transmat_, self.emissionprob_, obs, lengths, mode, min(int(self.max_iter), big),
+            float(self.tol), min(int(self.n_stall), big), self.criterion == "probability")
         self.startprob_, self.transmat_, self.emissionprob_ = pi, A, B
         self.history_ = history.tolist()
         self.converged_ = bool(converged)
