@@ -9,7 +9,8 @@
 The mathematics lives in a few compiled kernels (:mod:`hcs_lib.validation._kernels`): the scaled
 forward pass (eqs B-5..B-10), the scaled backward pass (B-11..B-14) and one fused E-step that
 accumulates the re-estimation sums of the *corrected* multi-sequence equations
-B-16/B-17 (each sequence's expected counts normalised by its own likelihood).
+B-16/B-17 (each sequence's expected counts normalised by its own likelihood); :meth:`DiscreteHMM.fit`
+runs the whole Baum-Welch loop (E-step, stopping rule, M-step) in one compiled call, ``baum_welch``.
 The printed form that Appendix B shows to be wrong (Rabiner's eqs 110/111, thesis
 eq B-23) is available as ``reestimation="printed"`` so that the book can show its
 failure; it is never the default.
