@@ -2,10 +2,10 @@
 against the plain searches, in the same process, with identical answers.
 
 * LBG's Lloyd iterations: each search starting from the vector's code of the previous iteration
-  (``_kernels.assign_near``, what ``LBGQuantizer`` does) against the matrix-product search with exact
-  refinement (``_kernels.assign_many``, what it did before); the two codebooks must be equal bit for bit.
+  (``_vq_kernels.assign_near``, what ``LBGQuantizer`` does) against the matrix-product search with exact
+  refinement (``_vq_kernels.assign_many``, what it did before); the two codebooks must be equal bit for bit.
 * The closed loop: one input vector per step, starting from the previous step's code
-  (``_kernels.assign_near``), against the plain partial-sum search over every codeword (``_kernels.assign``).
+  (``_vq_kernels.assign_near``), against the plain partial-sum search over every codeword (``_vq_kernels.assign``).
 
 The data: a virtual subject's run over road #1, on the input space {x^3, u^3, z^10} of Chapter 5,
 normalised as the hybrid controller normalises it.
@@ -18,7 +18,7 @@ import numpy as np
 
 from hcs_lib.plant import roads, subjects
 from hcs_lib.plant.input_space import InputSpace, Normalizer, input_vectors
-from hcs_lib.validation import _kernels, vq
+from hcs_lib.validation import _vq_kernels, vq
 
 
 class MatrixProductLBG(vq.LBGQuantizer):
@@ -26,7 +26,7 @@ class MatrixProductLBG(vq.LBGQuantizer):
 
     def _lloyd(self, V, Q, tol, s, idx):
         near = vq.assign_near
-        vq.assign_near = lambda V, Q, hint, order, D: _kernels.assign_many(V, Q)
+        vq.assign_near = lambda V, Q, hint, order, D: _vq_kernels.assign_many(V, Q)
         try:
             return super()._lloyd(V, Q, tol, s, idx)
         finally:
@@ -50,17 +50,17 @@ def main():
 
     Q = fast.codebook_
     rows = Z[:20000]
-    codes, _ = _kernels.assign(rows[:2], Q)
+    codes, _ = _vq_kernels.assign(rows[:2], Q)
     t0 = time.perf_counter()
-    plain, _ = _kernels.assign(rows, Q)
+    plain, _ = _vq_kernels.assign(rows, Q)
     t_plain = time.perf_counter() - t0
     t0 = time.perf_counter()
     order, D = vq.code_neighbours(Q)
     t_lists = time.perf_counter() - t0
     hint = np.ascontiguousarray(np.concatenate([[0], plain[:-1]]))     # the previous step's code
-    _kernels.assign_near(rows[:2], Q, hint[:2], order, D)
+    _vq_kernels.assign_near(rows[:2], Q, hint[:2], order, D)
     t0 = time.perf_counter()
-    near, _ = _kernels.assign_near(rows, Q, hint, order, D)
+    near, _ = _vq_kernels.assign_near(rows, Q, hint, order, D)
     t_near = time.perf_counter() - t0
     print(f"nearest code, {len(Z)} vectors of {Z.shape[1]} features, L = 512: LBG fit {t_fast:.2f} s with Orchard's "
           f"search, {t_base:.2f} s with the matrix product ({t_base / t_fast:.1f}x), identical codebooks: {same_cb}; "

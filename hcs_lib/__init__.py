@@ -35,7 +35,8 @@
   - :mod:`~hcs_lib.validation.similarity`  the similarity measure sigma and its rivals
   - :mod:`~hcs_lib.validation.monitor`     sigma as an online monitor of a control strategy (section 9.2)
   - :mod:`~hcs_lib.validation.dtw`         dynamic time warping, Chapter 7's modern rival of sigma
-  - :mod:`~hcs_lib.validation._kernels`    the validation part's compiled kernels (HMM recursions, LBG, DTW)
+  - :mod:`~hcs_lib.validation._kernels`    the compiled HMM recursions and DTW
+  - :mod:`~hcs_lib.validation._vq_kernels` the quantiser's compiled searches (apart: the hybrid step calls them)
 
 - :mod:`hcs_lib.experiments`  one driver per chapter; the only layer that reads the quick-mode flag
 

@@ -56,6 +56,7 @@ __all__ = ["library_hash", "code_hash", "perturbation", "module_closure", "cache
            "read_meta", "read_entry", "on_miss", "top_level_paths", "one_blas_thread"]
 
 _CHECK = "__checksum__"
+_META = "__meta__"   # JSON of kind, parameters and deps: what the file holds, for readers and checks
 
 
 def one_blas_thread():
@@ -67,7 +68,6 @@ def one_blas_thread():
     """
     import scipy.linalg.cython_blas  # noqa: F401
     return threadpool_limits(1)
-_META = "__meta__"   # JSON of kind, parameters and deps: what the file holds, for readers and checks
 
 
 @lru_cache(maxsize=1)

@@ -9,7 +9,14 @@ import numpy as np
 import pytest
 
 from hcs_lib.validation._kernels import estep, pairwise_sum
-from hcs_lib.validation.hmm import _MODES, DiscreteHMM, ZeroProbabilityError, relative_change
+from hcs_lib.validation.hmm import _MODES, DiscreteHMM, ZeroProbabilityError
+
+
+def relative_change(prev, total, criterion):
+    """Eq 6-89's quantity as the NumPy loop computed it (independent of the kernel's own)."""
+    if criterion == "probability":
+        return float(-np.expm1(prev - total))
+    return (total - prev) / abs(total) if total != 0 else 0.0
 
 
 def numpy_fit(m, seqs):
@@ -228,3 +235,15 @@ def test_integer_parameters_of_any_type_and_sequences_of_one_symbol():
         ref = numpy_fit(m, seqs)
         assert_same(m.fit(seqs, init=False), ref)
         assert m.n_iter_ == len(ref[3])
+
+
+def test_the_public_stopping_quantity_is_the_kernels_and_the_numpy_loops():
+    from hcs_lib.validation import hmm
+
+    rng = np.random.default_rng(3)
+    pairs = [(-100.0 * a, -100.0 * b) for a, b in rng.random((50, 2))] + [(-5.0, 0.0), (0.0, 0.0), (-3.0, -3.0)]
+    for criterion in ("loglik", "probability"):
+        for prev, total in pairs:
+            assert hmm.relative_change(prev, total, criterion) == relative_change(prev, total, criterion)
+    with pytest.raises(ValueError, match="criterion"):
+        hmm.relative_change(-2.0, -1.0, "likelihood")

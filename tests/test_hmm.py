@@ -165,13 +165,13 @@ def test_printed_weighting_alone_breaks_monotonicity():
 
 
 def test_centroid_sums_equal_add_at_exactly():
-    from hcs_lib.validation import _kernels
+    from hcs_lib.validation import _vq_kernels
     rng = np.random.default_rng(3)
     V = rng.normal(size=(5000, 12)) * 37.0
     idx = rng.integers(0, 64, size=5000)
     want = np.zeros((64, 12))
     np.add.at(want, idx, V)
-    np.testing.assert_array_equal(_kernels.centroid_sums(V, idx, 64), want)
+    np.testing.assert_array_equal(_vq_kernels.centroid_sums(V, idx, 64), want)
 
 
 def _vq_cases():
@@ -189,11 +189,11 @@ def _vq_cases():
 
 @pytest.mark.parametrize("case", range(5))
 def test_fast_nearest_codeword_is_the_plain_kernel_bit_for_bit(case):
-    from hcs_lib.validation import _kernels
+    from hcs_lib.validation import _vq_kernels
     V, Q = list(_vq_cases())[case]
     V, Q = np.ascontiguousarray(V), np.ascontiguousarray(Q)
-    i0, d0 = _kernels.assign(V, Q)
-    i1, d1 = _kernels.assign_many(V, Q)
+    i0, d0 = _vq_kernels.assign(V, Q)
+    i1, d1 = _vq_kernels.assign_many(V, Q)
     np.testing.assert_array_equal(i1, i0)
     np.testing.assert_array_equal(d1, d0)
     # and the plain kernel's answer is the true nearest codeword (brute force in NumPy)
@@ -214,45 +214,45 @@ def test_fast_nearest_codeword_is_the_plain_kernel_bit_for_bit(case):
 def test_nearest_codeword_from_a_hint_is_the_plain_kernel_bit_for_bit(case):
     """assign_near (the closed loop's search, starting from the last code) returns assign's codes and
     distances for any hints: the true codes, the previous row's, random ones, out of range."""
-    from hcs_lib.validation import _kernels, vq
+    from hcs_lib.validation import _vq_kernels, vq
     V, Q = list(_vq_cases())[case]
     V, Q = np.ascontiguousarray(V), np.ascontiguousarray(Q)
-    i0, d0 = _kernels.assign(V, Q)
+    i0, d0 = _vq_kernels.assign(V, Q)
     rng = np.random.default_rng(case)
     order, D = vq.code_neighbours(Q)
     for hint in (i0, np.concatenate([[0], i0[:-1]]), rng.integers(0, len(Q), len(V)),
                  np.full(len(V), len(Q) - 1), rng.integers(-5, len(Q) + 5, len(V))):
-        i1, d1 = _kernels.assign_near(V, Q, np.ascontiguousarray(hint, dtype=np.int64), order, D)
+        i1, d1 = _vq_kernels.assign_near(V, Q, np.ascontiguousarray(hint, dtype=np.int64), order, D)
         np.testing.assert_array_equal(i1, i0)
         np.testing.assert_array_equal(d1, d0)
     # the neighbour lists: every codeword's others by distance, the distances exact sums
     assert np.all(np.diff(np.take_along_axis(D, order, axis=1), axis=1) >= 0)
     np.testing.assert_allclose(D, np.sqrt(((Q[:, None] - Q[None]) ** 2).sum(-1)), rtol=1e-12, atol=1e-12)
     with pytest.raises(ValueError, match="shape"):
-        _kernels.assign_near(V, Q, np.zeros(len(V) + 1, dtype=np.int64), order, D)
+        _vq_kernels.assign_near(V, Q, np.zeros(len(V) + 1, dtype=np.int64), order, D)
     with pytest.raises(ValueError, match="shape"):
-        _kernels.assign_near(V, Q, np.zeros(len(V), dtype=np.int64), order[:1], D)
+        _vq_kernels.assign_near(V, Q, np.zeros(len(V), dtype=np.int64), order[:1], D)
 
 
 def test_the_triangle_inequality_search_stops_early_on_a_good_hint():
     """With a good hint, Orchard's search never tries the codewords its neighbour lists call far: planted
     there, codewords nearer to the rows than any it tries do not change its answer (they would, were
     they tried), while the plain search finds them."""
-    from hcs_lib.validation import _kernels, vq
+    from hcs_lib.validation import _vq_kernels, vq
     rng = np.random.default_rng(3)
     centres = rng.normal(size=(4, 6)) * 50.0
     Q = np.concatenate([centres + rng.normal(size=(4, 6)) * 0.01 for _ in range(8)])     # 4 tight clusters
     V = centres[0] + rng.normal(size=(20, 6)) * 0.001                                  # rows of cluster 0
-    i0, d0 = _kernels.assign(V, Q)
+    i0, d0 = _vq_kernels.assign(V, Q)
     order, D = vq.code_neighbours(Q)
-    i1, d1 = _kernels.assign_near(V, Q, i0, order, D)
+    i1, d1 = _vq_kernels.assign_near(V, Q, i0, order, D)
     np.testing.assert_array_equal(i1, i0)
     np.testing.assert_array_equal(d1, d0)
     planted = Q.copy()
     far = np.arange(len(Q)) % 4 != 0                 # the codewords of clusters 1..3
     planted[far] = V.mean(axis=0)                   # nearer to every row than cluster 0's codewords
-    assert np.all(far[_kernels.assign(V, planted)[0]])   # the plain search finds them
-    i2, d2 = _kernels.assign_near(V, planted, i0, order, D)
+    assert np.all(far[_vq_kernels.assign(V, planted)[0]])   # the plain search finds them
+    i2, d2 = _vq_kernels.assign_near(V, planted, i0, order, D)
     np.testing.assert_array_equal(i2, i0)            # the triangle test never reached them
     np.testing.assert_array_equal(d2, d0)
     with pytest.raises(ValueError, match="finite"):

@@ -93,21 +93,24 @@ def test_every_compiled_kernel_lives_in_a_kernels_module():
         for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
             if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) and _compiled(node):
                 found += 1
-                if path.name != "_kernels.py":
+                if not path.name.endswith("_kernels.py"):
                     outside.append(f"{mod}.{node.name} (line {node.lineno})")
     assert not outside, "compiled kernels outside a _kernels module:\n" + "\n".join(outside)
     assert found >= 71     # the kernels are found at all (71 when they were moved)
 
 
 def test_kernels_modules_import_nothing_that_imports_them():
-    for sub in ("plant", "learning", "validation"):
-        tree = ast.parse((ROOT / sub / "_kernels.py").read_text())
+    kernels = [p for sub in ("plant", "learning", "validation") for p in sorted((ROOT / sub).glob("*_kernels.py"))]
+    assert len(kernels) == 4     # plant, learning, validation (HMM, DTW) and validation's quantiser
+    for path in kernels:
+        tree = ast.parse(path.read_text())
         for node in ast.walk(tree):
             if isinstance(node, ast.ImportFrom) and node.level:
                 src = (node.module or "").split(".")
                 # only other subpackages' kernels modules (learning's kernels call the plant's and the quantiser's),
                 # and the kernels' decorator (hcs_lib._jit, which imports nothing of hcs_lib)
-                assert src[-1] in ("_kernels", "_jit") and node.level == 2, f"{sub}/_kernels.py: {ast.unparse(node)}"
+                assert node.level == 2 and (src[-1].endswith("_kernels") or src[-1] == "_jit"), \
+                    f"{path.name}: {ast.unparse(node)}"
             if isinstance(node, ast.Import):
                 assert all(not a.name.startswith("hcs_lib") for a in node.names), ast.unparse(node)
     for node in ast.walk(ast.parse((ROOT / "_jit.py").read_text())):

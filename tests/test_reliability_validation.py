@@ -10,7 +10,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from hcs_lib.validation import _kernels, spectral, vq
+from hcs_lib.validation import _vq_kernels, spectral, vq
 from hcs_lib.validation.hmm import DiscreteHMM
 from hcs_lib.validation.similarity import (
     cross_initialise,
@@ -87,9 +87,9 @@ def test_V2_distortion_checks_dimensions():
     with pytest.raises(ValueError, match="2 features"):
         q.predict(np.ones((3, 3)))
     with pytest.raises(ValueError, match="same number of columns"):
-        _kernels.assign(np.ones((5, 3)), np.zeros((2, 2)))     # the kernel itself
+        _vq_kernels.assign(np.ones((5, 3)), np.zeros((2, 2)))     # the kernel itself
     with pytest.raises(ValueError, match="empty"):
-        _kernels.assign(np.ones((5, 2)), np.zeros((0, 2)))
+        _vq_kernels.assign(np.ones((5, 2)), np.zeros((0, 2)))
     assert vq.distortion(np.ones((5, 2)), np.zeros((1, 2))) == 10.0
 
 

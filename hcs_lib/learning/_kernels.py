@@ -9,7 +9,7 @@
 - the hybrid controller of Chapter 5 (used by :mod:`.hybrid`): the labelling of pedal actions, the linear
   Ck steering, the pedal's action probabilities and draw, one step of many cars, and the compiled drive
   loop, which calls the plant's kernels (:mod:`hcs_lib.plant._kernels`) and the vector quantiser's
-  (:mod:`hcs_lib.validation._kernels`) in the order of :func:`~hcs_lib.plant.control.drive`'s own loop;
+  (:mod:`hcs_lib.validation._vq_kernels`) in the order of :func:`~hcs_lib.plant.control.drive`'s own loop;
 - an HCS model with a cascade network in the loop (used by :mod:`.hcs_model`): its controls, row by row,
   and its compiled drive loop, in the same order.
 
@@ -22,7 +22,7 @@ import numpy as np
 
 from .._jit import njit
 from ..plant._kernels import advance_drive, observe_drive, pedal_next, store_controls
-from ..validation._kernels import assign_near
+from ..validation._vq_kernels import assign_near
 
 #: The pedal models of the compiled hybrid step (:func:`hybrid_step`): the codes' table, the classifier,
 #: and the switched pedal of Fig. 5-13.
@@ -839,9 +839,11 @@ def adam_epoch(theta, m, v, t, X, Y, perm, batch, sizes, lr, beta1, beta2, eps):
         nb_ = min(batch, n - i0)
         xb = np.empty((nb_, n_in))
         yb = np.empty((nb_, sizes[n_layers]))
-        for r in range(nb_):
-            xb[r] = X[perm[i0 + r]]
-            yb[r] = Y[perm[i0 + r]]
+        for r in range(nb_):            # element by element (a row assignment compiles numba's shape-error text)
+            for q in range(n_in):
+                xb[r, q] = X[perm[i0 + r], q]
+            for q in range(yb.shape[1]):
+                yb[r, q] = Y[perm[i0 + r], q]
         acts = [xb]
         for l in range(n_layers):
             a, b, o = sizes[l], sizes[l + 1], off[l]
@@ -856,7 +858,9 @@ def adam_epoch(theta, m, v, t, X, Y, perm, batch, sizes, lr, beta1, beta2, eps):
         for l in range(n_layers - 1, -1, -1):
             a, b, o = sizes[l], sizes[l + 1], off[l]
             gW = np.dot(delta.T, acts[l])
-            grad[o:o + a * b] = gW.ravel()
+            for q in range(b):
+                for p in range(a):
+                    grad[o + q * a + p] = gW[q, p]
             gb = grad[o + a * b:o + a * b + b]
             gb[:] = 0.0
             for r in range(nb_):

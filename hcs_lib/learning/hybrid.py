@@ -39,7 +39,7 @@ from ..plant.input_space import DEFAULT_SPACE, InputSpace, Normalizer
 from ..plant.roads import Road
 from ..plant.runs import MPH_TO_MPS
 from ..plant.sim import VehicleParams
-from ..validation._kernels import assign_many
+from ..validation._vq_kernels import assign_many
 from ..validation.vq import LBGQuantizer, code_neighbours
 from ._kernels import (
     PEDAL_MLP,

@@ -299,7 +299,7 @@ def nearest_index(tab, ds, x, y):
     n = tab.shape[0]
     if n == 0 or not (np.isfinite(x) and np.isfinite(y)):
         return -1
-    ib, best = nearest_between(tab, ds, x, y, 0, n - 1)
+    ib, best = nearest_between(tab, ds, x, y, np.int64(0), n - 1)
     if ib < 0:   # squared distances overflow (a point ~1e154 m away): compare unsquared ones
         for i in range(n):
             d = np.hypot(x - tab[i, 0], y - tab[i, 1])

@@ -312,6 +312,7 @@ def _road_tables(rlist, N):
     tabs = np.zeros((len(uniq), lens.max(), 4))
     for i, r in enumerate(uniq):
         tabs[i, :lens[i]] = r.table
+    tabs.setflags(write=False)      # read-only as each road's own table: the kernels compile once for both
     ds = np.array([r.ds for r in uniq])
     s_end = np.array([r.drive_length for r in uniq])
     return uniq, ridx, tabs, lens, ds, s_end

@@ -21,6 +21,7 @@ import numpy as np
 
 from ..base import Estimator, check_choice, check_fitted, check_int, check_real, check_size
 from ._kernels import baum_welch, loglik_all, semicontinuous_loglik
+from ._kernels import relative_change as _relative_change
 
 __all__ = ["DiscreteHMM", "Sequences", "check_sequences", "ZeroProbabilityError", "relative_change", "stop_iteration"]
 
@@ -91,11 +92,8 @@ def relative_change(prev: float, total: float, criterion: str = "loglik") -> flo
 
     ``"loglik"``: (L_k - L_k-1) / |L_k|.  ``"probability"``: (P_k - P_k-1) / P_k = 1 - exp(L_k-1 - L_k).
     """
-    if criterion == "loglik":
-        return (total - prev) / abs(total) if total != 0 else 0.0
-    if criterion == "probability":
-        return float(-np.expm1(prev - total))
-    raise ValueError(f"criterion must be 'loglik' or 'probability', got {criterion!r}")
+    check_choice("criterion", criterion, ("loglik", "probability"))
+    return float(_relative_change(float(prev), float(total), criterion == "probability"))   # the fit's own rule
 
 
 def stop_iteration(history, tol: float = 1e-6, n_stall: int = 5, criterion: str = "loglik"):

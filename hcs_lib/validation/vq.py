@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..base import Estimator, check_fitted, check_int, check_real, real_array
-from ._kernels import assign_many, assign_near, centroid_sums, code_distances
+from ._vq_kernels import assign_many, assign_near, centroid_sums, code_distances
 
 __all__ = ["LBGQuantizer", "distortion"]
 
@@ -28,7 +28,7 @@ _SAFE_LOW, _SAFE_HIGH = 2.0 ** -400, 2.0 ** 500
 
 
 def code_neighbours(Q):
-    """What :func:`~hcs_lib.validation._kernels.assign_near` needs of a codebook ``Q`` (L, K): the codewords in
+    """What :func:`~hcs_lib.validation._vq_kernels.assign_near` needs of a codebook ``Q`` (L, K): the codewords in
     order of their distance from each codeword, ``order`` (L, L), and those distances, ``D`` (L, L)."""
     Q = np.ascontiguousarray(Q, dtype=np.float64)
     if Q.ndim != 2 or Q.shape[0] == 0 or not np.all(np.isfinite(Q)):
@@ -166,8 +166,8 @@ class LBGQuantizer(Estimator):
     def _lloyd(self, V, Q, tol, s, idx):
         """Lloyd iterations on the codebook ``Q``; ``idx``: each vector's code before them (after a split,
         codeword l's cell is the one of its first half), where each nearest-code search starts
-        (:func:`~hcs_lib.validation._kernels.assign_near`: the same codes as the plain search,
-        :func:`~hcs_lib.validation._kernels.assign`, fast when few vectors change cells)."""
+        (:func:`~hcs_lib.validation._vq_kernels.assign_near`: the same codes as the plain search,
+        :func:`~hcs_lib.validation._vq_kernels.assign`, fast when few vectors change cells)."""
         prev = None
         for _ in range(self.max_iter):
             idx, dist = assign_near(V, Q, idx, *code_neighbours(Q))
