@@ -42,7 +42,8 @@
 
   - :mod:`~hcs_lib.experiments.data`      the book's roads and the virtual subjects' runs over them (cached)
   - :mod:`~hcs_lib.experiments.protocol`  what the chapters share: the four runs, the signals and
-    transforms, eq 8-1's encoding and ``compare``
+    transforms
+  - :mod:`~hcs_lib.experiments.encoding`  eq 8-1's encoding and ``compare`` (apart: they need the HMMs)
   - :mod:`~hcs_lib.experiments.ch03`      Chapter 3's learning comparison (Table 3-2, noisy runs)
   - :mod:`~hcs_lib.experiments.ch04`      Chapter 4's continuous HCS models and their tests in the loop
   - :mod:`~hcs_lib.experiments.ch05`      Chapter 5's hybrid controllers on the four runs

@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 import hcs_lib.experiments as E
-from hcs_lib.experiments import protocol
+from hcs_lib.experiments import encoding, protocol
 
 ROOT = Path(E.__file__).resolve().parent
 #: The modules that hold one chapter's experiments (or the reader's chapter's).
@@ -78,4 +78,14 @@ def test_the_chapters_see_the_same_settings():
     from hcs_lib.experiments import ch04, ch07, ch08, ch09
     assert ch04.RUNS is protocol.RUNS and ch08.NAMES == tuple(protocol.RUNS) == ch09.NAMES
     assert ch04.SEEDS is protocol.TRAINING_SEEDS and ch08.N_REPS == len(protocol.TRAINING_SEEDS)
-    assert ch07.SIGNALS is protocol.SIGNALS and ch08.compare is protocol.compare
+    assert ch07.SIGNALS is protocol.SIGNALS and ch08.compare is encoding.compare is ch09.compare
+
+
+def test_the_protocol_needs_no_hmm():
+    # a result's key holds every module its computation imports: Chapter 4's models must not hold the HMMs
+    from hcs_lib._cache import module_closure
+    hmm = {"hcs_lib.validation.hmm", "hcs_lib.validation.similarity", "hcs_lib.validation._kernels"}
+    assert not [m for m in module_closure("hcs_lib.experiments.protocol") if m.startswith("hcs_lib.validation")]
+    for name in ("hcs_lib.experiments.ch04", "hcs_lib.experiments.ch03", "hcs_lib.learning.hybrid"):
+        assert not hmm & set(module_closure(name)), name
+    assert hmm <= set(module_closure("hcs_lib.experiments.encoding"))     # the test can fail

@@ -160,9 +160,9 @@ def test_spectral_similarity():
 
 
 def test_a_data_set_is_checked_once_on_its_way_to_sigma(monkeypatch):
-    """Check once at the boundary: protocol.compare validates each encoded set once; fit_hmms,
+    """Check once at the boundary: encoding.compare validates each encoded set once; fit_hmms,
     cross_initialise, cross_log_probabilities and DiscreteHMM trust the checked Sequences below it."""
-    from hcs_lib.experiments import protocol
+    from hcs_lib.experiments import encoding
     from hcs_lib.validation import hmm
     from hcs_lib.validation import similarity as sim
 
@@ -176,10 +176,10 @@ def test_a_data_set_is_checked_once_on_its_way_to_sigma(monkeypatch):
 
     monkeypatch.setattr(hmm, "check_sequences", counting)
     monkeypatch.setattr(sim, "check_sequences", counting)
-    monkeypatch.setattr(protocol, "check_sequences", counting)
+    monkeypatch.setattr(encoding, "check_sequences", counting)
     rng = np.random.default_rng(0)
     sets = [np.cumsum(rng.normal(size=(600, 2)), axis=0) * (1 + a) for a in range(3)]
-    out = protocol.compare(sets, columns=("v_xi", "delta"), n_jobs=1)
+    out = encoding.compare(sets, columns=("v_xi", "delta"), n_jobs=1)
     assert out.shape == (3, 3) and np.allclose(np.diag(out), 1)
     assert len(full) == 3, full                      # one full check per data set, none below
 

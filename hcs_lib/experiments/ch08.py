@@ -32,21 +32,8 @@ from ..plant.control import drive, steps_to_drive
 from . import ch04
 from . import ch05 as C5
 from .data import ROAD_LENGTH, book_road, check_road, load_run
-from .protocol import (
-    KAPPA1,
-    KAPPA2,
-    KS,
-    LOST,
-    N_STATES,
-    N_SYMBOLS,
-    NAMES,
-    RUNS,
-    SIGNALS,
-    TRAINING_SEEDS,
-    compare,
-    phi_statistics,
-    run_signals,
-)
+from .encoding import KAPPA1, KAPPA2, N_STATES, N_SYMBOLS, compare
+from .protocol import KS, LOST, NAMES, RUNS, SIGNALS, TRAINING_SEEDS, phi_statistics, run_signals
 
 __all__ = ["NAMES", "KINDS", "KIND_LABELS", "CONTINUOUS", "N_REPS", "HMM_SEEDS", "DIMS", "KAPPA1", "KAPPA2",
            "N_SYMBOLS", "N_STATES", "K_HYBRID", "CK_SUBJECT", "priors_only", "model_for", "drives",

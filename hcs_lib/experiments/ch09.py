@@ -36,20 +36,8 @@ from ..plant.sim import DT
 from ..validation.monitor import SimilarityMonitor, first_alarm
 from . import ch04
 from .data import ROAD_LENGTH, book_road, load_run
-from .protocol import (
-    KAPPA1,
-    KAPPA2,
-    LOST,
-    N_STATES,
-    N_SYMBOLS,
-    NAMES,
-    RUNS,
-    SIGNALS,
-    TRANSFORMS,
-    check_subject,
-    compare,
-    run_signals,
-)
+from .encoding import KAPPA1, KAPPA2, N_STATES, N_SYMBOLS, compare
+from .protocol import LOST, NAMES, RUNS, SIGNALS, TRANSFORMS, check_subject, run_signals
 
 __all__ = ["NAMES", "TIGHT_RADII", "TIGHT_SPEEDS_MPH", "HELD_RADII", "HELD_SPEEDS_MPH", "SPSA", "SPSA_SEEDS",
            "SIGMA_SEEDS", "LinearSteering", "tight_turning", "optimise", "SWITCHES", "T_SWITCH", "MONITOR",

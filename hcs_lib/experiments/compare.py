@@ -12,7 +12,8 @@ use :mod:`hcs_lib.validation.similarity` directly.
 from __future__ import annotations
 
 from ..plant.runs import Run
-from .protocol import SIGNALS, check_columns, compare, run_signals
+from .encoding import compare
+from .protocol import SIGNALS, check_columns, run_signals
 
 __all__ = ["run_similarity"]
 

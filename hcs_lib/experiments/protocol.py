@@ -15,10 +15,12 @@ private names or constants.  Whatever two chapters share as a setting or a helpe
   :func:`check_subject`, :func:`phi_statistics` (how a run uses the pedal: :data:`PHI_STAT_NAMES`) and
   :func:`column` (a table's column by its name);
 * **the signals σ compares** (Chapters 7, 8, 9, App. C): :data:`SIGNALS` (eq 7-5) with their
-  transforms :data:`TRANSFORMS` (eq 7-6), :func:`run_signals` and :func:`check_columns`;
-* **eq 8-1's encoding** (Chapters 8, 9, App. C): :data:`KAPPA1`, :data:`KAPPA2`,
-  :data:`N_SYMBOLS`, :data:`N_STATES`, and :func:`compare`, σ between data sets under eq 8-2's
-  encoding fitted on all of them.
+  transforms :data:`TRANSFORMS` (eq 7-6), :func:`run_signals` and :func:`check_columns`.
+
+Eq 8-1's encoding and :func:`~hcs_lib.experiments.encoding.compare`, σ between data sets, which the
+chapters also share, live in :mod:`hcs_lib.experiments.encoding`: they need the HMMs, and a result's
+cache key holds every module its computation imports, so this module imports none of
+:mod:`hcs_lib.validation` (a change to the HMMs does not re-key Chapter 4's models).
 """
 from __future__ import annotations
 
@@ -34,13 +36,10 @@ from ..plant.input_space import InputSpace
 from ..plant.roads import OFFROAD_DXI
 from ..plant.runs import MPS_TO_MPH
 from ..plant.sim import DT
-from ..validation.hmm import check_sequences
-from ..validation.similarity import SymbolEncoder, cross_log_probabilities, fit_hmms, sigma_table
 
 __all__ = ["RUNS", "NAMES", "N_R", "KS", "TRAINING_SEEDS", "LOST", "RADII", "SPEEDS_MPH", "space_k",
            "model_key", "profile", "kept_share", "check_subject", "PHI_STAT_NAMES", "phi_statistics", "column",
-           "SIGNALS", "TRANSFORMS", "check_columns", "run_signals", "KAPPA1", "KAPPA2", "N_SYMBOLS",
-           "N_STATES", "compare"]
+           "SIGNALS", "TRANSFORMS", "check_columns", "run_signals"]
 
 # ------------------------------------------------------------------ the continuous models' runs
 #: The four runs of Chapter 4 (and of Chapters 5, 8 and 9): subject -> road of the run.
@@ -160,41 +159,3 @@ def check_columns(columns) -> tuple:
 def run_signals(run, columns=SIGNALS) -> np.ndarray:
     """The (t, D) data set X of a run with the given columns (names of :data:`TRANSFORMS`)."""
     return np.column_stack([getattr(run, c) for c in check_columns(columns)])
-
-
-# ------------------------------------------------------------------ eq 8-1's encoding
-#: Eq 8-1: frame length kappa1, frame shift kappa2, codebook size L and HMM states n_s.
-KAPPA1, KAPPA2, N_SYMBOLS, N_STATES = 16, 8, 128, 8
-
-
-def compare(sets, columns=SIGNALS, seed=0, n_jobs: int = 2, vq_seed=None) -> np.ndarray:
-    """sigma (eq 6-15) between every pair of data sets, under eq 8-2's encoding fitted on all of them.
-
-    ``sets``: (T, len(columns)) arrays of the ``columns`` (names of :data:`SIGNALS`), or None for a
-    drive that lost the road; a None takes no part in the encoding and scores 0 with everything
-    (itself included).  ``seed`` seeds the HMMs, ``vq_seed`` the LBG codebook's splits (None: the
-    thesis's unseeded LBG; :class:`~hcs_lib.validation.vq.LBGQuantizer`).  Returns the symmetric
-    (n, n) table, ones on the diagonal of the data sets.  With fewer than two data sets left (every
-    drive lost the road) there is nothing to encode: the table is that diagonal alone.
-    """
-    columns = check_columns(columns)
-    sets = list(sets)
-    if len(sets) < 2:
-        raise ValueError(f"give at least two data sets (or None for a lost drive), got {len(sets)}: sigma compares two")
-    real = [a for a, x in enumerate(sets) if x is not None]
-    data = []
-    for a in real:
-        x = np.asarray(sets[a], dtype=np.float64)
-        if x.ndim != 2 or x.shape[1] != len(columns):
-            raise ValueError(f"data set {a} must be a (T, {len(columns)}) array, got shape {x.shape}")
-        data.append(x)
-    out = np.zeros((len(sets), len(sets)))
-    if len(real) < 2:
-        out[real, real] = 1.0
-        return out
-    vq = None if vq_seed is None else {"random_state": vq_seed}
-    enc = SymbolEncoder([TRANSFORMS[c] for c in columns], KAPPA1, KAPPA2, N_SYMBOLS, vq_params=vq).fit(data)
-    O = [check_sequences([enc.transform(x)], N_SYMBOLS) for x in data]      # checked here, once
-    models = fit_hmms(O, N_STATES, N_SYMBOLS, random_state=seed, n_jobs=n_jobs)
-    out[np.ix_(real, real)] = sigma_table(cross_log_probabilities(O, models))
-    return out

@@ -31,7 +31,8 @@ from ..plant.sim import DT
 from ..plant.subjects import SUBJECT_NAMES
 from . import ch04
 from .data import book_road, load_run
-from .protocol import LOST, RADII, SIGNALS, SPEEDS_MPH, compare, profile, run_signals, space_k
+from .encoding import compare
+from .protocol import LOST, RADII, SIGNALS, SPEEDS_MPH, profile, run_signals, space_k
 
 __all__ = ["READER_ENV", "MIN_SECONDS", "K", "N_CODES", "N_DRIVES", "road_of", "check_run", "load_folder",
            "sample_runs", "reader_runs", "digest", "whom_like", "reader_models"]
