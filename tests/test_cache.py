@@ -91,20 +91,46 @@ def test_cache_file_records_what_it_holds(tmp_path, monkeypatch):
         _cache.cached("other", {}, lambda: {"__meta__": np.zeros(1)})
 
 
-@pytest.mark.parametrize("name", ["hcs_lib.experiments.data", "hcs_lib.experiments.ch08", "hcs_lib.learning.hybrid",
-                                  "hcs_lib.experiments.verdicts.ch05", "hcs_lib.plant.sim"])
-def test_closure_holds_every_module_python_runs_to_import_it(name):
+CLOSURE_CHECKED = ["hcs_lib.experiments.data", "hcs_lib.experiments.ch08", "hcs_lib.learning.hybrid",
+                   "hcs_lib.experiments.verdicts.ch05", "hcs_lib.plant.sim"]
+
+
+def test_closure_holds_every_module_python_runs_to_import_it():
     """Importing hcs_lib.experiments.data runs hcs_lib/__init__ and hcs_lib/experiments/__init__ first: their code
-    is part of what the module computes (fuzz finding NEW-C5), checked in a fresh interpreter."""
+    is part of what the module computes (fuzz finding NEW-C5), checked in a fresh interpreter for each module.
+
+    One interpreter loads the libraries hcs_lib imports (none of them imports hcs_lib), then forks a child per
+    module, which imports that module alone: what each child adds to ``sys.modules`` is what the module runs."""
     import subprocess
     import sys
-    # what importing the module itself loads (the cache, loaded first, brings hcs_lib and _config along)
-    code = ("import sys; from hcs_lib import _cache as C; before = set(sys.modules); "
-            f"import {name}; new = set(m for m in sys.modules if m.startswith('hcs_lib')) - before; "
-            f"print(sorted(new - set(C.module_closure({name!r})) - C.PLUMBING))")
+    code = f"""
+import os, sys, json
+import numpy, scipy.special, sklearn.base, numba, threadpoolctl      # third-party only: no hcs_lib module
+assert not [m for m in sys.modules if m.startswith("hcs_lib")]
+out = {{}}
+for name in {CLOSURE_CHECKED!r}:
+    r, w = os.pipe()
+    pid = os.fork()
+    if pid == 0:
+        os.close(r)
+        from hcs_lib import _cache as C          # the cache, loaded first, brings hcs_lib and _config along
+        before = set(sys.modules)
+        __import__(name)
+        new = set(m for m in sys.modules if m.startswith("hcs_lib")) - before
+        os.write(w, json.dumps(sorted(new - set(C.module_closure(name)) - C.PLUMBING)).encode())
+        os._exit(0)
+    os.close(w)
+    with os.fdopen(r) as f:
+        out[name] = json.loads(f.read() or "null")
+    assert os.waitpid(pid, 0)[1] == 0, name
+print(json.dumps(out))
+"""
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]
-    assert done.stdout.strip() == "[]", f"{name}: imported but not in its closure: {done.stdout.strip()}"
+    import json
+    missing = json.loads(done.stdout)
+    assert sorted(missing) == sorted(CLOSURE_CHECKED)
+    assert all(v == [] for v in missing.values()), f"imported but not in their closure: {missing}"
 
 
 def test_a_folder_where_an_entry_belongs_is_a_clear_error(tmp_path, monkeypatch):
