@@ -19,11 +19,20 @@ def relative_change(prev, total, criterion):
     return (total - prev) / abs(total) if total != 0 else 0.0
 
 
+def packed(seqs):
+    """(obs, lengths) read-only, as check_sequences hands them to the kernels (so that the E-step's callees
+    are the library's compiled ones, from the cache, not a second specialisation for writable arrays)."""
+    obs = np.concatenate(seqs).astype(np.int64)
+    lengths = np.array([len(s) for s in seqs], dtype=np.int64)
+    obs.setflags(write=False)
+    lengths.setflags(write=False)
+    return obs, lengths
+
+
 def numpy_fit(m, seqs):
     """(pi, A, B, history, converged) of the NumPy loop, from m's current parameters."""
     pi, A, B = m.startprob_.copy(), m.transmat_.copy(), m.emissionprob_.copy()
-    obs = np.concatenate(seqs).astype(np.int64)
-    lengths = np.array([len(s) for s in seqs], dtype=np.int64)
+    obs, lengths = packed(seqs)
     mode = _MODES[m.reestimation]
     history, stall, prev, converged = [], 0, None, False
 
@@ -219,8 +228,7 @@ def test_estep_is_the_plain_python_estep_bit_for_bit(mode, n_states):
     L = 11
     seqs = sequences(n_states, 3, L, n_states=min(n_states, 4))
     m = DiscreteHMM(n_states, L, random_state=n_states).init_random()
-    obs = np.concatenate(seqs).astype(np.int64)
-    lengths = np.array([len(s) for s in seqs], dtype=np.int64)
+    obs, lengths = packed(seqs)
     got = estep(m.startprob_, m.transmat_, m.emissionprob_, obs, lengths, mode)
     want = python_estep(m.startprob_, m.transmat_, m.emissionprob_, obs, lengths, mode)
     for g, w_ in zip(got, want):

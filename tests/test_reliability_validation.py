@@ -60,10 +60,15 @@ def test_H1_kernels_never_read_outside_the_model():
     # the compiled kernel checks its own bounds too
     from hcs_lib.validation._kernels import loglik_all
     pi, A, B = np.full(2, 0.5), np.full((2, 2), 0.5), np.full((2, 3), 1 / 3)
+
+    def ro(*v):          # read-only, as check_sequences hands them over: the signature the library compiles
+        a = np.array(v, dtype=np.int64)
+        a.setflags(write=False)
+        return a
     with pytest.raises(ValueError, match="outside"):
-        loglik_all(pi, A, B, np.array([0, 3]), np.array([2]))
+        loglik_all(pi, A, B, ro(0, 3), ro(2))
     with pytest.raises(ValueError, match="add up"):
-        loglik_all(pi, A, B, np.array([0, 1]), np.array([5]))
+        loglik_all(pi, A, B, ro(0, 1), ro(5))
     with pytest.raises(TypeError, match="rho must be a real number"):
         DiscreteHMM(2, 3, random_state=0).init_random().floor("0.1")
 
