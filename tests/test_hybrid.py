@@ -215,7 +215,7 @@ def test_mlp_classifier_learns_a_mapping_and_respects_the_allowed_classes():
 def cloned(data):
     from hcs_lib.learning.mlp import MLPClassifier
     road, run = data
-    clf = MLPClassifier(hidden=(16,), max_epochs=5, patience=2, random_state=0)
+    clf = MLPClassifier(hidden=(16, 16), max_epochs=5, patience=2, random_state=0)   # two layers as Chapter 5's
     return HybridModel(SPACE, eps_s=0.0, pedal="mlp", classifier=clf, random_state=2).fit([run], [road])
 
 
