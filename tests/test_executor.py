@@ -200,10 +200,16 @@ def _start_scheduler(root, env):
     proc = subprocess.Popen([str(BIN / "dask"), "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
                              "--scheduler-file", str(sfile)], env=env, cwd=root,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    # the scheduler writes its file in more than one step: wait until it parses (an empty or half-written file
+    # was read once on a loaded machine, and every test of the cluster errored at setup)
     deadline = time.time() + 60
-    while not sfile.exists() and time.time() < deadline:
-        time.sleep(0.2)
-    return [proc], json.loads(sfile.read_text())["address"]
+    while time.time() < deadline and proc.poll() is None:
+        try:
+            return [proc], json.loads(sfile.read_text())["address"]
+        except (OSError, ValueError, KeyError):
+            time.sleep(0.2)
+    proc.kill()
+    raise RuntimeError(f"the Dask scheduler wrote no address to {sfile} within 60 s (exit status {proc.poll()})")
 
 
 @pytest.fixture(scope="module")
