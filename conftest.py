@@ -85,6 +85,10 @@ def pytest_runtest_makereport(item, call):
 #: writes as it runs, waits until all of them have run.
 CHAIN = ("chapters/ch04_continuous_hcs.md", "chapters/ch05_discontinuous_hcs.md", "chapters/ch08_human_to_model.md")
 LAST = "chapters/ch09_conclusion.md"
+#: The test files that take longest (10-30 s each in a make test on 2 cores), handed out before the others.
+SLOW_TESTS = ("tests/test_executor.py", "tests/test_build_survives.py", "tests/test_cache.py",
+              "tests/test_parameters_and_errors.py", "tests/test_hybrid.py", "tests/test_notebook_route.py",
+              "tests/test_recorder.py", "tests/test_cache_keys.py", "tests/test_baum_welch_kernel.py")
 
 
 def _quick_seconds() -> dict:
@@ -101,7 +105,7 @@ def _quick_seconds() -> dict:
 def pytest_xdist_make_scheduler(config, log):
     """With pytest-xdist (``make test`` runs ``pytest -n 2 --dist loadfile``): each test file on one
     worker (its module fixtures are built once), the chapters spread over the workers as :data:`CHAIN`
-    and :data:`LAST` say, the chapters first (the longest work), then the test files."""
+    and :data:`LAST` say, the chapters first (the longest work), then the test files, :data:`SLOW_TESTS` first."""
     from xdist.scheduler import LoadFileScheduling
 
     class ChaptersFirst(LoadFileScheduling):
@@ -152,14 +156,17 @@ def pytest_xdist_make_scheduler(config, log):
                     scopes.setdefault(self._split_scope(nodeid), {})[nodeid] = False
                 cost = _quick_seconds()
 
-                def rank(sc):          # the chain, the other chapters (longest first), the tests, Chapter 9
+                def rank(sc):
+                    # the chain, the other chapters (longest first), Chapter 9 (as soon as the others have run,
+                    # beside the tests, not after them), the slow test files, the other test files: the last
+                    # units handed out are short ones, so that neither worker waits long for the other
                     if sc == "chapters/chain":
                         return (0, 0.0)
                     if sc == LAST:
-                        return (3, 0.0)
+                        return (2, 0.0)
                     if sc.startswith("chapters/"):
                         return (1, -cost.get(Path(sc).stem, 0.0))
-                    return (2, 0.0)
+                    return (3, SLOW_TESTS.index(sc) if sc in SLOW_TESTS else len(SLOW_TESTS))
 
                 for sc in sorted(scopes, key=rank):   # sorted is stable: the collection's order within a rank
                     self.workqueue[sc] = scopes[sc]
