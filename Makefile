@@ -29,7 +29,7 @@ book: $(STAMP)
 
 # All tests: lint (ruff), library unit/property tests and nbval over every chapter (quick mode) on
 # TEST_WORKERS processes (pytest-xdist: each test file on one worker; the chapters first, spread over the workers,
-# Chapters 4, 5, 8 in order on one and Chapter 9 after all the others: conftest.py),
+# Chapters 4, 5, 8 in order on one, Chapter 9 once every other chapter has run, then the slowest test files: conftest.py),
 # then the strict quick-mode book build made from the chapters nbval executed (each chapter runs once).
 TEST_WORKERS ?= 2
 test: $(STAMP)

@@ -85,10 +85,12 @@ def pytest_runtest_makereport(item, call):
 #: writes as it runs, waits until all of them have run.
 CHAIN = ("chapters/ch04_continuous_hcs.md", "chapters/ch05_discontinuous_hcs.md", "chapters/ch08_human_to_model.md")
 LAST = "chapters/ch09_conclusion.md"
-#: The test files that take longest (10-30 s each in a make test on 2 cores), handed out before the others.
+#: The test files that take longest (5-40 s each in a fresh-clone make test on 2 cores, slowest first), handed
+#: out before the others, so that the last units either worker takes are short.
 SLOW_TESTS = ("tests/test_executor.py", "tests/test_build_survives.py", "tests/test_cache.py",
-              "tests/test_parameters_and_errors.py", "tests/test_hybrid.py", "tests/test_notebook_route.py",
-              "tests/test_recorder.py", "tests/test_cache_keys.py", "tests/test_baum_welch_kernel.py")
+              "tests/test_parameters_and_errors.py", "tests/test_recorder.py", "tests/test_notebook_route.py",
+              "tests/test_mlp_torch_oracle.py", "tests/test_compare_builds.py", "tests/test_cache_keys.py",
+              "tests/test_baum_welch_kernel.py", "tests/test_hybrid.py", "tests/test_variables.py", "tests/test_hmm.py")
 
 
 def _quick_seconds() -> dict:
