@@ -1,4 +1,5 @@
-"""make test's scheduler (conftest.py): chapters spread over the workers, Chapter 9 after all of them.
+"""make test's scheduler (conftest.py): chapters spread over the workers, Chapter 9 after all of them (beside
+the test files), the slowest test files first.
 
 The scheduler is driven here as pytest-xdist drives it, with stand-in workers that behave as xdist's
 do: each runs the items it is sent in order, and its last item only once it is sent more or told to
@@ -81,6 +82,19 @@ def test_chapter_9_runs_after_every_other_chapter_and_nothing_hangs(monkeypatch,
     assert len({w for w, _ in chain}) == 1 and [p for _, p in chain] == sorted(p for _, p in chain), \
         "Chapters 4, 5 and 8 run in order on one worker"
     assert len({w for item, (w, _) in ran.items() if item.startswith("chapters/")}) == 2, "both workers run chapters"
+    if not slow:        # (a worker three times slower than the other still runs the chain when the tests are done)
+        assert any(pos > first_9 for item, (_, pos) in ran.items() if item.startswith("tests/")), \
+            "Chapter 9 runs beside the test files, not after all of them"
+
+
+def test_the_slow_test_files_are_handed_out_first(monkeypatch):
+    slow = [f"{conftest.SLOW_TESTS[k]}::t{i}" for k in (2, 0) for i in range(3)]
+    collection = _cells("ch01_introduction", 2) + [f"tests/test_a.py::t{i}" for i in range(3)] + slow
+    ran, _ = _run(collection, monkeypatch, n_workers=1)
+    order = [item.split("::")[0] for item in sorted(ran, key=lambda item: ran[item][1])]
+    files = list(dict.fromkeys(order))
+    assert files == ["chapters/ch01_introduction.md", conftest.SLOW_TESTS[0], conftest.SLOW_TESTS[2],
+                     "tests/test_a.py"]
 
 
 def test_chapter_9_alone_with_tests_runs_and_stops(monkeypatch):
