@@ -82,9 +82,16 @@ def test_chapter_9_runs_after_every_other_chapter_and_nothing_hangs(monkeypatch,
     assert len({w for w, _ in chain}) == 1 and [p for _, p in chain] == sorted(p for _, p in chain), \
         "Chapters 4, 5 and 8 run in order on one worker"
     assert len({w for item, (w, _) in ran.items() if item.startswith("chapters/")}) == 2, "both workers run chapters"
-    if not slow:        # (a worker three times slower than the other still runs the chain when the tests are done)
-        assert any(pos > first_9 for item, (_, pos) in ran.items() if item.startswith("tests/")), \
-            "Chapter 9 runs beside the test files, not after all of them"
+
+
+def test_chapter_9_runs_beside_the_test_files_not_after_them(monkeypatch):
+    collection = (_cells("ch02_experimental_design", 3) + _cells("ch03_cascade_ndekf", 3) + _cells("ch09_conclusion", 3)
+                  + [f"tests/test_{x}.py::t{i}" for x in "abcdef" for i in range(4)])
+    ran, _ = _run(collection, monkeypatch)
+    first_9 = min(pos for item, (_, pos) in ran.items() if "ch09" in item)
+    after = sum(pos > first_9 for item, (_, pos) in ran.items() if item.startswith("tests/"))
+    # each worker holds one test file it was sent while the chapters ran; the other four come after Chapter 9
+    assert after >= 12, f"Chapter 9 starts once the other chapters are done: {after} of 24 test items after it"
 
 
 def test_the_slow_test_files_are_handed_out_first(monkeypatch):
