@@ -28,7 +28,22 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "book"))
 
 
 class JupytextNotebook(_nbval.IPyNbFile):
-    """An nbval notebook item read from a jupytext MyST markdown file."""
+    """An nbval notebook item read from a jupytext MyST markdown file.
+
+    Its kernel computes in its own process (``HCS_JOBS=1``, unless the caller set HCS_JOBS): the test
+    workers already run two chapters at once, and a pool of two processes inside each chapter made
+    Chapter 4's quick run cost 109 CPU-s against 74 on a fresh clone (every pool process compiles the
+    kernels again, and starts).  Only the kernel gets it: the test files' own calls keep their pools.
+    """
+
+    def setup(self):
+        had = os.environ.get("HCS_JOBS")
+        os.environ.setdefault("HCS_JOBS", "1")
+        try:
+            super().setup()                  # starts the kernel, which copies this environment
+        finally:
+            if had is None:
+                del os.environ["HCS_JOBS"]
 
     def collect(self):
         original = _nbval.nbformat.read
