@@ -163,6 +163,19 @@ def _format_specs(repo: Path) -> dict:
     return out
 
 
+_ANY_ROLE = re.compile(r"\{glue(?::[a-z]+)?\}`([^`:]+)")
+
+
+def _printed_names(*repos: Path) -> set:
+    """(chapter, glue name) of every glued value some page of these repositories prints (a {glue} role of any
+    kind): a value no page prints is not part of the book a reader sees."""
+    out = set()
+    for repo in repos:
+        for md in sorted((repo / "chapters").glob("*.md")):
+            out.update((md.stem, name) for name in _ANY_ROLE.findall(md.read_text()))
+    return out
+
+
 #: How an estimate is printed: a change of any of these is a change of the page, never a move within the spread
 #: (a build recorded before a key existed is not held to it).
 PRINTING = ("scale", "unit", "integer")
@@ -254,7 +267,14 @@ def spread_rule(before: Path, after: Path, records=("full", "full"), caches=(Non
         rb = {k: v for k, v in rb.items() if k in ra}
         ra = {k: v for k, v in ra.items() if k in rb}
         report.append(f"common only: pages {', '.join(sorted(pages))}; {len(rb)} verdict records")
+    printed = _printed_names(*(r for r in (before, after) if (r / "chapters").is_dir()))
+    n_unprinted = 0
     for k in sorted(set(gb) ^ set(ga)):
+        if k not in printed and not _record_of((gb if k in gb else ga)[k]):     # a plain value no page shows
+            report.append(f"glue {k[0]}:{k[1]}: only {'before' if k in gb else 'after'}, printed on no page "
+                          "(not compared)")
+            n_unprinted += 1
+            continue
         report.append(f"glue {k}: only {'before' if k in gb else 'after'}")
         bad += 1
     n_verdicts = n_estimates = n_numbers = n_texts = 0
@@ -286,6 +306,9 @@ def spread_rule(before: Path, after: Path, records=("full", "full"), caches=(Non
             bad += sum(_check_estimate(f"{where} [{lab}]", ea[lab], eb[lab], report) for lab in ea)
         elif a == b:
             n_texts += 1
+        elif k not in printed:       # a number or text glued, but no page shows it: nothing a reader sees moved
+            report.append(f"{where}: changed, printed on no page (not compared)")
+            n_unprinted += 1
         else:
             ta, tb = ("".join(x) if isinstance(x, list) else str(x)
                       for x in (a.get("text/markdown", a.get("text/plain", "")),
@@ -313,8 +336,8 @@ def spread_rule(before: Path, after: Path, records=("full", "full"), caches=(Non
     for line in report:
         print(line)
     print(f"spread rule: {len(set(rb) & set(ra))} verdict records, {n_verdicts} glued verdicts, {n_estimates} glued "
-          f"estimates, {n_numbers} changed numbers without a spread and {n_texts} other glued values compared; "
-          f"violations: {bad}")
+          f"estimates, {n_numbers} changed numbers without a spread and {n_texts} other glued values compared, "
+          f"{n_unprinted} changed values that no page prints left out; violations: {bad}")
     return bad
 
 

@@ -242,3 +242,22 @@ def test_strict_mode_leaves_out_the_wall_clock_times_of_a_stored_estimator(tmp_p
     assert results[1.0].returncode == 0, results[1.0].stdout + results[1.0].stderr
     r = results[1.0 + 2**-52]
     assert r.returncode == 1 and "array '__estimator__' differs" in r.stdout, r.stdout + r.stderr
+
+
+def test_a_value_no_page_prints_is_reported_not_judged(tmp_path):
+    # "dead" is glued on both builds but no {glue} role of the page shows it: its move is reported and left out,
+    # while the same move of a printed number ("sig") still fails
+    a, b = _pair(tmp_path)
+    for root, text in ((a, "0.24676538073659193"), (b, "0.24676538073659202")):
+        f = root / "_build" / "jupyter_execute" / "chapters" / "ch99_test.glue.json"
+        glued = json.loads(f.read_text())
+        glued["dead"] = {**glued["sig"], "data": {PREFIX + "text/plain": text}}
+        glued["gone" if root == a else "new"] = glued["dead"]
+        f.write_text(json.dumps(glued))
+    r = _run(a, b)
+    assert r.returncode == 0, r.stdout
+    assert "glue ch99_test:dead: changed, printed on no page (not compared)" in r.stdout
+    assert "glue ch99_test:gone: only before, printed on no page" in r.stdout
+    assert "3 changed values that no page prints left out; violations: 0" in r.stdout
+    a2, b2 = _pair(tmp_path / "printed", after_number="0.4871")
+    assert _run(a2, b2).returncode == 1
