@@ -138,7 +138,9 @@ def test_pairwise_sum_is_numpys_sum(n):
 
 def python_estep(pi, A, B, obs, lengths, mode):
     """The E-step in plain Python floats, one operation after another as :func:`estep` orders them: one dot
-    product at a time, the xi sums after the whole backward pass, the gamma sums after the xi sums."""
+    product at a time, then a sequence's xi sums (sum_t alpha_t(i) b_j beta_t+1(j), times w a_ij) and its
+    emission numerators by symbol; the B denominators are those numerators summed in symbol order.
+    Returns (lls, acc_pi, num_A, num_B, den_B)."""
     import math
     n, L, K = len(pi), B.shape[1], len(lengths)
     pi, A, BT, obs = pi.tolist(), A.tolist(), B.T.tolist(), obs.tolist()
@@ -180,7 +182,7 @@ def python_estep(pi, A, B, obs, lengths, mode):
         start += T
     lls = [0.0] * K
     weights = [1.0] * K
-    acc_pi, den_A, den_B = [0.0] * n, [0.0] * n, [0.0] * n
+    acc_pi = [0.0] * n
     num_A = [[0.0] * n for _ in range(n)]
     num_BT = [[0.0] * n for _ in range(L)]
     if mode >= 1:
@@ -201,38 +203,44 @@ def python_estep(pi, A, B, obs, lengths, mode):
                 beta[t][i] = acc * c[t]
         for i in range(n):
             acc_pi[i] += w * alpha[0][i] * beta[0][i] / c[0]
+        S = [[0.0] * n for _ in range(n)]
         for t in range(T - 1):
             tmp = [BT[o[t + 1]][j] * beta[t + 1][j] for j in range(n)]
             for i in range(n):
                 for j in range(n):
-                    num_A[i][j] += w * alpha[t][i] * A[i][j] * tmp[j]
-        t_end = T - 1 if printed else T
-        for t in range(T):
+                    S[i][j] += alpha[t][i] * tmp[j]
+        for i in range(n):
+            for j in range(n):
+                num_A[i][j] += w * A[i][j] * S[i][j]
+        for t in range(T - 1 if printed else T):
+            r = w if printed else w / c[t]
             for i in range(n):
-                g = alpha[t][i] * beta[t][i]
-                if not printed:
-                    g /= c[t]
-                if t < T - 1:
-                    den_A[i] += w * g
-                if t < t_end:
-                    num_BT[o[t]][i] += w * g
-                    den_B[i] += w * g
-    return (np.array(lls), np.array(acc_pi), np.array(num_A), np.array(den_A), np.array(num_BT).T, np.array(den_B))
+                num_BT[o[t]][i] += alpha[t][i] * beta[t][i] * r
+    den_B = [0.0] * n
+    for m in range(L):
+        for i in range(n):
+            den_B[i] += num_BT[m][i]
+    return np.array(lls), np.array(acc_pi), np.array(num_A), np.array(num_BT).T, np.array(den_B)
 
 
 @pytest.mark.parametrize("mode", [0, 1, 2])
 @pytest.mark.parametrize("n_states", [1, 3, 4, 7, 8, 9])
-def test_estep_is_the_plain_python_estep_bit_for_bit(mode, n_states):
-    """The compiled E-step computes four states side by side and fuses its sums' loops; every number must
-    still be the one the plain, one-sum-at-a-time recursion gives."""
+def test_estep_is_the_plain_python_estep(mode, n_states):
+    """The compiled E-step computes four states side by side and fuses its loops; every number must still be
+    the one the plain, one-sum-at-a-time recursion gives, bit for bit, except the xi sums: BLAS adds those
+    (one matrix product a sequence) in an order of its own, so they agree to the rounding of sums of positive
+    terms (well inside 1e-12 for sequences of under 700 symbols).  The denominators are the numerators' sums."""
     L = 11
     seqs = sequences(n_states, 3, L, n_states=min(n_states, 4))
     m = DiscreteHMM(n_states, L, random_state=n_states).init_random()
     obs, lengths = packed(seqs)
-    got = estep(m.startprob_, m.transmat_, m.emissionprob_, obs, lengths, mode)
+    lls, acc_pi, num_A, den_A, num_B, den_B = estep(m.startprob_, m.transmat_, m.emissionprob_, obs, lengths, mode)
     want = python_estep(m.startprob_, m.transmat_, m.emissionprob_, obs, lengths, mode)
-    for g, w_ in zip(got, want):
+    for g, w_ in zip((lls, acc_pi, num_B, den_B), want[:1] + want[1:2] + want[3:]):
         assert g.shape == w_.shape and np.array_equal(g, w_)
+    assert num_A.shape == want[2].shape
+    np.testing.assert_allclose(num_A, want[2], rtol=1e-12, atol=0)
+    np.testing.assert_array_equal(den_A, den_B if mode == 1 else num_A.sum(axis=1))
 
 
 def test_integer_parameters_of_any_type_and_sequences_of_one_symbol():

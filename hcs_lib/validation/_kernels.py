@@ -161,6 +161,7 @@ def estep(pi, A, B, obs, lengths, mode):
     mode 1, printed (Rabiner eqs 110/111 as quoted in B-18/B-20): the same scaled numerators weighted by
     1/P_k, denominators ah_t(i) bh_t(i) without the 1/c_t, and the B sums stopping at T_k - 1.
     mode 2, the printed 1/P_k weighting alone, everything else corrected.
+    The denominators are those :func:`denominators` makes of the numerators.
     """
     check_shapes(pi, A, B, obs, lengths)
     n = pi.shape[0]
@@ -171,18 +172,22 @@ def estep(pi, A, B, obs, lengths, mode):
     lls = np.empty(K)
     acc_pi = np.zeros(n)
     num_A = np.zeros((n, n))
-    den_A = np.zeros(n)
     num_BT = np.zeros((L, n))      # accumulated transposed: one contiguous row per symbol
-    den_B = np.zeros(n)
+    den_A = np.empty(n)
+    den_B = np.empty(n)
     _estep_into(pi, A, BT, obs, lengths, mode, np.empty((tmax, n)), np.empty((tmax, n)), np.empty((tmax, n)),
-                np.empty(tmax), np.ones(K), lls, acc_pi, num_A, den_A, num_BT, den_B)
+                np.empty(tmax), np.ones(K), lls, acc_pi, num_A, num_BT)
+    denominators(mode == 1, num_A, num_BT, den_A, den_B)
     return lls, acc_pi, num_A, den_A, num_BT.T, den_B
 
 
 @njit(nogil=True)
-def _estep_into(pi, A, BT, obs, lengths, mode, alpha, beta, bb, c, weights, lls, acc_pi, num_A, den_A, num_BT,
-                den_B):
-    """:func:`estep`'s work on buffers the caller allocates (the sums must be zero, ``weights`` one)."""
+def _estep_into(pi, A, BT, obs, lengths, mode, alpha, beta, bb, c, weights, lls, acc_pi, num_A, num_BT):
+    """:func:`estep`'s work on buffers the caller allocates (the sums must be zero, ``weights`` one).
+
+    The xi sums of a sequence are one matrix product, sum_t ah_t(i) [b_j(o_t+1) bh_t+1(j)] for all (i, j) at
+    once (BLAS's order of addition), then times w a_ij; the gamma sums go to the emission numerators by symbol.
+    """
     weighted = mode >= 1
     printed = mode == 1
     n = pi.shape[0]
@@ -211,28 +216,35 @@ def _estep_into(pi, A, BT, obs, lengths, mode, alpha, beta, bb, c, weights, lls,
         backward(A, BT, o, c, beta, bb)
         for i in range(n):
             acc_pi[i] += w * alpha[0, i] * beta[0, i] / c[0]
-        # xi and gamma sums of each t < T - 1 (every sum runs over t in order), then gamma of t = T - 1
-        for t in range(T - 1):
+        if T > 1:
+            S = np.dot(alpha[:T - 1].T, bb[1:T])
             for i in range(n):
-                wa = w * alpha[t, i]
                 for j in range(n):
-                    num_A[i, j] += wa * A[i, j] * bb[t + 1, j]
+                    num_A[i, j] += w * A[i, j] * S[i, j]
+        t_end = T - 1 if printed else T         # the printed B sums stop at T - 1
+        for t in range(t_end):
             ot = o[t]
+            r = w if printed else w / c[t]
             for i in range(n):
-                g = alpha[t, i] * beta[t, i]
-                if not printed:
-                    g /= c[t]
-                den_A[i] += w * g
-                num_BT[ot, i] += w * g
-                den_B[i] += w * g
-        if not printed:                 # the printed B sums stop at T - 1
-            t = T - 1
-            ot = o[t]
-            for i in range(n):
-                g = alpha[t, i] * beta[t, i] / c[t]
-                num_BT[ot, i] += w * g
-                den_B[i] += w * g
+                num_BT[ot, i] += alpha[t, i] * beta[t, i] * r
         start += T
+
+
+@njit(nogil=True)
+def denominators(printed, num_A, num_BT, den_A, den_B):
+    """The re-estimation denominators, from the numerators the E-step summed.
+
+    den_B(i) = sum over symbols of the emission numerators (in symbol order); den_A(i) = the A row's sum
+    (sum_j xi = gamma; NumPy's pairwise order), or in the printed form the B one (its sums share their range).
+    """
+    n = den_B.shape[0]
+    for i in range(n):
+        den_B[i] = 0.0
+    for m in range(num_BT.shape[0]):
+        for i in range(n):
+            den_B[i] += num_BT[m, i]
+    for i in range(n):
+        den_A[i] = den_B[i] if printed else pairwise_sum(num_A[i])
 
 
 @njit(nogil=True)
@@ -322,11 +334,8 @@ def baum_welch(pi, A, B, obs, lengths, mode, max_iter, tol, n_stall, probability
         weights[:] = 1.0
         acc_pi[:] = 0.0
         num_A[:] = 0.0
-        den_A[:] = 0.0
         num_BT[:] = 0.0
-        den_B[:] = 0.0
-        _estep_into(pi, A, BT, obs, lengths, mode, alpha, beta, bb, c, weights, lls, acc_pi, num_A, den_A,
-                    num_BT, den_B)
+        _estep_into(pi, A, BT, obs, lengths, mode, alpha, beta, bb, c, weights, lls, acc_pi, num_A, num_BT)
         for k in range(K):
             if not np.isfinite(lls[k]):
                 zero = k
@@ -350,8 +359,9 @@ def baum_welch(pi, A, B, obs, lengths, mode, max_iter, tol, n_stall, probability
         s = pairwise_sum(acc_pi)
         for i in range(n):
             pi[i] = acc_pi[i] / s
+        denominators(printed, num_A, num_BT, den_A, den_B)
         for i in range(n):
-            den = den_A[i] if printed else pairwise_sum(num_A[i])
+            den = den_A[i]
             if den > 0:
                 for j in range(n):
                     A[i, j] = num_A[i, j] / den

@@ -105,9 +105,11 @@ def stop_iteration(history, tol: float = 1e-6, n_stall: int = 5, criterion: str 
     check_real("tol", tol, allow_inf=True)
     n_stall = check_int("n_stall", n_stall)
     check_choice("criterion", criterion, ("loglik", "probability"))
+    probability = criterion == "probability"
     stall = 0
     for k in range(1, len(history)):
-        stall = stall + 1 if relative_change(history[k - 1], history[k], criterion) < tol else 0
+        change = _relative_change(float(history[k - 1]), float(history[k]), probability)
+        stall = stall + 1 if change < tol else 0
         if stall >= n_stall:
             return k + 1
     return None
