@@ -151,29 +151,29 @@ def _record_of(data: dict) -> dict:
 
 # ---------------------------------------------------------------- the spread rule
 
-_ROLE = re.compile(r"\{glue:text\}`([^`:]+)(?::([^`]+))?`")
+_ROLE = re.compile(r"\{glue(?::([a-z]+))?\}`([^`:]+)(?::([^`]+))?`")
+
+
+def _roles(repo: Path):
+    """(chapter, role kind, glue name, format spec) of every {glue} role in the repository's chapters."""
+    for md in sorted((repo / "chapters").glob("*.md")):
+        for kind, name, spec in _ROLE.findall(md.read_text()):
+            yield md.stem, kind, name, spec
 
 
 def _format_specs(repo: Path) -> dict:
     """(chapter, glue name) -> the format spec its {glue:text} role prints it with ('' for none)."""
     out = {}
-    for md in sorted((repo / "chapters").glob("*.md")):
-        for name, spec in _ROLE.findall(md.read_text()):
-            out.setdefault((md.stem, name), spec or "")
+    for page, kind, name, spec in _roles(repo):
+        if kind == "text":
+            out.setdefault((page, name), spec or "")
     return out
-
-
-_ANY_ROLE = re.compile(r"\{glue(?::[a-z]+)?\}`([^`:]+)")
 
 
 def _printed_names(*repos: Path) -> set:
     """(chapter, glue name) of every glued value some page of these repositories prints (a {glue} role of any
     kind): a value no page prints is not part of the book a reader sees."""
-    out = set()
-    for repo in repos:
-        for md in sorted((repo / "chapters").glob("*.md")):
-            out.update((md.stem, name) for name in _ANY_ROLE.findall(md.read_text()))
-    return out
+    return {(page, name) for repo in repos for page, _, name, _ in _roles(repo)}
 
 
 #: How an estimate is printed: a change of any of these is a change of the page, never a move within the spread

@@ -235,11 +235,12 @@ def test_estep_is_the_plain_python_estep(mode, n_states):
     m = DiscreteHMM(n_states, L, random_state=n_states).init_random()
     obs, lengths = packed(seqs)
     lls, acc_pi, num_A, den_A, num_B, den_B = estep(m.startprob_, m.transmat_, m.emissionprob_, obs, lengths, mode)
-    want = python_estep(m.startprob_, m.transmat_, m.emissionprob_, obs, lengths, mode)
-    for g, w_ in zip((lls, acc_pi, num_B, den_B), want[:1] + want[1:2] + want[3:]):
+    w_lls, w_acc_pi, w_num_A, w_num_B, w_den_B = python_estep(m.startprob_, m.transmat_, m.emissionprob_, obs,
+                                                              lengths, mode)
+    for g, w_ in ((lls, w_lls), (acc_pi, w_acc_pi), (num_B, w_num_B), (den_B, w_den_B)):
         assert g.shape == w_.shape and np.array_equal(g, w_)
-    assert num_A.shape == want[2].shape
-    np.testing.assert_allclose(num_A, want[2], rtol=1e-12, atol=0)
+    assert num_A.shape == w_num_A.shape
+    np.testing.assert_allclose(num_A, w_num_A, rtol=1e-12, atol=0)
     np.testing.assert_array_equal(den_A, den_B if mode == 1 else num_A.sum(axis=1))
 
 
