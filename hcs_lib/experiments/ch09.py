@@ -324,7 +324,17 @@ def _work(what, *args):
     return monitor_trials(*args)
 
 
+#: Relative cost of a job of :func:`chapter_work`, so that the longest start first; only the order of the work
+#: depends on it, never a result.  Worker-seconds of each job in a cold full-size build (2026-12-25, 2 cores):
+#: SPSA and its sigma costs Moe 154, Harpo 136, Larry 95, Groucho 78; each monitor job about 19; divided by 10.
+_COST = {"Moe": 15, "Harpo": 14, "Larry": 10, "Groucho": 8}
+
+
+def _cost(job):
+    return _COST.get(job[1], 15) if job[0] == "spsa" else 2
+
+
 def chapter_work(n_jobs: int = 2) -> None:
     """Everything Chapter 9 computes, on ``n_jobs`` worker processes (results land in the cache)."""
     jobs = [("spsa", s) for s in NAMES] + [("monitor", b, a) for b, a in SWITCHES]
-    run_jobs(_work, jobs, n_jobs=n_jobs, cost=lambda j: 3 if j[0] == "spsa" else 2)
+    run_jobs(_work, jobs, n_jobs=n_jobs, cost=_cost)
