@@ -36,7 +36,7 @@ test: $(STAMP)
 	$(VENV)/bin/ruff check hcs_lib tests benchmarks scripts conftest.py _ext
 	rm -rf _build/quick
 	mkdir -p _build
-	HCS_QUICK=1 HCS_PROGRESS=0 HCS_EXECUTED_DIR=_build/quick/executed $(VENV)/bin/python -m pytest -q \
+	HCS_QUICK=1 HCS_PROGRESS=0 HCS_STRICT_JIT=1 HCS_EXECUTED_DIR=_build/quick/executed $(VENV)/bin/python -m pytest -q \
 		-n $(TEST_WORKERS) --dist loadfile --nbval-lax --nbval-current-env --nbval-cell-timeout=1200 chapters tests
 	HCS_PROGRESS=0 $(VENV)/bin/python scripts/build_quick.py _build/quick/executed _build/quick \
 		--banner "$(QUICK_BANNER)" --log _build/quick-book.log

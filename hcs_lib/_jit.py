@@ -16,16 +16,26 @@ process wait on each other's files.  The operating system releases the lock of a
 A signature the process has compiled or loaded already (numba types every call to a kernel through its
 ``compile``) returns at once, without a lock.
 Where ``fcntl`` is missing (Windows) the kernels compile as plain ``numba.njit(cache=True)`` ones do.
+
+With ``HCS_STRICT_JIT`` set (``make test`` sets it), a kernel whose compilation gives a
+``NumbaPerformanceWarning`` (numba falling back to slow code: a matrix product on non-contiguous arrays,
+say) fails with a :class:`JitPerformanceError` that names it; numba's other warnings pass as they are.
+A fresh clone's ``make test`` compiles every kernel its chapters and tests run, once each, so there
+every one of them is checked; a kernel found in numba's disk cache is not compiled, and not checked.
 """
 from __future__ import annotations
 
 import hashlib
 import os
 import threading
+import warnings
 
 import numba as nb
 from numba.core import sigutils
 from numba.core.compiler_lock import global_compiler_lock
+from numba.core.errors import NumbaPerformanceWarning
+
+from ._config import env_flag
 
 try:
     import fcntl
@@ -35,6 +45,10 @@ except ImportError:                 # pragma: no cover - not on POSIX
 _held = threading.local()
 
 
+class JitPerformanceError(RuntimeError):
+    """A kernel compiled with a ``NumbaPerformanceWarning`` while ``HCS_STRICT_JIT`` is set."""
+
+
 def njit(**options):
     """``numba.njit(cache=True, **options)`` whose compilation takes the kernel's lock file (module docstring)."""
     if "cache" in options:
@@ -42,11 +56,36 @@ def njit(**options):
 
     def decorate(func):
         dispatcher = nb.njit(cache=True, **options)(func)
+        name = f"{func.__module__}.{func.__qualname__}"
         if fcntl is not None:
-            _lock_compiles(dispatcher, f"{func.__module__}.{func.__qualname__}")
+            _lock_compiles(dispatcher, name)
+        _check_warnings(dispatcher, name)
         return dispatcher
 
     return decorate
+
+
+def _check_warnings(dispatcher, name):
+    """With ``HCS_STRICT_JIT`` set, a compilation of ``dispatcher`` that warns of slow code fails (module docstring)."""
+    compile_plain = dispatcher.compile
+
+    def compile(sig):
+        if not env_flag("HCS_STRICT_JIT"):
+            return compile_plain(sig)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            result = compile_plain(sig)
+        slow = [w for w in caught if issubclass(w.category, NumbaPerformanceWarning)]
+        for w in caught:
+            if w not in slow:           # numba's other warnings, shown as they would have been
+                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno, source=w.source)
+        if slow:
+            raise JitPerformanceError(f"{name} compiled for {sig} with numba's performance warning (HCS_STRICT_JIT "
+                                      f"is set): {slow[0].message}")
+        return result
+
+    compile.__doc__ = compile_plain.__doc__
+    dispatcher.compile = compile
 
 
 def _lock_compiles(dispatcher, name):

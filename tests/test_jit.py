@@ -91,3 +91,37 @@ def test_a_signature_compiled_in_this_process_takes_no_lock(monkeypatch):
     k.compile((nb.float64,))                  # a new signature takes its lock (numba may then save it)
     assert [str(p).endswith(".lock") for p in opened][:1] == [True]
     assert sum(str(p).endswith(".lock") for p in opened) == 1
+
+
+_SLOW = """
+from hcs_lib._jit import njit
+
+
+@njit()
+def {name}(a, b):
+    return a @ b                 # numba warns: '@' is faster on contiguous arrays
+"""
+
+
+def _fresh_kernel(tmp_path, monkeypatch, name):
+    """A kernel of hcs_lib's njit in a module of its own under tmp_path, so that its disk cache is empty."""
+    import importlib
+
+    (tmp_path / f"{name}_mod.py").write_text(_SLOW.format(name=name))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    return getattr(importlib.import_module(f"{name}_mod"), name)
+
+
+def test_a_kernel_compiled_with_a_performance_warning_fails_under_hcs_strict_jit(tmp_path, monkeypatch):
+    from hcs_lib._jit import JitPerformanceError
+
+    a = np.ones((4, 6))[:, ::2]                     # not contiguous
+    monkeypatch.setenv("HCS_STRICT_JIT", "1")
+    strict = _fresh_kernel(tmp_path, monkeypatch, "strict_product")
+    with pytest.raises(JitPerformanceError, match=r"strict_product_mod\.strict_product compiled for .*contiguous"):
+        strict(a, a.T)
+    monkeypatch.delenv("HCS_STRICT_JIT")
+    plain = _fresh_kernel(tmp_path, monkeypatch, "plain_product")
+    b = np.ones((4, 6), np.float32)[:, ::2]     # other types: numba warns once per implementation it compiles
+    with pytest.warns(nb.core.errors.NumbaPerformanceWarning, match="contiguous"):
+        np.testing.assert_array_equal(plain(b, b.T), b @ b.T)

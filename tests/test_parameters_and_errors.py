@@ -1,7 +1,4 @@
 """Parameters a reader may change reach the computation as arguments; wrong calls say what to fix."""
-import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -28,21 +25,6 @@ def test_the_road_rule_is_an_argument_and_the_book_refuses_a_changed_constant(mo
         load_run("Larry", 3)
     with pytest.raises(ValueError, match="p_curve_to_straight"):
         roads.generate_segments(100.0, rng(), p_curve_to_straight=1.5)
-
-
-def test_fitting_networks_raises_no_numba_performance_warning(tmp_path):
-    # a fresh numba cache, so that the kernels compile (and would warn) in this process
-    code = ("import warnings, numpy as np\n"
-            "from numba.core.errors import NumbaPerformanceWarning\n"
-            "warnings.simplefilter('error', NumbaPerformanceWarning)\n"
-            "from hcs_lib.learning.networks import CascadeNetwork, FixedNetwork\n"
-            "rng = np.random.default_rng(0); X = rng.normal(size=(150, 3))\n"
-            "Y = np.c_[np.sin(X[:, 0]), X[:, 1] * X[:, 2]]\n"
-            "CascadeNetwork(max_hidden=2, random_state=0).fit(X, Y)\n"
-            "FixedNetwork(trainer='ndekf', n_hidden=4, epochs=2, random_state=0).fit(X, Y)\n")
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
-    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600)
-    assert out.returncode == 0, out.stderr[-2000:]
 
 
 def test_runs_given_to_the_symbol_level_similarity_get_a_pointer_to_the_run_level_one():
