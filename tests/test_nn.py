@@ -100,6 +100,57 @@ def test_fixed_kernel_matches_reference_with_finite_difference_psi():
     np.testing.assert_allclose(C, np.array([g["w"] for g in groups[2 * h:]]), rtol=1e-5, atol=1e-8)
 
 
+def _fk_reference(X, Y, Ws, perms, eta_q, eta_p, kind="sigmoid", eps=1e-6):
+    """Fk's NDEKF in plain NumPy (ndekf_update on full covariances), psi by central differences, P kept
+    from pattern to pattern over the epochs of ``perms``."""
+    W1, W2, W3 = (w.copy() for w in Ws)
+    act = lambda v: K.activation(kind, v)[0]  # noqa: E731
+    h1, h2, n_o = len(W1), len(W2), len(W3)
+    P = [np.eye(W1.shape[1]) / eta_p for _ in range(h1)] + [np.eye(W2.shape[1]) / eta_p for _ in range(h2)]
+    P += [np.eye(W3.shape[1]) / eta_p for _ in range(n_o)]
+    for p in perms.ravel():
+        x = X[p]
+
+        def forward(d1=0.0, d2=0.0, x=x):
+            z2 = np.append(1, act(W1 @ np.append(1, x) + d1))
+            z3 = np.append(1, act(W2 @ z2 + d2))
+            return W3 @ z3, z2, z3
+
+        out, z2, z3 = forward()
+        groups = []
+        for layer, (W, zeta) in enumerate(((W1, np.append(1, x)), (W2, z2))):
+            for i in range(len(W)):
+                e = np.zeros(len(W))
+                e[i] = eps
+                kw = ("d1", "d2")[layer]
+                psi = (forward(**{kw: e})[0] - forward(**{kw: -e})[0]) / (2 * eps)
+                groups.append({"w": W[i], "zeta": zeta, "psi": psi})
+        groups += [{"w": W3[o], "zeta": z3, "psi": np.eye(n_o)[o]} for o in range(n_o)]
+        for g, Pg in zip(groups, P):
+            g["P"] = Pg
+        K.ndekf_update(groups, Y[p] - out, eta_q)        # w and P in place: rows of W1, W2, W3
+    return W1, W2, W3
+
+
+@pytest.mark.parametrize("h", [3, 8, 12])
+def test_fixed_kernel_over_many_patterns_matches_the_full_covariance_reference(h):
+    """The packed, fused Fk epochs against eqs 3-3..3-6 on full matrices, pattern after pattern, over two
+    epochs in one call (layers of 3 and 12 nodes are padded to whole vectors, 8 is not)."""
+    rng = np.random.default_rng(5)
+    N, n_in, n_o = 9, 3, 2
+    X = rng.uniform(-1, 1, size=(N, n_in))
+    Y = np.c_[np.sin(2 * X[:, 0]), X[:, 1] * X[:, 2]] * 0.4
+    Ws = [rng.uniform(-1, 1, size=(h, n_in + 1)), rng.uniform(-1, 1, size=(h, h + 1)) / np.sqrt(h),
+          rng.uniform(-1, 1, size=(n_o, h + 1)) / np.sqrt(h)]
+    perms = np.array([rng.permutation(N), rng.permutation(N)])
+    ref = _fk_reference(X, Y, Ws, perms, 1e-4, 1e-2)
+    got = [w.copy() for w in Ws]
+    K.fixed_epochs(X, Y, *got, 0, 1.0, perms, 1e-4, 1e-2)
+    for g, r, w0 in zip(got, ref, Ws):
+        assert np.max(np.abs(r - w0)) > 1e-3                    # the weights did move
+        np.testing.assert_allclose(g, r, rtol=1e-5, atol=1e-8)
+
+
 def test_quickprop_minimises_quadratic_and_rosenbrock():
     Q = np.diag([1.0, 10.0, 100.0])
     w, hist = minimize(lambda w: (0.5 * w @ Q @ w, Q @ w), [1.0, -2.0, 0.5], epsilon=0.005, max_epochs=500)

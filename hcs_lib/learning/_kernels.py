@@ -30,6 +30,9 @@ PEDAL_VQ, PEDAL_MLP, PEDAL_SWITCHED = 0, 1, 2
 
 
 # ------------------------------------------------------------------ NDEKF (ndekf.py)
+#: float64s in one vector register (AVX-512): the node-last layers' node dimension is padded to a multiple.
+LANES = 8
+
 @njit(inline="always")
 def bessel_j0_j1(x):
     """J0(x) and J1(x) by the rational/asymptotic approximations of Numerical Recipes (|err| < 1e-7)."""
@@ -359,23 +362,9 @@ def layer_forward(W, z_in, z_out, deriv, kind, freq):
 
 
 @njit(inline="always")
-def layer_gains(PT, z, phi, s):
-    """phi[:, i] = P_i z and s[i] = z' phi[:, i] for every node i of a layer, which all see the same inputs z.
-
-    The layer's covariances are kept node-last, ``PT[b, a, i] = P_i[a, b]`` (transposed, as
-    :func:`cov_matvec` keeps one), so the innermost loops run over the layer's nodes along contiguous
-    memory and vectorise; each element is summed in :func:`cov_matvec`'s order, so the results are its
-    bit for bit.
-    """
+def gain_sums(z, phi, s):
+    """s[i] = z' phi[:, i] (the zeta' phi of eq 3-5) for every node of a layer."""
     n, h = phi.shape
-    for a in range(n):
-        for i in range(h):
-            phi[a, i] = 0.0
-    for b in range(n):
-        zb = z[b]
-        for a in range(n):
-            for i in range(h):
-                phi[a, i] += PT[b, a, i] * zb
     for i in range(h):
         s[i] = 0.0
     for a in range(n):
@@ -385,12 +374,59 @@ def layer_gains(PT, z, phi, s):
 
 
 @njit(inline="always")
-def layer_updates(W, PT, phi, psi, Minv, Axi, eta_q, g, cc):
-    """Eqs 3-3 and 3-6 for every node i of a layer (covariances node-last, see :func:`layer_gains`):
-    w_i += (psi_i' A xi) phi_i, P_i -= (psi_i' A psi_i) phi_i phi_i' - eta_Q I, each element as
-    :func:`rank1_update` updates it."""
+def packed_update_gains(PU, phi, cc, eta_q, z, phi_next, s, ca, acc):
+    """Eq 3-6 for every node i of a layer, P_i -= cc_i phi_i phi_i' - eta_Q I, and in the same pass the gains
+    of the next pattern's inputs z (which all the layer's nodes share): phi_next[:, i] = P_i z, s = z' phi_next.
+
+    Each node's covariance is symmetric and kept as its upper triangle, row after row, node-last:
+    ``PU[k, i] = P_i[a, b]`` for the k-th pair a <= b, so the innermost loops run over the layer's nodes along
+    contiguous memory and vectorise, and one read and one write of each element serve P[a, b], P[b, a] and the
+    update.  phi_next[a] is summed over b in order (b < a from the rows before, then row a), as ``P @ z`` sums a
+    row.  With phi and cc zero (and eta_q 0) it forms the gains alone.  ``ca`` and ``acc`` are (h,) scratch.
+    """
     n, h = phi.shape
-    n_o = psi.shape[1]
+    for a in range(n):
+        for i in range(h):
+            phi_next[a, i] = 0.0
+    k = 0
+    for a in range(n):
+        za = z[a]
+        for i in range(h):
+            ca[i] = cc[i] * phi[a, i]
+        for i in range(h):
+            p = PU[k, i] - ca[i] * phi[a, i] + eta_q
+            PU[k, i] = p
+            acc[i] = phi_next[a, i] + p * za
+        k += 1
+        for b in range(a + 1, n):
+            zb = z[b]
+            for i in range(h):
+                p = PU[k, i] - ca[i] * phi[b, i]
+                PU[k, i] = p
+                acc[i] += p * zb
+                phi_next[b, i] += p * za
+            k += 1
+        for i in range(h):
+            phi_next[a, i] = acc[i]
+    gain_sums(z, phi_next, s)
+
+
+@njit(inline="always")
+def packed_identity(n, h, value):
+    """Every node's covariance value * I, packed as in :func:`packed_update_gains`: (n (n + 1) / 2, h)."""
+    PU = np.zeros((n * (n + 1) // 2, h))
+    k = 0
+    for a in range(n):
+        for i in range(h):
+            PU[k, i] = value
+        k += n - a
+    return PU
+
+
+@njit(inline="always")
+def node_coefs(psi, Minv, Axi, g, cc):
+    """g_i = psi_i' A xi and cc_i = psi_i' A psi_i (eqs 3-3 and 3-6) for every node i of a layer."""
+    h, n_o = psi.shape
     for i in range(h):
         gi = 0.0
         ci = 0.0
@@ -402,25 +438,33 @@ def layer_updates(W, PT, phi, psi, Minv, Axi, eta_q, g, cc):
             ci += psi[i, o] * ap
         g[i] = gi
         cc[i] = ci
-    for i in range(h):
-        for a in range(n):
-            W[i, a] += g[i] * phi[a, i]
-    for b in range(n):
-        for a in range(n):
-            for i in range(h):
-                PT[b, a, i] -= (cc[i] * phi[a, i]) * phi[b, i]
-        for i in range(h):
-            PT[b, b, i] += eta_q
 
 
 @njit(inline="always")
 def add_gains_to_M(s, psi, M):
-    """M += sum_i s[i] psi_i psi_i' (the layer's nodes' terms of eq 3-5), node after node."""
+    """M += sum_i s[i] psi_i psi_i' (the layer's nodes' terms of eq 3-5), node after node, over psi's rows
+    (s may be longer: a padded layer's)."""
     n_o = psi.shape[1]
-    for i in range(s.shape[0]):
+    for i in range(psi.shape[0]):
         for r in range(n_o):
             for c in range(n_o):
                 M[r, c] += s[i] * psi[i, r] * psi[i, c]
+
+
+@njit(inline="always")
+def fixed_forward(X, Y, p, W1, W2, W3, kind, freq, z1, z2, z3, d1, d2, xi):
+    """Pattern p through the fixed network: the layers' inputs z1, z2, z3 (bias first), the hidden
+    derivatives d1, d2 and the output error xi."""
+    z1[0] = 1.0
+    for a in range(X.shape[1]):
+        z1[a + 1] = X[p, a]
+    layer_forward(W1, z1, z2, d1, kind, freq)
+    layer_forward(W2, z2, z3, d2, kind, freq)
+    for o in range(W3.shape[0]):
+        out = 0.0
+        for a in range(z3.shape[0]):
+            out += W3[o, a] * z3[a]
+        xi[o] = Y[p, o] - out
 
 
 @njit(nogil=True)
@@ -429,8 +473,10 @@ def fixed_epochs(X, Y, W1, W2, W3, kind, freq, perms, eta_q, eta_p):
 
     X (N, n_in); W1 (h1, n_in + 1), W2 (h2, h1 + 1), W3 (n_o, h2 + 1) (bias first), updated
     in place; hidden units all of activation ``kind``; linear outputs.  A hidden layer's nodes
-    share their inputs, so their gains and updates run side by side (:func:`layer_gains`,
-    :func:`layer_updates`).
+    share their inputs, so their gains and updates run side by side, each node's covariance kept as
+    its upper triangle (:func:`packed_update_gains`).  Once a pattern's weights are updated, the next
+    pattern's forward pass runs, and its gains are formed in the same pass over the covariances as
+    this pattern's update of them.  The output units keep full covariances (:func:`cov_matvec`).
     """
     N, n_in = X.shape
     h1 = W1.shape[0]
@@ -441,15 +487,12 @@ def fixed_epochs(X, Y, W1, W2, W3, kind, freq, perms, eta_q, eta_p):
         raise ValueError("fixed_epochs needs X (N, n_in), Y (N, n_o), W1 (h1, n_in + 1), W2 (h2, h1 + 1) "
                          "and W3 (n_o, h2 + 1)")
     check_perms(perms, N)
-    P1 = np.zeros((n_in + 1, n_in + 1, h1))      # node-last (layer_gains)
-    P2 = np.zeros((h1 + 1, h1 + 1, h2))
+    # a layer's node dimension is padded to whole vectors of LANES: the padding's covariances start as the
+    # others, but its cc and g stay 0 and its gains are never read, so no real node sees them
+    q1, q2 = -(-h1 // LANES) * LANES, -(-h2 // LANES) * LANES
+    P1 = packed_identity(n_in + 1, q1, 1.0 / eta_p)
+    P2 = packed_identity(h1 + 1, q2, 1.0 / eta_p)
     P3 = np.zeros((n_o, h2 + 1, h2 + 1))
-    for a in range(n_in + 1):
-        for i in range(h1):
-            P1[a, a, i] = 1.0 / eta_p
-    for a in range(h1 + 1):
-        for i in range(h2):
-            P2[a, a, i] = 1.0 / eta_p
     for i in range(n_o):
         for a in range(h2 + 1):
             P3[i, a, a] = 1.0 / eta_p
@@ -460,27 +503,24 @@ def fixed_epochs(X, Y, W1, W2, W3, kind, freq, perms, eta_q, eta_p):
     d2 = np.empty(h2)
     psi1 = np.empty((h1, n_o))
     psi2 = np.empty((h2, n_o))
-    phi1 = np.empty((n_in + 1, h1))
-    phi2 = np.empty((h1 + 1, h2))
+    phi1, phi1n = np.zeros((n_in + 1, q1)), np.zeros((n_in + 1, q1))
+    phi2, phi2n = np.zeros((h1 + 1, q2)), np.zeros((h1 + 1, q2))
+    ca1, acc1, ca2, acc2 = np.empty(q1), np.empty(q1), np.empty(q2), np.empty(q2)
     phi3 = np.empty((n_o, h2 + 1))
-    s1, g1, c1 = np.empty(h1), np.empty(h1), np.empty(h1)
-    s2, g2, c2 = np.empty(h2), np.empty(h2), np.empty(h2)
+    s1, g1, c1 = np.empty(q1), np.zeros(q1), np.zeros(q1)
+    s2, g2, c2 = np.empty(q2), np.zeros(q2), np.zeros(q2)
     xi = np.empty(n_o)
     Axi = np.empty(n_o)
     M = np.empty((n_o, n_o))
     for e in range(perms.shape[0]):
+        fixed_forward(X, Y, perms[e, 0], W1, W2, W3, kind, freq, z1, z2, z3, d1, d2, xi)
+        c1[:] = 0.0                          # the first pattern's gains: no update before them
+        c2[:] = 0.0
+        phi1n[:, :] = 0.0
+        phi2n[:, :] = 0.0
+        packed_update_gains(P1, phi1n, c1, 0.0, z1, phi1, s1, ca1, acc1)
+        packed_update_gains(P2, phi2n, c2, 0.0, z2, phi2, s2, ca2, acc2)
         for q in range(N):
-            p = perms[e, q]
-            z1[0] = 1.0
-            for a in range(n_in):
-                z1[a + 1] = X[p, a]
-            layer_forward(W1, z1, z2, d1, kind, freq)
-            layer_forward(W2, z2, z3, d2, kind, freq)
-            for o in range(n_o):
-                out = 0.0
-                for a in range(h2 + 1):
-                    out += W3[o, a] * z3[a]
-                xi[o] = Y[p, o] - out
             # psi: derivatives of the outputs with respect to each node's net input
             for i in range(h2):
                 for o in range(n_o):
@@ -495,8 +535,6 @@ def fixed_epochs(X, Y, W1, W2, W3, kind, freq, perms, eta_q, eta_p):
                 for j in range(n_o):
                     M[i, j] = 0.0
                 M[i, i] = 1.0
-            layer_gains(P1, z1, phi1, s1)
-            layer_gains(P2, z2, phi2, s2)
             add_gains_to_M(s1, psi1, M)
             add_gains_to_M(s2, psi2, M)
             for o in range(n_o):
@@ -507,12 +545,24 @@ def fixed_epochs(X, Y, W1, W2, W3, kind, freq, perms, eta_q, eta_p):
                 M[o, o] += s
             Minv = inv_small(M)
             matvec(Minv, xi, Axi)
-            layer_updates(W1, P1, phi1, psi1, Minv, Axi, eta_q, g1, c1)
-            layer_updates(W2, P2, phi2, psi2, Minv, Axi, eta_q, g2, c2)
+            node_coefs(psi1, Minv, Axi, g1, c1)
+            node_coefs(psi2, Minv, Axi, g2, c2)
+            for i in range(h1):
+                for a in range(n_in + 1):
+                    W1[i, a] += g1[i] * phi1[a, i]
+            for i in range(h2):
+                for a in range(h1 + 1):
+                    W2[i, a] += g2[i] * phi2[a, i]
             for o in range(n_o):
                 for a in range(h2 + 1):
                     W3[o, a] += Axi[o] * phi3[o, a]
                 rank1_update(P3[o], phi3[o], Minv[o, o], eta_q)
+            if q + 1 < N:
+                fixed_forward(X, Y, perms[e, q + 1], W1, W2, W3, kind, freq, z1, z2, z3, d1, d2, xi)
+            packed_update_gains(P1, phi1, c1, eta_q, z1, phi1n, s1, ca1, acc1)    # after the last pattern the
+            packed_update_gains(P2, phi2, c2, eta_q, z2, phi2n, s2, ca2, acc2)    # gains are of its own inputs
+            phi1, phi1n = phi1n, phi1
+            phi2, phi2n = phi2n, phi2
 
 
 # ------------------------------------------------------------------ quickprop (quickprop.py)
