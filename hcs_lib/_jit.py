@@ -35,8 +35,6 @@ from numba.core import sigutils
 from numba.core.compiler_lock import global_compiler_lock
 from numba.core.errors import NumbaPerformanceWarning
 
-from ._config import env_flag
-
 try:
     import fcntl
 except ImportError:                 # pragma: no cover - not on POSIX
@@ -47,6 +45,17 @@ _held = threading.local()
 
 class JitPerformanceError(RuntimeError):
     """A kernel compiled with a ``NumbaPerformanceWarning`` while ``HCS_STRICT_JIT`` is set."""
+
+
+def _strict() -> bool:
+    """``HCS_STRICT_JIT`` read as :func:`hcs_lib._config.env_flag` reads a yes/no variable (this module imports
+    nothing of hcs_lib: it is in every kernel's cache key, and so would be all it imported)."""
+    raw = os.environ.get("HCS_STRICT_JIT", "").strip().lower()
+    if raw in ("", "0", "false", "no", "off"):
+        return False
+    if raw in ("1", "true", "yes", "on"):
+        return True
+    raise ValueError(f"HCS_STRICT_JIT must be 1 or 0 (or true/false, yes/no, on/off), got {raw!r}")
 
 
 def njit(**options):
@@ -70,7 +79,7 @@ def _check_warnings(dispatcher, name):
     compile_plain = dispatcher.compile
 
     def compile(sig):
-        if not env_flag("HCS_STRICT_JIT"):
+        if not _strict():
             return compile_plain(sig)
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")

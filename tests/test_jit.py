@@ -125,3 +125,14 @@ def test_a_kernel_compiled_with_a_performance_warning_fails_under_hcs_strict_jit
     b = np.ones((4, 6), np.float32)[:, ::2]     # other types: numba warns once per implementation it compiles
     with pytest.warns(nb.core.errors.NumbaPerformanceWarning, match="contiguous"):
         np.testing.assert_array_equal(plain(b, b.T), b @ b.T)
+
+
+def test_hcs_strict_jit_takes_yes_or_no(monkeypatch):
+    import hcs_lib._jit as J
+
+    for raw, on in (("1", True), (" Yes", True), ("off", False), ("", False)):
+        monkeypatch.setenv("HCS_STRICT_JIT", raw)
+        assert J._strict() is on
+    monkeypatch.setenv("HCS_STRICT_JIT", "maybe")
+    with pytest.raises(ValueError, match="HCS_STRICT_JIT must be 1 or 0"):
+        J._strict()
