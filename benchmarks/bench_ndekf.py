@@ -1,9 +1,9 @@
 """NDEKF throughput: pattern updates per second, compiled kernels against the plain-NumPy reference.
 
-- One output unit with 50 input-side weights: hcs_lib.ndekf.output_epochs against
-  hcs_lib.ndekf.ndekf_update, in the same process, with equal results.
+- One output unit with 50 input-side weights: hcs_lib.learning.ndekf.output_epochs against
+  hcs_lib.learning.ndekf.ndekf_update, in the same process, with equal results.
 - Fk, the fixed two-hidden-layer network of problem (B)'s size (1 input, 36 + 36 sigmoid units,
-  1 output; every node its own group): hcs_lib.ndekf.fixed_epochs against ndekf_update on full
+  1 output; every node its own group): hcs_lib.learning.ndekf.fixed_epochs against ndekf_update on full
   covariances (psi by back-propagation), with the largest weight difference after the same patterns.
 
 Run: .venv/bin/python benchmarks/bench_ndekf.py

@@ -22,6 +22,8 @@ With ``HCS_STRICT_JIT`` set (``make test`` sets it), a kernel whose compilation 
 say) fails with a :class:`JitPerformanceError` that names it; numba's other warnings pass as they are.
 A fresh clone's ``make test`` compiles every kernel its chapters and tests run, once each, so there
 every one of them is checked; a kernel found in numba's disk cache is not compiled, and not checked.
+numba warns once per implementation it compiles in a process, so there a second kernel with the same slow
+operation compiles without the error: the run still fails, naming the first.
 """
 from __future__ import annotations
 
@@ -81,13 +83,19 @@ def _check_warnings(dispatcher, name):
     def compile(sig):
         if not _strict():
             return compile_plain(sig)
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            result = compile_plain(sig)
-        slow = [w for w in caught if issubclass(w.category, NumbaPerformanceWarning)]
-        for w in caught:
-            if w not in slow:           # numba's other warnings, shown as they would have been
-                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno, source=w.source)
+        caught = []
+        # catch_warnings swaps the process's warning filters: one thread at a time (numba's lock is reentrant,
+        # so a kernel compiling its callee inside its own compile takes it again)
+        with global_compiler_lock:
+            try:
+                with warnings.catch_warnings(record=True) as caught:
+                    warnings.simplefilter("always")
+                    result = compile_plain(sig)
+            finally:                    # numba's other warnings, shown as they would have been, even if it failed
+                slow = [w for w in caught if issubclass(w.category, NumbaPerformanceWarning)]
+                for w in caught:
+                    if w not in slow:
+                        warnings.warn_explicit(w.message, w.category, w.filename, w.lineno, source=w.source)
         if slow:
             raise JitPerformanceError(f"{name} compiled for {sig} with numba's performance warning (HCS_STRICT_JIT "
                                       f"is set): {slow[0].message}")

@@ -4,6 +4,7 @@ import os
 import subprocess
 import sys
 import time
+import warnings
 
 import numba as nb
 import numpy as np
@@ -136,3 +137,52 @@ def test_hcs_strict_jit_takes_yes_or_no(monkeypatch):
     monkeypatch.setenv("HCS_STRICT_JIT", "maybe")
     with pytest.raises(ValueError, match="HCS_STRICT_JIT must be 1 or 0"):
         J._strict()
+
+
+class _FakeDispatcher:
+    """What _check_warnings wraps: a ``compile(sig)`` that warns, waits, then returns or fails."""
+
+    def __init__(self, wait=0.0, fail=False):
+        self.wait, self.fail = wait, fail
+
+    def compile(self, sig):
+        warnings.warn(f"numba says something about {sig}", UserWarning, stacklevel=1)
+        time.sleep(self.wait)
+        if self.fail:
+            raise RuntimeError("typing failed")
+        return sig
+
+
+def test_a_strict_compile_that_fails_still_shows_numbas_other_warnings(monkeypatch):
+    import hcs_lib._jit as J
+
+    monkeypatch.setenv("HCS_STRICT_JIT", "1")
+    d = _FakeDispatcher(fail=True)
+    J._check_warnings(d, "fake")
+    with pytest.warns(UserWarning, match="something about sig1"), pytest.raises(RuntimeError, match="typing failed"):
+        d.compile("sig1")
+
+
+def test_strict_compiles_in_two_threads_leave_the_warning_filters_as_they_were(monkeypatch):
+    """Each strict compile swaps the process's warning filters; two threads that swapped them at once would
+    restore them out of order and leave one's recording hook in place for good."""
+    import threading
+
+    import hcs_lib._jit as J
+
+    monkeypatch.setenv("HCS_STRICT_JIT", "1")
+    first, second = _FakeDispatcher(wait=0.15), _FakeDispatcher(wait=0.3)
+    J._check_warnings(first, "first")
+    J._check_warnings(second, "second")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        filters, show = list(warnings.filters), warnings.showwarning
+        a = threading.Thread(target=first.compile, args=("a",))
+        b = threading.Thread(target=second.compile, args=("b",))
+        a.start()
+        time.sleep(0.05)                # b starts while a is inside its compile, and would end after it
+        b.start()
+        a.join()
+        b.join()
+        assert warnings.showwarning is show
+        assert warnings.filters == filters

@@ -132,16 +132,16 @@ def _fk_reference(X, Y, Ws, perms, eta_q, eta_p, kind="sigmoid", eps=1e-6):
     return W1, W2, W3
 
 
-@pytest.mark.parametrize("h", [3, 8, 12])
-def test_fixed_kernel_over_many_patterns_matches_the_full_covariance_reference(h):
+@pytest.mark.parametrize("h1, h2", [(3, 3), (8, 8), (12, 12), (3, 12)])
+def test_fixed_kernel_over_many_patterns_matches_the_full_covariance_reference(h1, h2):
     """The packed, fused Fk epochs against eqs 3-3..3-6 on full matrices, pattern after pattern, over two
     epochs in one call (layers of 3 and 12 nodes are padded to whole vectors, 8 is not)."""
     rng = np.random.default_rng(5)
     N, n_in, n_o = 9, 3, 2
     X = rng.uniform(-1, 1, size=(N, n_in))
     Y = np.c_[np.sin(2 * X[:, 0]), X[:, 1] * X[:, 2]] * 0.4
-    Ws = [rng.uniform(-1, 1, size=(h, n_in + 1)), rng.uniform(-1, 1, size=(h, h + 1)) / np.sqrt(h),
-          rng.uniform(-1, 1, size=(n_o, h + 1)) / np.sqrt(h)]
+    Ws = [rng.uniform(-1, 1, size=(h1, n_in + 1)), rng.uniform(-1, 1, size=(h2, h1 + 1)) / np.sqrt(h1),
+          rng.uniform(-1, 1, size=(n_o, h2 + 1)) / np.sqrt(h2)]
     perms = np.array([rng.permutation(N), rng.permutation(N)])
     ref = _fk_reference(X, Y, Ws, perms, 1e-4, 1e-2)
     got = [w.copy() for w in Ws]

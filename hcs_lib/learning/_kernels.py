@@ -381,8 +381,9 @@ def packed_update_gains(PU, phi, cc, eta_q, z, phi_next, s, ca, acc):
     Each node's covariance is symmetric and kept as its upper triangle, row after row, node-last:
     ``PU[k, i] = P_i[a, b]`` for the k-th pair a <= b, so the innermost loops run over the layer's nodes along
     contiguous memory and vectorise, and one read and one write of each element serve P[a, b], P[b, a] and the
-    update.  phi_next[a] is summed over b in order (b < a from the rows before, then row a), as ``P @ z`` sums a
-    row.  With phi and cc zero (and eta_q 0) it forms the gains alone.  ``ca`` and ``acc`` are (h,) scratch.
+    update.  phi_next[a] is summed over b in order (b < a from the rows before, then row a), as
+    :func:`cov_matvec` sums it.  With phi and cc zero (and eta_q 0) it forms the gains alone.  ``ca`` and
+    ``acc`` are (h,) scratch.
     """
     n, h = phi.shape
     for a in range(n):
@@ -488,7 +489,7 @@ def fixed_epochs(X, Y, W1, W2, W3, kind, freq, perms, eta_q, eta_p):
                          "and W3 (n_o, h2 + 1)")
     check_perms(perms, N)
     # a layer's node dimension is padded to whole vectors of LANES: the padding's covariances start as the
-    # others, but its cc and g stay 0 and its gains are never read, so no real node sees them
+    # others, but its cc and g stay 0, so its gains are only ever multiplied by 0 and no real node sees them
     q1, q2 = -(-h1 // LANES) * LANES, -(-h2 // LANES) * LANES
     P1 = packed_identity(n_in + 1, q1, 1.0 / eta_p)
     P2 = packed_identity(h1 + 1, q2, 1.0 / eta_p)
